@@ -1,0 +1,60 @@
+# tests/ — unit and integration tests (GoogleTest), benchmarks, fuzz targets, layering check.
+include(GoogleTest)
+
+# tests/support: helpers shared by test binaries (allocation counter, temp dirs, data paths).
+file(GLOB support_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
+add_library(ballast_test_support STATIC ${support_sources})
+target_include_directories(ballast_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(ballast_test_support PUBLIC ballast::app GTest::gtest PRIVATE ballast_warnings)
+target_compile_definitions(ballast_test_support PUBLIC
+  BALLAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BALLAST_SHARED_DATA_DIR="${BALLAST_SHARED_DATA}"
+  BALLAST_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+# One GoogleTest binary per folder of tests/unit (and tests/integration): ballast-test-<area>.
+# A new test file needs no CMake edit; a new area is a new folder.
+function(ballast_test_area kind dir)
+  get_filename_component(area "${dir}" NAME)
+  file(GLOB sources CONFIGURE_DEPENDS "${dir}/*.cpp")
+  if(NOT sources)
+    return()
+  endif()
+  set(target ballast-${kind}-${area})
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ballast_test_support GTest::gtest_main GTest::gmock ballast_warnings)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${area}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS "${kind};${area}" TIMEOUT 600)
+endfunction()
+
+foreach(kind IN ITEMS unit integration)
+  file(GLOB areas LIST_DIRECTORIES true "${CMAKE_CURRENT_SOURCE_DIR}/${kind}/*")
+  foreach(dir IN LISTS areas)
+    if(IS_DIRECTORY "${dir}")
+      ballast_test_area(${kind} "${dir}")
+    endif()
+  endforeach()
+endforeach()
+
+# ballast-bench: one program, one suite per file in tests/bench (registered with BALLAST_BENCH_SUITE).
+file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp")
+ballast_program(ballast-bench SOURCES ${bench_sources} DEPS ballast_test_support benchmark::benchmark)
+target_include_directories(ballast-bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+add_test(NAME bench.lists_suites COMMAND ballast-bench --list)
+
+# Every program answers --help (exit 0) and refuses an unknown option (non-zero, one line).
+add_test(NAME programs.answer_help
+         COMMAND ${CMAKE_COMMAND} -DBIN_DIR=${CMAKE_BINARY_DIR}/bin
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_programs.cmake)
+
+# The dependency direction of DESIGN §2, checked on the #include lines of every source file.
+add_test(NAME layering.include_rule
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.cmake)
+
+# The code is formatted (.clang-format at the root). Fix with: toolchain/ballast format
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_test(NAME format.clang_format
+           COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DCLANG_FORMAT=${CLANG_FORMAT}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/format_check.cmake)
+endif()

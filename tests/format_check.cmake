@@ -1,0 +1,15 @@
+# Fails when a source file differs from clang-format's output. Run: toolchain/ballast format to fix.
+file(GLOB_RECURSE files "${ROOT}/rt/*.[ch]pp" "${ROOT}/drivers/*.[ch]pp" "${ROOT}/mission/*.[ch]pp"
+     "${ROOT}/src/*.[ch]pp" "${ROOT}/tests/*.[ch]pp")
+set(bad "")
+foreach(f IN LISTS files)
+  execute_process(COMMAND "${CLANG_FORMAT}" --dry-run --Werror "${f}" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT rc EQUAL 0)
+    file(RELATIVE_PATH rel "${ROOT}" "${f}")
+    list(APPEND bad "${rel}")
+  endif()
+endforeach()
+if(bad)
+  list(JOIN bad "\n  " text)
+  message(FATAL_ERROR "not formatted (run toolchain/ballast format):\n  ${text}")
+endif()
