@@ -15,6 +15,9 @@ target_compile_definitions(ballast_test_support PUBLIC
 # A new test file needs no CMake edit; a new area is a new folder.
 function(ballast_test_area kind dir)
   get_filename_component(area "${dir}" NAME)
+  if(BALLAST_FLIGHT_ONLY AND (kind STREQUAL "integration" OR area MATCHES "^(${BALLAST_HOST_ONLY_AREAS})$"))
+    return()
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS "${dir}/*.cpp")
   if(NOT sources)
     return()
@@ -38,6 +41,9 @@ endforeach()
 
 # ballast-bench: one program, one suite per file in tests/bench (registered with BALLAST_BENCH_SUITE).
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp")
+if(BALLAST_FLIGHT_ONLY)
+  list(FILTER bench_sources EXCLUDE REGEX "/bench/(${BALLAST_HOST_ONLY_AREAS})[^/]*\\.cpp$")
+endif()
 ballast_program(ballast-bench SOURCES ${bench_sources} DEPS ballast_test_support benchmark::benchmark)
 target_include_directories(ballast-bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 add_test(NAME bench.lists_suites COMMAND ballast-bench --list)
@@ -57,4 +63,13 @@ if(CLANG_FORMAT)
   add_test(NAME format.clang_format
            COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DCLANG_FORMAT=${CLANG_FORMAT}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/format_check.cmake)
+endif()
+
+# A cross build is what it claims: AArch64 ELF only, shared libraries only from the sysroot.
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  find_program(BALLAST_READELF NAMES aarch64-linux-gnu-readelf readelf REQUIRED)
+  add_test(NAME cross.elf_is_aarch64
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSYSROOT=${CMAKE_SYSROOT}
+                   -DREADELF=${BALLAST_READELF} -P ${CMAKE_CURRENT_SOURCE_DIR}/elf_check.cmake)
+  set_tests_properties(cross.elf_is_aarch64 PROPERTIES LABELS "unit;cross")
 endif()
