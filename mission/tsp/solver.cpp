@@ -69,7 +69,7 @@ class Search {
   }
 
   Tour<Cost> run() {
-    nearest_neighbour_tour();
+    nearest_neighbour_tour(0);
     for (int p = 0; p < n_; ++p) push(tour_[static_cast<std::size_t>(p)]);
     record_best();
     Tour<Cost> result;
@@ -272,10 +272,11 @@ class Search {
     return (symmetric_ ? out_ : in_).data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(k_);
   }
 
-  void nearest_neighbour_tour() {
+  void nearest_neighbour_tour(Node first) {
     // The don't-look flags are all clear here; borrow them as "already visited" marks.
     std::vector<std::uint8_t>& used = queued_;
-    Node current = 0;
+    clear_queue();
+    Node current = first;
     used[static_cast<std::size_t>(current)] = 1;
     place(0, current);
     for (int p = 1; p < n_; ++p) {
@@ -477,21 +478,45 @@ class Search {
     for (const Node v : {a, s, b, x, y, z}) push(v);
   }
 
+  /// The iterated search. The incumbent (the tour perturbed next) is replaced by a repaired tour that is
+  /// no worse; after `restart_after` rounds without a strict improvement of the incumbent it restarts
+  /// from a nearest-neighbour tour at a random node, because a deep local optimum can hold a
+  /// no-worse acceptance for good (kro124p: 150k rounds stuck at +1.9 % before restarts were added).
+  /// The best tour ever seen is kept apart, so the answer only ever improves.
   StopReason iterate(std::int64_t& iterations) {
+    incumbent_ = tour_;
+    Cost incumbent_cost = cost_;
+    std::int64_t stale = 0;
+    const std::int64_t restart_after =
+        options_.restart_after > 0 ? options_.restart_after : std::max<std::int64_t>(1000, 20 * std::int64_t{n_});
     for (;;) {
       if (as_double(best_cost_) <= budget_.stop_at_cost) return StopReason::kReachedTarget;
       if (budget_.max_iterations >= 0 && iterations >= budget_.max_iterations) return StopReason::kIterationLimit;
       if (out_of_time()) return StopReason::kTimeBudget;
-      perturb();
-      const bool finished = descend();
+      bool finished = true;
+      if (stale >= restart_after) {
+        nearest_neighbour_tour(static_cast<Node>(rng_.below(n_)));
+        for (int p = 0; p < n_; ++p) push(at(p));
+        finished = descend();
+        incumbent_ = tour_;
+        incumbent_cost = cost_;
+        stale = 0;
+      } else {
+        perturb();
+        finished = descend();
+        if (cost_ <= incumbent_cost) {
+          stale = cost_ < incumbent_cost ? 0 : stale + 1;
+          incumbent_ = tour_;
+          incumbent_cost = cost_;
+        } else {
+          ++stale;
+          tour_ = incumbent_;
+          set_tour_from_order();
+        }
+      }
       ++iterations;
       assert(cost_matches_tour());
-      if (cost_ <= best_cost_) {
-        record_best();
-      } else {
-        tour_ = best_;
-        set_tour_from_order();
-      }
+      record_best();
       if (!finished) return StopReason::kTimeBudget;
     }
   }
@@ -502,16 +527,14 @@ class Search {
     return std::abs(as_double(cost_) - exact) <= 1e-9 * std::max(1.0, std::abs(exact));
   }
 
+  /// Keeps the current tour if it is the best seen (strictly better, or the first).
   void record_best() {
-    const bool better = cost_ < best_cost_ || !have_best_;
-    if (!better && cost_ != best_cost_) return;
+    if (have_best_ && !(cost_ < best_cost_)) return;
     best_ = tour_;
     best_cost_ = cost_;
     have_best_ = true;
-    if (better) {
-      best_found_ns_ = now() - start_ns_;
-      if (options_.on_improvement) options_.on_improvement(as_double(best_cost_), best_found_ns_);
-    }
+    best_found_ns_ = now() - start_ns_;
+    if (options_.on_improvement) options_.on_improvement(as_double(best_cost_), best_found_ns_);
   }
 
   int n_;
@@ -525,7 +548,7 @@ class Search {
   int k_ = 1;
   Cost eps_{};
   std::vector<Node> out_, in_;
-  std::vector<Node> tour_, pos_, best_, buffer_;
+  std::vector<Node> tour_, pos_, best_, incumbent_, buffer_;
   std::vector<Cost> forward_, backward_;
   Cost forward_close_{}, backward_close_{};
   std::vector<Node> queue_;

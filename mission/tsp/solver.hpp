@@ -6,7 +6,8 @@
 // prefix sums when the matrix is asymmetric), Or-opt (moving a segment of 1–3 nodes, either way
 // round) and the reversal-free 3-opt segment exchange ("or-3opt"), which is the move that matters for
 // ATSP because it keeps every edge's direction. The perturbation is a local double bridge
-// (Martin, Otto & Felten 1991) and a perturbed tour replaces the incumbent when it is no worse.
+// (Martin, Otto & Felten 1991), a perturbed tour replaces the incumbent when it is no worse, and a
+// long run without improvement restarts the search from a new nearest-neighbour tour.
 // docs/performance.md "TSP solver" holds the measured quality on TSPLIB and why this design was
 // chosen over the Jonker–Volgenant 2n-node transformation.
 //
@@ -45,6 +46,9 @@ struct SolverOptions {
   /// Longest segment (nodes) a double-bridge perturbation moves. Small segments keep a perturbation
   /// local, so the repair is cheap (the "segment" double bridge of Applegate et al. 2003).
   int perturbation_segment_max = 50;
+  /// Rounds without a strict improvement of the incumbent before the search restarts from a
+  /// nearest-neighbour tour at a random node; ≤ 0 = max(1000, 20 n).
+  std::int64_t restart_after = 0;
   /// The clock for the time budget, in nanoseconds; empty = std::chrono::steady_clock. Inject a
   /// virtual clock to make time-bounded runs reproducible (lockstep simulation, tests).
   std::function<TimeNs()> now_ns;

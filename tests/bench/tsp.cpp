@@ -3,7 +3,8 @@
 // the optimum for every instance of ≤ 200 nodes in a 1 s budget, within 3 % on the larger ones
 // (a280, pr1002) in a 10 s budget. A run stops early when it finds the optimum; time_to_target_ms is
 // when the best tour first came within the target gap. The budgets are wall-clock, so a loaded
-// machine shows up as fewer iterations, not as a different clock.
+// machine shows up as fewer iterations, not as a different clock. The baseline measured in the same run
+// is the first local optimum alone (descent_gap_pct: nearest-neighbour start, one descent, no rounds).
 //
 //   build/bin/ballast-bench tsp [--seed S] [--only NAME] [--budget-scale F]
 #include <algorithm>
@@ -125,6 +126,10 @@ int run_tsp_bench(const std::vector<std::string>& args) {
     budget.time_ns = static_cast<TimeNs>(budget_ms * 1e6);
     budget.stop_at_cost = static_cast<double>(c.optimum);
     const auto tour = tsp::solve(c.instance.costs, budget, options);
+    // Baseline in the same run: the first local optimum alone (no perturbation rounds).
+    const auto descent = tsp::solve(c.instance.costs, tsp::Budget{budget.time_ns, 0, -1.0e300}, tsp::SolverOptions{});
+    const double descent_gap_pct =
+        100.0 * static_cast<double>(descent.cost - c.optimum) / static_cast<double>(c.optimum);
     const double gap_pct = 100.0 * static_cast<double>(tour.cost - c.optimum) / static_cast<double>(c.optimum);
     const bool ok = gap_pct <= target_pct + 1e-9;
     within += ok ? 1 : 0;
@@ -147,6 +152,8 @@ int run_tsp_bench(const std::vector<std::string>& args) {
                            {"target_pct", target_pct},
                            {"time_to_target_ms", nullptr},
                            {"iterations", tour.iterations},
+                           {"descent_cost", descent.cost},
+                           {"descent_gap_pct", std::round(descent_gap_pct * 1000.0) / 1000.0},
                            {"within_target", ok},
                            {"seed", seed}};
     if (time_to_target_ms) line["time_to_target_ms"] = std::round(*time_to_target_ms * 10.0) / 10.0;

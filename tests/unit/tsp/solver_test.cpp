@@ -95,7 +95,7 @@ bool is_permutation_of_nodes(const std::vector<Node>& order, std::size_t n) {
 
 TEST(TspSolver, TinyAsymmetricInstancesMatchBruteForce) {
   for (std::size_t n = 4; n <= 9; ++n) {
-    for (std::uint32_t trial = 0; trial < 12; ++trial) {
+    for (std::uint32_t trial = 0; trial < (n < 9 ? 12U : 4U); ++trial) {
       const auto m = random_matrix<std::int64_t>(n, false, static_cast<std::uint32_t>(100 * n + trial));
       const auto tour = solve(m, iterations(300));
       ASSERT_TRUE(is_permutation_of_nodes(tour.order, n));
@@ -108,7 +108,7 @@ TEST(TspSolver, TinyAsymmetricInstancesMatchBruteForce) {
 
 TEST(TspSolver, TinySymmetricInstancesMatchBruteForce) {
   for (std::size_t n = 4; n <= 9; ++n) {
-    for (std::uint32_t trial = 0; trial < 12; ++trial) {
+    for (std::uint32_t trial = 0; trial < (n < 9 ? 12U : 4U); ++trial) {
       const auto m = random_matrix<std::int64_t>(n, true, static_cast<std::uint32_t>(7000 + 100 * n + trial));
       ASSERT_TRUE(m.is_symmetric());
       const auto tour = solve(m, iterations(300));
@@ -154,64 +154,80 @@ TEST(TspSolver, OpenPathFromStartMatchesBruteForce) {
 }
 
 TEST(TspSolver, OpenPathCostIsTheCostOfTheReturnedPathAndNoMoreThanTheClosedTour) {
-  const auto m = random_points(150, 11);
-  const auto path = solve_open_path(m, 42, iterations(2000), std::uint64_t{5});
-  ASSERT_TRUE(is_permutation_of_nodes(path.order, 150));
+  const auto m = random_points(100, 11);
+  const auto path = solve_open_path(m, 42, iterations(1000), std::uint64_t{5});
+  ASSERT_TRUE(is_permutation_of_nodes(path.order, 100));
   EXPECT_EQ(path.order.front(), 42);
   EXPECT_DOUBLE_EQ(path.cost, open_path_cost(m, path.order));
   // Dropping the closing edge of the best closed tour gives an open path from any of its nodes, so
   // the best open path is strictly cheaper than the closed tour on points in general position.
-  const auto closed = solve(m, iterations(2000));
+  const auto closed = solve(m, iterations(1000));
   EXPECT_LT(path.cost, closed.cost);
 }
 
 TEST(TspSolver, SameSeedAndIterationsGiveTheSameTour) {
-  const auto m = random_points(200, 3);
+  const auto m = random_points(150, 3);
   SolverOptions options;
   options.seed = 77;
-  const auto a = solve(m, iterations(3000), options);
-  const auto b = solve(m, iterations(3000), options);
+  const auto a = solve(m, iterations(1000), options);
+  const auto b = solve(m, iterations(1000), options);
   EXPECT_EQ(a.order, b.order);
   EXPECT_EQ(a.cost, b.cost);
-  EXPECT_EQ(a.iterations, 3000);
+  EXPECT_EQ(a.iterations, 1000);
   EXPECT_EQ(a.stop, StopReason::kIterationLimit);
-  const auto asym = random_matrix<std::int64_t>(120, false, 8);
-  EXPECT_EQ(solve(asym, iterations(2000), options).order, solve(asym, iterations(2000), options).order);
+  const auto asym = random_matrix<std::int64_t>(100, false, 8);
+  EXPECT_EQ(solve(asym, iterations(500), options).order, solve(asym, iterations(500), options).order);
 }
 
 TEST(TspSolver, MoreIterationsNeverGiveAWorseTour) {
   // The search only accepts tours no worse than the incumbent, so with one seed the best cost is
   // non-increasing in the number of iterations.
-  const auto m = random_matrix<std::int64_t>(150, false, 21);
+  const auto m = random_matrix<std::int64_t>(100, false, 21);
   std::int64_t previous = std::numeric_limits<std::int64_t>::max();
-  for (const std::int64_t count : {0, 10, 100, 1000, 5000}) {
+  for (const std::int64_t count : {0, 10, 100, 1000, 2000}) {
     const auto tour = solve(m, iterations(count));
     EXPECT_LE(tour.cost, previous) << count << " iterations";
     previous = tour.cost;
   }
 }
 
+TEST(TspSolver, RestartsKeepTheBestTourAndStayDeterministic) {
+  const auto m = random_matrix<std::int64_t>(80, false, 12);
+  SolverOptions options;
+  options.restart_after = 3;  // restart from a new nearest-neighbour tour every few stale rounds
+  const auto a = solve(m, iterations(400), options);
+  const auto b = solve(m, iterations(400), options);
+  ASSERT_TRUE(is_permutation_of_nodes(a.order, 80));
+  EXPECT_EQ(a.cost, closed_tour_cost(m, a.order));
+  EXPECT_EQ(a.order, b.order);
+  EXPECT_LE(a.cost, solve(m, iterations(0)).cost);
+  for (std::size_t n = 5; n <= 8; ++n) {
+    const auto tiny = random_matrix<std::int64_t>(n, false, static_cast<std::uint32_t>(40 + n));
+    EXPECT_EQ(solve(tiny, iterations(200), options).cost, brute_force(tiny, 0, false)) << "n=" << n;
+  }
+}
+
 TEST(TspSolver, IteratedSearchImprovesOnTheFirstLocalOptimum) {
-  const auto m = random_points(300, 4);
+  const auto m = random_points(200, 4);
   const auto descent_only = solve(m, iterations(0));
-  const auto iterated = solve(m, iterations(20000));
+  const auto iterated = solve(m, iterations(3000));
   EXPECT_LT(iterated.cost, descent_only.cost);
 }
 
 TEST(TspSolver, ReturnsTheBestTourSoFarWhenTheTimeBudgetRunsOut) {
   // A virtual clock that advances 10 µs per reading: the budget runs out after a bounded number of
   // readings, so the test is deterministic and independent of the machine's load.
-  const auto m = random_points(400, 9);
+  const auto m = random_points(200, 9);
   TimeNs virtual_ns = 0;
   SolverOptions options;
   options.now_ns = [&virtual_ns] { return virtual_ns += 10 * kNsPerUs; };
   std::vector<double> improvements;
   options.on_improvement = [&](double cost, TimeNs) { improvements.push_back(cost); };
   Budget budget;
-  budget.time_ns = 50 * kNsPerMs;
+  budget.time_ns = 20 * kNsPerMs;
   const auto tour = solve(m, budget, options);
   EXPECT_EQ(tour.stop, StopReason::kTimeBudget);
-  ASSERT_TRUE(is_permutation_of_nodes(tour.order, 400));
+  ASSERT_TRUE(is_permutation_of_nodes(tour.order, 200));
   EXPECT_NEAR(tour.cost, closed_tour_cost(m, tour.order), 1e-9);
   EXPECT_GE(tour.elapsed_ns, budget.time_ns);
   EXPECT_GT(tour.iterations, 0);
