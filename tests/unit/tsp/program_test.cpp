@@ -70,6 +70,19 @@ TEST(TspProgram, OpenPathFromANodeCostsLessThanTheClosedTour) {
   EXPECT_EQ(open_json.at("tour").size(), 34U);
 }
 
+TEST(TspProgram, SameSeedAndIterationsPrintTheSameTour) {
+  const std::string args = shared("ch130.tsp") + " --max-iterations 300 --time-ms 20000 --seed 9 --tour";
+  const ProgramRun a = run_program(args);
+  const ProgramRun b = run_program(args);
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const auto ja = nlohmann::json::parse(a.out);
+  const auto jb = nlohmann::json::parse(b.out);
+  EXPECT_EQ(ja.at("tour"), jb.at("tour"));
+  EXPECT_EQ(ja.at("cost"), jb.at("cost"));
+  EXPECT_EQ(ja.at("tour").size(), 130U);
+}
+
 TEST(TspProgram, RefusesAMalformedFileWithItsLineNumberAndReason) {
   const test::TempDir dir("ballast-tsp-bad");
   const auto bad = dir.write("bad.tsp",

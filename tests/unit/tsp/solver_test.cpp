@@ -127,6 +127,27 @@ TEST(TspSolver, TinyRealCostInstancesMatchBruteForce) {
   }
 }
 
+TEST(TspSolver, NeverReadsTheDiagonal) {
+  // A diagonal that would look like the best edge of every node if it were ever read.
+  for (std::size_t n = 4; n <= 8; ++n) {
+    auto m = random_matrix<std::int64_t>(n, false, static_cast<std::uint32_t>(300 + n));
+    for (std::size_t i = 0; i < n; ++i) m(i, i) = -1'000'000;
+    EXPECT_EQ(solve(m, iterations(200)).cost, brute_force(m, 0, false)) << "n=" << n;
+  }
+}
+
+TEST(TspSolver, EqualCostsStillGiveAValidTour) {
+  const IntCostMatrix flat(60, 7);  // every tour costs 60 * 7; no move ever gains
+  const auto tour = solve(flat, iterations(100));
+  ASSERT_TRUE(is_permutation_of_nodes(tour.order, 60));
+  EXPECT_EQ(tour.cost, 60 * 7);
+  const RealCostMatrix zero(30, 0.0);
+  const auto path = solve_open_path(zero, 29, iterations(100), std::uint64_t{1});
+  ASSERT_TRUE(is_permutation_of_nodes(path.order, 30));
+  EXPECT_EQ(path.order.front(), 29);
+  EXPECT_EQ(path.cost, 0.0);
+}
+
 TEST(TspSolver, TrivialSizesAreSolvedExactly) {
   EXPECT_TRUE(solve(IntCostMatrix(0), iterations(1)).order.empty());
   const auto one = solve(IntCostMatrix(1, 5), iterations(1));
