@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <climits>
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -59,12 +60,32 @@ bool has_effective_capability(int capability) noexcept {
   return word < _LINUX_CAPABILITY_U32S_3 && ((data[word].effective >> bit) & 1U) != 0;
 }
 
+/// The process's mapped size in bytes (the kernel's mm->total_vm), from /proc/self/statm; 0 if unknown.
+std::size_t mapped_bytes() {
+  std::FILE* statm = std::fopen("/proc/self/statm", "r");
+  if (statm == nullptr) return 0;
+  unsigned long pages = 0;
+  const bool ok = std::fscanf(statm, "%lu", &pages) == 1;
+  std::fclose(statm);
+  return ok ? pages * static_cast<std::size_t>(sysconf(_SC_PAGESIZE)) : 0;
+}
+
 Status lock_memory() {
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return {};
-  const int error = errno;
   rlimit limit{};
   getrlimit(RLIMIT_MEMLOCK, &limit);
   const bool capable = has_effective_capability(CAP_IPC_LOCK);
+  int error = 0;
+  // The kernel's admission test for MCL_CURRENT (mm/mlock.c, SYSCALL mlockall): refused with ENOMEM
+  // unless total_vm <= RLIMIT_MEMLOCK or the caller has CAP_IPC_LOCK. Made explicit because sanitizer
+  // runtimes replace mlockall() with a no-op that always succeeds, and a flight-mode check must not lie
+  // in a sanitizer build.
+  if (!capable && limit.rlim_cur != RLIM_INFINITY && mapped_bytes() > limit.rlim_cur) {
+    error = ENOMEM;
+  } else if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    return {};
+  } else {
+    error = errno;
+  }
   return Error{"memory locking: mlockall(MCL_CURRENT|MCL_FUTURE) failed (" + errno_text(error) +
                "): RLIMIT_MEMLOCK is " + limit_text(limit.rlim_cur, true) +
                (capable ? "" : " and the process lacks CAP_IPC_LOCK") +

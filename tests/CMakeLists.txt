@@ -24,7 +24,14 @@ function(ballast_test_area kind dir)
   target_link_libraries(${target} PRIVATE ballast_test_support GTest::gtest_main GTest::gmock ballast_warnings)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/tests")
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${area}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS "${kind};${area}" TIMEOUT 600)
+                       TEST_LIST ${target}_TESTS PROPERTIES TIMEOUT 600)
+  # Labels "<kind>" and "<area>" (the tsan preset selects label rt). gtest_discover_tests re-splits list
+  # values (LABELS "a;b" arrives as LABELS a b, which sets LABELS=a only), so a script that ctest includes
+  # after the discovered tests exist sets the list instead.
+  set(labels_script "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+  file(WRITE "${labels_script}"
+       "foreach(test IN LISTS ${target}_TESTS)\n  set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${kind};${area}\")\nendforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_script}")
 endfunction()
 
 foreach(kind IN ITEMS unit integration)

@@ -92,7 +92,8 @@ TEST(RealtimePermissions, ChildReallyLosesThem) {
     sched_param param{};
     param.sched_priority = 10;
     const bool fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param) == 0;
-    const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    // The raw system call: sanitizer runtimes turn the libc mlockall() into a no-op that succeeds.
+    const bool locked = syscall(SYS_mlockall, MCL_CURRENT | MCL_FUTURE) == 0;
     return fifo || locked ? kPermissionsStillThere : 0;
   });
   EXPECT_EQ(child.exit_code, 0) << child.stderr_text;
