@@ -6,11 +6,12 @@
 // value between two reads of the sequence and retries if the sequence was odd or changed. The writer
 // never waits for readers (a reader cannot block it), and never allocates.
 //
-// The value is stored as relaxed atomic 64-bit words, not as a plain T: a plain racy copy would be a
-// data race (undefined behaviour, and ThreadSanitizer rightly reports it). Word-wise relaxed atomics
-// plus the fences below are the construction of H.-J. Boehm, "Can seqlocks get along with programming
-// language memory models?" (MSPC 2012); on ARMv8 and x86 relaxed loads/stores are plain loads/stores.
-// T must therefore be trivially copyable (a struct of numbers, fixed arrays, enums).
+// The value is stored as atomic 64-bit words, not as a plain T: a plain racy copy would be a data race
+// (undefined behaviour, and ThreadSanitizer rightly reports it). The words are written with release and
+// read with acquire, so a reader that sees any word of a new value also sees the odd sequence that
+// announced it — the fence-free variant in H.-J. Boehm, "Can seqlocks get along with programming language
+// memory models?" (MSPC 2012). No standalone fences, so ThreadSanitizer checks exactly this code; on x86
+// these are plain moves, on ARMv8 stlr/ldar. T must be trivially copyable (numbers, fixed arrays, enums).
 #include <array>
 #include <atomic>
 #include <cstddef>
@@ -35,7 +36,6 @@ class LatestValue {
   void publish(const T& value) noexcept {
     const std::uint64_t seq = sequence_.load(std::memory_order_relaxed);
     sequence_.store(seq + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);
     store_words(value);
     sequence_.store(seq + 2, std::memory_order_release);
   }
@@ -67,8 +67,7 @@ class LatestValue {
     const std::uint64_t before = sequence_.load(std::memory_order_acquire);
     if ((before & 1U) != 0) return false;
     std::array<std::uint64_t, kWords> copy{};
-    for (std::size_t i = 0; i < kWords; ++i) copy[i] = words_[i].load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    for (std::size_t i = 0; i < kWords; ++i) copy[i] = words_[i].load(std::memory_order_acquire);
     if (sequence_.load(std::memory_order_relaxed) != before) return false;
     std::memcpy(static_cast<void*>(&out), copy.data(), sizeof(T));
     version = before / 2;
@@ -78,7 +77,7 @@ class LatestValue {
   void store_words(const T& value) noexcept {
     std::array<std::uint64_t, kWords> copy{};
     std::memcpy(copy.data(), &value, sizeof(T));
-    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(copy[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(copy[i], std::memory_order_release);
   }
 
   alignas(64) std::atomic<std::uint64_t> sequence_{0};

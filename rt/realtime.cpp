@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <climits>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -131,12 +132,28 @@ Status pin_current_thread(std::span<const int> cpus) {
                "cpuset.cpus, and the core-class configuration)"};
 }
 
-void prefault_stack(std::size_t bytes) noexcept {
-  if (bytes == 0) return;
+std::size_t prefault_stack(std::size_t bytes) noexcept {
+  // Never touch more than the stack has left below this frame (minus a margin for the calls that
+  // follow): sanitizer runtimes, for one, keep hundreds of KiB of their own state on each thread's stack.
+  constexpr std::size_t kMarginBytes = 64 * 1024;
+  pthread_attr_t attr;
+  if (pthread_getattr_np(pthread_self(), &attr) != 0) return 0;
+  void* stack_low = nullptr;
+  std::size_t stack_size = 0;
+  const bool known = pthread_attr_getstack(&attr, &stack_low, &stack_size) == 0;
+  pthread_attr_destroy(&attr);
+  if (!known) return 0;
+  char here = 0;
+  const auto used_top = reinterpret_cast<std::uintptr_t>(&here);
+  const auto low = reinterpret_cast<std::uintptr_t>(stack_low);
+  const std::size_t left = used_top > low + kMarginBytes ? used_top - low - kMarginBytes : 0;
+  bytes = bytes < left ? bytes : left;
+  if (bytes == 0) return 0;
   auto* stack = static_cast<volatile char*>(alloca(bytes));
   const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
   for (std::size_t offset = 0; offset < bytes; offset += page) stack[offset] = 0;
   stack[bytes - 1] = 0;
+  return bytes;
 }
 
 }  // namespace ballast::rt

@@ -34,8 +34,9 @@ void write_notice_to_stderr(std::string_view line) noexcept;
 [[nodiscard]] Status pin_current_thread(std::span<const int> cpus);
 
 /// Touches `bytes` of the calling thread's stack below the current frame, so (with memory locked) the
-/// pages a task will use are resident before the first cycle. Must be less than the thread's stack.
-void prefault_stack(std::size_t bytes) noexcept;
+/// pages a task will use are resident before the first cycle. Clamped to what the stack has left below
+/// this frame minus 64 KiB; returns the bytes actually touched.
+std::size_t prefault_stack(std::size_t bytes) noexcept;
 
 /// Whether the calling thread has capability `capability` (CAP_* from <linux/capability.h>) in its
 /// effective set, read with the capget system call.

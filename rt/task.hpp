@@ -14,6 +14,7 @@
 // lockstep mode, so a task's outputs depend only on its inputs and `now`, never on wake-up jitter.
 #include <concepts>
 #include <cstdint>
+#include <memory>
 #include <string_view>
 #include <type_traits>
 
@@ -44,7 +45,7 @@ class TaskRef {
  public:
   template <TaskLike T>
   TaskRef(T& object) noexcept  // NOLINT(google-explicit-constructor): table rows read `{"imu", imu, ...}`
-      : object_(const_cast<void*>(static_cast<const volatile void*>(&object))), call_(&call<T>) {}
+      : object_(const_cast<void*>(static_cast<const void*>(std::addressof(object)))), call_(&call<T>) {}
   /// A temporary would dangle: keep the task (or lambda) in a named variable.
   template <class T>
   requires(!std::is_lvalue_reference_v<T> && !std::same_as<std::remove_cv_t<T>, TaskRef>) TaskRef(T&& temporary)

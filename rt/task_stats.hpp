@@ -3,9 +3,10 @@
 // counters, ArduPilot's per-task overrun/slip counts): always on, written by the thread that runs the
 // task, read by any thread (telemetry, health, a test) without locks.
 //
-// Cost per run: two clock reads (taken by the executive) and one record() — a handful of relaxed
-// atomic stores under a sequence counter, no division, no allocation. A reader's snapshot() retries
-// only while a record() is in flight, so it always returns a consistent set (runs and totals agree).
+// Cost per run: two clock reads (taken by the executive) and one record() — a dozen release stores
+// under a sequence counter (the fence-free seqlock of latest_value.hpp), no division, no allocation. A
+// reader's snapshot() retries only while a record() is in flight, so it always returns a consistent set
+// (runs, totals and histogram agree).
 //
 // Definitions:
 //  - execution time: CLOCK_MONOTONIC from just before run() to just after it returns (host time, in
@@ -76,13 +77,12 @@ class TaskStats {
     if (jitter_ns < 0) jitter_ns = 0;
     const std::uint32_t seq = sequence_.load(std::memory_order_relaxed);
     sequence_.store(seq + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);
     bump(runs_, 1);
     bump(exec_total_ns_, exec_ns);
-    if (exec_ns < exec_min_ns_.load(std::memory_order_relaxed)) exec_min_ns_.store(exec_ns, std::memory_order_relaxed);
-    if (exec_ns > exec_max_ns_.load(std::memory_order_relaxed)) exec_max_ns_.store(exec_ns, std::memory_order_relaxed);
+    if (exec_ns < exec_min_ns_.load(std::memory_order_relaxed)) exec_min_ns_.store(exec_ns, std::memory_order_release);
+    if (exec_ns > exec_max_ns_.load(std::memory_order_relaxed)) exec_max_ns_.store(exec_ns, std::memory_order_release);
     if (jitter_ns > jitter_max_ns_.load(std::memory_order_relaxed)) {
-      jitter_max_ns_.store(jitter_ns, std::memory_order_relaxed);
+      jitter_max_ns_.store(jitter_ns, std::memory_order_release);
     }
     bump(histogram_[jitter_bucket(jitter_ns)], 1);
     if (overrun) bump(overruns_, 1);
@@ -95,16 +95,15 @@ class TaskStats {
     for (;;) {
       const std::uint32_t before = sequence_.load(std::memory_order_acquire);
       if ((before & 1U) == 0) {
-        s.runs = runs_.load(std::memory_order_relaxed);
-        s.exec_total_ns = exec_total_ns_.load(std::memory_order_relaxed);
-        s.exec_min_ns = s.runs == 0 ? 0 : exec_min_ns_.load(std::memory_order_relaxed);
-        s.exec_max_ns = exec_max_ns_.load(std::memory_order_relaxed);
-        s.jitter_max_ns = jitter_max_ns_.load(std::memory_order_relaxed);
-        s.overruns = overruns_.load(std::memory_order_relaxed);
-        s.slips = slips_.load(std::memory_order_relaxed);
+        s.runs = runs_.load(std::memory_order_acquire);
+        s.exec_total_ns = exec_total_ns_.load(std::memory_order_acquire);
+        s.exec_min_ns = s.runs == 0 ? 0 : exec_min_ns_.load(std::memory_order_acquire);
+        s.exec_max_ns = exec_max_ns_.load(std::memory_order_acquire);
+        s.jitter_max_ns = jitter_max_ns_.load(std::memory_order_acquire);
+        s.overruns = overruns_.load(std::memory_order_acquire);
+        s.slips = slips_.load(std::memory_order_acquire);
         for (std::size_t b = 0; b < kJitterBuckets; ++b)
-          s.jitter_histogram[b] = histogram_[b].load(std::memory_order_relaxed);
-        std::atomic_thread_fence(std::memory_order_acquire);
+          s.jitter_histogram[b] = histogram_[b].load(std::memory_order_acquire);
         if (sequence_.load(std::memory_order_relaxed) == before) return s;
       }
     }
@@ -114,7 +113,7 @@ class TaskStats {
   template <class V>
   static void bump(std::atomic<V>& counter, std::type_identity_t<V> by) noexcept {
     // Single writer: a load and a store, not a locked read-modify-write.
-    counter.store(counter.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
+    counter.store(counter.load(std::memory_order_relaxed) + by, std::memory_order_release);
   }
 
   std::atomic<std::uint32_t> sequence_{0};
@@ -142,12 +141,11 @@ class GroupStats {
   void record_cycle(TimeNs cycle_ns, bool slip, std::uint64_t skipped_releases) noexcept {
     const std::uint32_t seq = sequence_.load(std::memory_order_relaxed);
     sequence_.store(seq + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);
-    cycles_.store(cycles_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-    if (slip) slips_.store(slips_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-    skipped_.store(skipped_.load(std::memory_order_relaxed) + skipped_releases, std::memory_order_relaxed);
+    cycles_.store(cycles_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+    if (slip) slips_.store(slips_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+    skipped_.store(skipped_.load(std::memory_order_relaxed) + skipped_releases, std::memory_order_release);
     if (cycle_ns > cycle_max_ns_.load(std::memory_order_relaxed))
-      cycle_max_ns_.store(cycle_ns, std::memory_order_relaxed);
+      cycle_max_ns_.store(cycle_ns, std::memory_order_release);
     sequence_.store(seq + 2, std::memory_order_release);
   }
   [[nodiscard]] GroupStatsSnapshot snapshot() const noexcept {
@@ -155,11 +153,10 @@ class GroupStats {
     for (;;) {
       const std::uint32_t before = sequence_.load(std::memory_order_acquire);
       if ((before & 1U) == 0) {
-        s.cycles = cycles_.load(std::memory_order_relaxed);
-        s.slips = slips_.load(std::memory_order_relaxed);
-        s.skipped_releases = skipped_.load(std::memory_order_relaxed);
-        s.cycle_max_ns = cycle_max_ns_.load(std::memory_order_relaxed);
-        std::atomic_thread_fence(std::memory_order_acquire);
+        s.cycles = cycles_.load(std::memory_order_acquire);
+        s.slips = slips_.load(std::memory_order_acquire);
+        s.skipped_releases = skipped_.load(std::memory_order_acquire);
+        s.cycle_max_ns = cycle_max_ns_.load(std::memory_order_acquire);
         if (sequence_.load(std::memory_order_relaxed) == before) return s;
       }
     }
