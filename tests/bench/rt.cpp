@@ -5,6 +5,7 @@
 // Options: --only spsc|jitter|lockstep   --seconds S (jitter run length, default 10)
 //          --load none|cpu|both (default both)   --messages N (spsc, default 20000000)
 //          --raw-baseline (jitter: also measure a bare clock_nanosleep loop, the named baseline)
+//          --cpu N --hog-cpu N (jitter: where the 100 Hz group and the hog run; default from the core map)
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -222,10 +223,35 @@ void pin_self(int cpu) {
   pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
 }
 
-void bench_jitter(const std::string& load, double seconds) {
+/// Where the 100 Hz group and the hog run. Default: the last big core of the detected core map (an A73
+/// on the A311D2) and, for the hog, another core of the same class (sharing its L2, the worst realistic
+/// neighbour), else CPU 0. Without core-type information (x86): the last CPU, and CPU 0 for the hog.
+struct JitterCpus {
+  int rt_cpu = -1;
+  int hog_cpu = -1;
+  std::string source;
+};
+
+JitterCpus choose_jitter_cpus(int rt_override, int hog_override) {
   const int cpus = static_cast<int>(std::thread::hardware_concurrency());
-  const int rt_cpu = cpus - 1;  // the 100 Hz group
-  const int hog_cpu = cpus > 1 ? 0 : rt_cpu;
+  JitterCpus out{cpus - 1, cpus > 1 ? 0 : cpus - 1, "last CPU, hog on CPU 0"};
+  auto map = rt::detect_core_map(rt::CoreClassConfig{});
+  if (map.ok() && !map->big.empty()) {
+    out.rt_cpu = map->big.back();
+    out.hog_cpu = map->big.size() > 1 ? map->big.front() : (map->little.empty() ? 0 : map->little.front());
+    out.source = map->describe();
+  }
+  if (rt_override >= 0) out.rt_cpu = rt_override;
+  if (hog_override >= 0) out.hog_cpu = hog_override;
+  if (rt_override >= 0 || hog_override >= 0) out.source = "command line";
+  return out;
+}
+
+JitterCpus g_jitter_cpus;
+
+void bench_jitter(const std::string& load, double seconds) {
+  const int rt_cpu = g_jitter_cpus.rt_cpu;  // the 100 Hz group
+  const int hog_cpu = g_jitter_cpus.hog_cpu;
   JitterProbe probe;
   const auto expected = static_cast<std::size_t>(seconds * 100.0);
   probe.latency_ns.assign(expected + 16, 0);
@@ -234,7 +260,7 @@ void bench_jitter(const std::string& load, double seconds) {
   config.base_period_ns = 10 * kNsPerMs;
   config.realtime_mode = rt::RealtimeMode::flight;
   config.lock_memory = true;
-  auto cores = rt::build_core_map({}, rt::CoreClassConfig{std::to_string(rt_cpu), std::to_string(hog_cpu)}, {}, "");
+  auto cores = rt::build_core_map({}, rt::CoreClassConfig{std::to_string(rt_cpu), ""}, {}, "");
   config.cores = cores.value();
 
   std::atomic<bool> hog_stop{false};
@@ -276,13 +302,13 @@ void bench_jitter(const std::string& load, double seconds) {
       "{\"bench\":\"jitter\",\"rate_hz\":100,\"samples\":%zu,\"p50_us\":%.1f,\"p99_us\":%.1f,\"max_us\":%.1f,"
       "\"load\":\"%s\",\"sched\":\"%s\",\"priority\":80,\"cpu\":%d,\"hog_cpu\":%d,\"mlock\":%s,\"seconds\":%.1f,"
       "\"slips\":%llu,\"overruns\":%llu,\"stats_jitter_max_us\":%.1f,\"stats_p99_bucket_us\":%lld,"
-      "\"loadavg_1m\":%.2f,\"kernel\":\"%s\"}\n",
+      "\"loadavg_1m\":%.2f,\"kernel\":\"%s\",\"cpu_choice\":\"%s\"}\n",
       samples.size(), quantile_us(0.50), quantile_us(0.99),
       samples.empty() ? 0.0 : static_cast<double>(samples.back()) / 1e3, load.c_str(), sched.c_str(), rt_cpu,
       load == "cpu" ? hog_cpu : -1, exec->realtime_granted() ? "true" : "false", seconds,
       static_cast<unsigned long long>(stats.slips), static_cast<unsigned long long>(stats.overruns),
       static_cast<double>(stats.jitter_max_ns) / 1e3, static_cast<long long>(stats.jitter_quantile_upper_us(0.99)),
-      load_before, kernel_release().c_str());
+      load_before, kernel_release().c_str(), g_jitter_cpus.source.c_str());
   std::fflush(stdout);
 }
 
@@ -290,9 +316,8 @@ void bench_jitter(const std::string& load, double seconds) {
 /// the same CPU at the same priority with memory locked, no executive around it. What the executive
 /// adds is the difference between the two lines.
 void bench_jitter_raw_loop(const std::string& load, double seconds) {
-  const int cpus = static_cast<int>(std::thread::hardware_concurrency());
-  const int rt_cpu = cpus - 1;
-  const int hog_cpu = cpus > 1 ? 0 : rt_cpu;
+  const int rt_cpu = g_jitter_cpus.rt_cpu;
+  const int hog_cpu = g_jitter_cpus.hog_cpu;
   const auto count = static_cast<std::size_t>(seconds * 100.0);
   std::vector<TimeNs> samples(count, 0);
   std::atomic<bool> hog_stop{false};
@@ -378,13 +403,20 @@ int run_rt_bench(const std::vector<std::string>& args) {
   double seconds = 10.0;
   std::uint64_t messages = 20'000'000;
   bool raw_baseline = false;
+  int rt_cpu = -1;
+  int hog_cpu = -1;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
     if (a == "--help") {
       std::cout << "ballast-bench rt [--only spsc|jitter|lockstep] [--seconds S] [--load none|cpu|both] [--messages N] "
-                   "[--raw-baseline]\n";
+                   "[--raw-baseline]\n"
+                   "                [--cpu N] [--hog-cpu N]\n";
       return 0;
+    } else if (a == "--cpu" && has_value) {
+      rt_cpu = std::atoi(args[++i].c_str());
+    } else if (a == "--hog-cpu" && has_value) {
+      hog_cpu = std::atoi(args[++i].c_str());
     } else if (a == "--raw-baseline") {
       raw_baseline = true;
     } else if (a == "--only" && has_value) {
@@ -416,6 +448,7 @@ int run_rt_bench(const std::vector<std::string>& args) {
   }
   if (only.empty() || only == "lockstep") bench_lockstep();
   if (only.empty() || only == "jitter") {
+    g_jitter_cpus = choose_jitter_cpus(rt_cpu, hog_cpu);
     for (const char* which : {"none", "cpu"}) {
       if (load != which && load != "both") continue;
       bench_jitter(which, seconds);
