@@ -1,0 +1,288 @@
+#include "mission/manhole/traversal.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace ballast::mission {
+
+namespace {
+
+double deg_to_rad(double deg) { return deg * std::numbers::pi / 180.0; }
+
+Error traversal_error(const char* field, const char* why) {
+  return Error{std::string("manhole traversal parameter ") + field + ": " + why};
+}
+
+}  // namespace
+
+const char* to_string(TraversalPhase phase) {
+  switch (phase) {
+    case TraversalPhase::kIdle:
+      return "idle";
+    case TraversalPhase::kApproach:
+      return "approach";
+    case TraversalPhase::kReconfirm:
+      return "reconfirm";
+    case TraversalPhase::kAlign:
+      return "align";
+    case TraversalPhase::kThrough:
+      return "through";
+    case TraversalPhase::kDone:
+      return "done";
+    case TraversalPhase::kBackOut:
+      return "back-out";
+    case TraversalPhase::kAborted:
+      return "aborted";
+  }
+  return "unknown";
+}
+
+const char* to_string(TraversalAbort reason) {
+  switch (reason) {
+    case TraversalAbort::kNone:
+      return "none";
+    case TraversalAbort::kNoFit:
+      return "the robot does not fit through the opening with its clearance";
+    case TraversalAbort::kNotReconfirmed:
+      return "the opening was not re-confirmed within the budget";
+    case TraversalAbort::kAlignTimeout:
+      return "could not align on the opening's axis in time";
+    case TraversalAbort::kTrackingError:
+      return "tracking error beyond the clearance budget";
+  }
+  return "unknown";
+}
+
+Status TraversalParams::validate() const {
+  struct Positive {
+    const char* name;
+    double value;
+  };
+  const Positive positives[] = {
+      {"approach_distance_m", approach_distance_m}, {"exit_distance_m", exit_distance_m},
+      {"through_speed_mps", through_speed_mps},     {"back_out_speed_mps", back_out_speed_mps},
+      {"waypoint_spacing_m", waypoint_spacing_m},   {"reconfirm_timeout_s", reconfirm_timeout_s},
+      {"reconfirm_gate_m", reconfirm_gate_m},       {"arrive_tolerance_m", arrive_tolerance_m},
+      {"align_timeout_s", align_timeout_s},         {"robot.width_m", robot.width_m},
+      {"robot.length_m", robot.length_m},           {"robot.height_m", robot.height_m},
+  };
+  for (const auto& p : positives) {
+    if (!(std::isfinite(p.value) && p.value > 0.0)) return traversal_error(p.name, "must be a finite value > 0");
+  }
+  if (!(std::isfinite(tracking_margin_m) && tracking_margin_m >= 0.0)) {
+    return traversal_error("tracking_margin_m", "must be >= 0");
+  }
+  if (!(std::isfinite(check_ahead_m) && check_ahead_m >= 0.0)) return traversal_error("check_ahead_m", "must be >= 0");
+  if (!(std::isfinite(clear_behind_m) && clear_behind_m >= 0.0))
+    return traversal_error("clear_behind_m", "must be >= 0");
+  if (!(std::isfinite(robot.min_side_clearance_m) && robot.min_side_clearance_m >= 0.0)) {
+    return traversal_error("robot.min_side_clearance_m", "must be >= 0");
+  }
+  if (reconfirm_hits == 0) return traversal_error("reconfirm_hits", "must be > 0");
+  if (reconfirm_max_scans < reconfirm_hits) return traversal_error("reconfirm_max_scans", "must be >= reconfirm_hits");
+  if (!(reconfirm_gate_deg > 0.0 && reconfirm_gate_deg < 90.0))
+    return traversal_error("reconfirm_gate_deg", "must be in (0, 90)");
+  if (!(align_yaw_tolerance_deg > 0.0 && align_yaw_tolerance_deg < 45.0)) {
+    return traversal_error("align_yaw_tolerance_deg", "must be in (0, 45)");
+  }
+  if (approach_distance_m < robot.length_m + check_ahead_m) {
+    return traversal_error("approach_distance_m", "must leave room for check_ahead_m and half the robot in front");
+  }
+  if ((approach_distance_m + exit_distance_m) / waypoint_spacing_m > 1000.0) {
+    return traversal_error("waypoint_spacing_m", "gives more than 1000 waypoints per path");
+  }
+  return {};
+}
+
+ManholeTraversal::ManholeTraversal(const TraversalParams& params) : params_(params) {
+  assert(params_.validate().ok());
+  const auto capacity = static_cast<std::size_t>(
+      std::ceil((params_.approach_distance_m + params_.exit_distance_m) / params_.waypoint_spacing_m) + 3.0);
+  through_.resize(capacity);
+  back_out_.resize(capacity);
+}
+
+std::size_t ManholeTraversal::line(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double spacing_m,
+                                   double yaw_rad, double speed_mps, std::vector<Waypoint>& out, std::size_t count) {
+  const double length = (to - from).norm();
+  const auto steps = static_cast<std::size_t>(std::max(1.0, std::ceil(length / spacing_m)));
+  const std::size_t first = count == 0 ? 0 : 1;  // a continuing line does not repeat its start
+  for (std::size_t k = first; k <= steps && count < out.size(); ++k) {
+    const double s = static_cast<double>(k) / static_cast<double>(steps);
+    out[count++] = Waypoint{from + s * (to - from), yaw_rad, speed_mps};
+  }
+  return count;
+}
+
+void ManholeTraversal::plan() {
+  const Eigen::Vector3d& n = opening_.normal_enu;
+  yaw_rad_ = std::atan2(n.y(), n.x());
+  const Eigen::Quaterniond facing(Eigen::AngleAxisd(yaw_rad_, Eigen::Vector3d::UnitZ()));
+  approach_ = Pose{opening_.centre_enu - params_.approach_distance_m * n, facing};
+  exit_ = Pose{opening_.centre_enu + params_.exit_distance_m * n, facing};
+  through_count_ = line(approach_.position, exit_.position, params_.waypoint_spacing_m, yaw_rad_,
+                        params_.through_speed_mps, through_, 0);
+}
+
+TraversalPhase ManholeTraversal::begin(const OpeningCandidate& opening, TimeNs now_ns) {
+  opening_ = opening;
+  opening_.normal_enu.normalize();
+  opening_.width_axis_enu = Eigen::Vector3d::UnitZ().cross(opening_.normal_enu).normalized();
+  abort_ = TraversalAbort::kNone;
+  back_out_count_ = 0;
+  reconfirm_hits_ = 0;
+  reconfirm_scans_ = 0;
+  sum_centre_.setZero();
+  sum_normal_.setZero();
+  sum_width_ = 0.0;
+  sum_height_ = 0.0;
+  phase_start_ns_ = now_ns;
+  plan();
+  phase_ = TraversalPhase::kApproach;
+  if (!params_.robot.fits(opening_.width_m, opening_.height_m)) {
+    abort_ = TraversalAbort::kNoFit;
+    back_out_count_ = 0;
+    phase_ = TraversalPhase::kAborted;
+  }
+  return phase_;
+}
+
+void ManholeTraversal::observe(TimeNs now_ns, std::span<const OpeningCandidate> detections) {
+  (void)now_ns;
+  if (phase_ != TraversalPhase::kReconfirm) return;
+  ++reconfirm_scans_;
+  const double cos_gate = std::cos(deg_to_rad(params_.reconfirm_gate_deg));
+  const OpeningCandidate* match = nullptr;
+  double best = params_.reconfirm_gate_m;
+  for (const OpeningCandidate& c : detections) {
+    const double distance = (c.centre_enu - opening_.centre_enu).norm();
+    if (distance <= best && c.normal_enu.dot(opening_.normal_enu) >= cos_gate) {
+      best = distance;
+      match = &c;
+    }
+  }
+  if (match == nullptr) return;
+  ++reconfirm_hits_;
+  sum_centre_ += match->centre_enu;
+  sum_normal_ += match->normal_enu;
+  sum_width_ += match->width_m;
+  sum_height_ += match->height_m;
+}
+
+AxisError ManholeTraversal::axis_error(const Pose& robot_enu) const {
+  AxisError e;
+  const Eigen::Vector3d& n = opening_.normal_enu;
+  const Eigen::Vector3d& u = opening_.width_axis_enu;
+  const Eigen::Vector3d v = n.cross(u);
+  const Eigen::Vector3d rel = robot_enu.position - opening_.centre_enu;
+  e.along_m = rel.dot(n);
+  e.lateral_m = rel.dot(u);
+  e.vertical_m = rel.dot(v);
+  e.yaw_error_rad = wrap_angle_rad(robot_enu.yaw_rad() - yaw_rad_);
+  // A yawed box is wider across the opening: footprint = width·|cos ψ| + length·|sin ψ|.
+  const double psi = std::abs(e.yaw_error_rad);
+  const double footprint =
+      params_.robot.width_m * std::abs(std::cos(psi)) + params_.robot.length_m * std::abs(std::sin(psi));
+  e.lateral_budget_m = 0.5 * (opening_.width_m - footprint) - params_.tracking_margin_m;
+  e.vertical_budget_m = 0.5 * (opening_.height_m - params_.robot.height_m) - params_.tracking_margin_m;
+  return e;
+}
+
+void ManholeTraversal::abort(TraversalAbort reason, const Eigen::Vector3d& from_enu) {
+  abort_ = reason;
+  phase_ = TraversalPhase::kBackOut;
+  // Straight back along the normal (keeping the offset, so no new contact with the rim) to the approach
+  // plane, then sideways to the approach point.
+  const Eigen::Vector3d& n = opening_.normal_enu;
+  const double along = (from_enu - opening_.centre_enu).dot(n);
+  back_out_count_ = 0;
+  back_out_[back_out_count_++] = Waypoint{from_enu, yaw_rad_, params_.back_out_speed_mps};
+  Eigen::Vector3d corner = from_enu;
+  if (along > -params_.approach_distance_m) {
+    corner = from_enu - (along + params_.approach_distance_m) * n;
+    back_out_count_ = line(from_enu, corner, params_.waypoint_spacing_m, yaw_rad_, params_.back_out_speed_mps,
+                           back_out_, back_out_count_);
+  }
+  if ((approach_.position - corner).norm() > 1e-6) {
+    back_out_count_ = line(corner, approach_.position, params_.waypoint_spacing_m, yaw_rad_, params_.back_out_speed_mps,
+                           back_out_, back_out_count_);
+  }
+}
+
+TraversalPhase ManholeTraversal::update(TimeNs now_ns, const Pose& robot_enu) {
+  last_error_ = axis_error(robot_enu);
+  const double elapsed_s = ns_to_seconds(now_ns - phase_start_ns_);
+  switch (phase_) {
+    case TraversalPhase::kIdle:
+    case TraversalPhase::kDone:
+    case TraversalPhase::kAborted:
+      break;
+    case TraversalPhase::kApproach:
+      if ((robot_enu.position - approach_.position).norm() <= params_.arrive_tolerance_m) {
+        phase_ = TraversalPhase::kReconfirm;
+        phase_start_ns_ = now_ns;
+        reconfirm_hits_ = 0;
+        reconfirm_scans_ = 0;
+      }
+      break;
+    case TraversalPhase::kReconfirm:
+      if (reconfirm_hits_ >= params_.reconfirm_hits) {
+        const double k = static_cast<double>(reconfirm_hits_);
+        opening_.centre_enu = sum_centre_ / k;
+        opening_.normal_enu = sum_normal_.normalized();
+        opening_.width_axis_enu = Eigen::Vector3d::UnitZ().cross(opening_.normal_enu).normalized();
+        opening_.width_m = sum_width_ / k;
+        opening_.height_m = sum_height_ / k;
+        plan();
+        if (!params_.robot.fits(opening_.width_m, opening_.height_m)) {
+          abort(TraversalAbort::kNoFit, robot_enu.position);
+        } else {
+          phase_ = TraversalPhase::kAlign;
+          phase_start_ns_ = now_ns;
+        }
+      } else if (elapsed_s > params_.reconfirm_timeout_s || reconfirm_scans_ >= params_.reconfirm_max_scans) {
+        abort(TraversalAbort::kNotReconfirmed, robot_enu.position);
+      }
+      break;
+    case TraversalPhase::kAlign: {
+      // Settled on the axis at the approach point, facing along the normal, with half the budget to spare.
+      const AxisError& e = last_error_;
+      const bool on_axis = std::abs(e.lateral_m) <= 0.5 * e.lateral_budget_m &&
+                           std::abs(e.vertical_m) <= 0.5 * e.vertical_budget_m &&
+                           std::abs(e.along_m + params_.approach_distance_m) <= params_.arrive_tolerance_m;
+      if (on_axis && std::abs(e.yaw_error_rad) <= deg_to_rad(params_.align_yaw_tolerance_deg)) {
+        phase_ = TraversalPhase::kThrough;
+        phase_start_ns_ = now_ns;
+      } else if (elapsed_s > params_.align_timeout_s) {
+        abort(TraversalAbort::kAlignTimeout, robot_enu.position);
+      }
+      break;
+    }
+    case TraversalPhase::kThrough: {
+      const AxisError& e = last_error_;
+      const double half_length = 0.5 * params_.robot.length_m;
+      const bool in_check_zone =
+          e.along_m >= -(half_length + params_.check_ahead_m) && e.along_m <= half_length + params_.clear_behind_m;
+      if (in_check_zone &&
+          (std::abs(e.lateral_m) > e.lateral_budget_m || std::abs(e.vertical_m) > e.vertical_budget_m)) {
+        abort(TraversalAbort::kTrackingError, robot_enu.position);
+      } else if (e.along_m >= params_.exit_distance_m - params_.arrive_tolerance_m) {
+        phase_ = TraversalPhase::kDone;
+        phase_start_ns_ = now_ns;
+      }
+      break;
+    }
+    case TraversalPhase::kBackOut:
+      if ((robot_enu.position - approach_.position).norm() <= params_.arrive_tolerance_m) {
+        phase_ = TraversalPhase::kAborted;
+        phase_start_ns_ = now_ns;
+      }
+      break;
+  }
+  return phase_;
+}
+
+}  // namespace ballast::mission

@@ -1,0 +1,151 @@
+#pragma once
+// Flying through a confirmed manhole (issue 8; DESIGN §1 "Transit"; docs/manholes.md):
+//   approach  — the mission flies the robot to the approach point, approach_distance_m in front of the
+//               opening along its normal, at the opening's centre height;
+//   reconfirm — hovering there, the opening must be re-detected reconfirm_hits times within the time
+//               and scan budget; the re-detections (a closer, better view) refine the opening and the path;
+//   align     — yaw to face along the normal, settle on the axis;
+//   through   — a straight, slow path along the axis to exit_distance_m beyond the wall, yaw along the
+//               normal; the robot's offset from the axis must stay within the clearance budget
+//               (opening − robot footprint)/2 − tracking_margin_m until its rear has cleared the wall;
+//   done, or abort → back out: straight back along the normal to the approach plane, then to the
+//               approach point; the mission decides what next (another manhole, a new approach).
+// Pure computation: the caller feeds detections and poses with their times; nothing allocates after
+// construction.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/geometry.hpp"
+#include "core/result.hpp"
+#include "core/time.hpp"
+#include "mission/manhole/manhole_detector.hpp"
+#include "mission/manhole/manhole_tracker.hpp"
+
+namespace ballast::mission {
+
+struct TraversalParams {
+  /// m, default 1.75. Approach point in front of the opening (issue 8, after the paper's detector).
+  double approach_distance_m = 1.75;
+  /// m, default 1.75. End of the through-path beyond the wall.
+  double exit_distance_m = 1.75;
+  /// m/s, default 0.3. Speed along the through-path (slow against the 1.0 m/s nominal).
+  double through_speed_mps = 0.3;
+  /// m/s, default 0.3. Speed of the back-out path.
+  double back_out_speed_mps = 0.3;
+  /// m, default 0.25. Spacing of the path waypoints.
+  double waypoint_spacing_m = 0.25;
+  RobotClearance robot;
+  /// m, default 0.03. Subtracted from the geometric clearance to form the tracking budget (a 0.6 m manhole
+  /// leaves the 0.38 m robot 0.11 m a side: the budget is 0.08 m).
+  double tracking_margin_m = 0.03;
+  /// m, default 0.75. The budget is enforced from this far before the robot's front reaches the wall …
+  double check_ahead_m = 0.75;
+  /// m, default 0.1. … until its rear is this far past the wall (then forward is the safe way out).
+  double clear_behind_m = 0.1;
+  /// default 3. Matching re-detections needed at the approach point.
+  std::uint32_t reconfirm_hits = 3;
+  /// s, default 5. Time budget for the re-detections, from arrival at the approach point.
+  double reconfirm_timeout_s = 5.0;
+  /// default 30. Scan budget for the re-detections (scans observed while reconfirming).
+  std::uint32_t reconfirm_max_scans = 30;
+  /// m, default 0.2. A re-detection matches when its centre is within this of the planned opening …
+  double reconfirm_gate_m = 0.2;
+  /// deg, default 10. … and its normal within this angle.
+  double reconfirm_gate_deg = 10.0;
+  /// m, default 0.2. Arrival at the approach point.
+  double arrive_tolerance_m = 0.2;
+  /// deg, default 5. Yaw error accepted to start through.
+  double align_yaw_tolerance_deg = 5.0;
+  /// s, default 10. Time budget to align.
+  double align_timeout_s = 10.0;
+
+  [[nodiscard]] Status validate() const;
+};
+
+struct Waypoint {
+  Eigen::Vector3d position_enu = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+  double speed_mps = 0.0;
+};
+
+enum class TraversalPhase : std::uint8_t { kIdle, kApproach, kReconfirm, kAlign, kThrough, kDone, kBackOut, kAborted };
+enum class TraversalAbort : std::uint8_t {
+  kNone,
+  kNoFit,           ///< the (refined) opening is too small for the robot with its clearance
+  kNotReconfirmed,  ///< too few matching re-detections within the time/scan budget
+  kAlignTimeout,    ///< could not settle on the axis in time
+  kTrackingError,   ///< left the clearance budget in the opening
+};
+
+const char* to_string(TraversalPhase phase);
+const char* to_string(TraversalAbort reason);
+
+/// The robot's offset from the opening's axis (the line through its centre along its normal).
+struct AxisError {
+  double along_m = 0.0;     ///< along the normal from the wall plane; < 0 in front
+  double lateral_m = 0.0;   ///< along the opening's width axis
+  double vertical_m = 0.0;  ///< along its height axis
+  double yaw_error_rad = 0.0;
+  double lateral_budget_m = 0.0;   ///< allowed |lateral_m| at this yaw error
+  double vertical_budget_m = 0.0;  ///< allowed |vertical_m|
+};
+
+class ManholeTraversal {
+ public:
+  /// `params` must validate (asserted in debug builds). Sizes the path buffers.
+  explicit ManholeTraversal(const TraversalParams& params);
+
+  /// Starts with a confirmed opening: plans the approach and through paths, phase kApproach. Aborts at
+  /// once (kNoFit, phase kAborted) when the robot does not fit through it.
+  TraversalPhase begin(const OpeningCandidate& opening, TimeNs now_ns);
+  /// One scan's detections (any phase; only used while reconfirming).
+  void observe(TimeNs now_ns, std::span<const OpeningCandidate> detections);
+  /// Advances with the robot's pose (guidance rate) and returns the phase.
+  TraversalPhase update(TimeNs now_ns, const Pose& robot_enu);
+
+  [[nodiscard]] TraversalPhase phase() const { return phase_; }
+  [[nodiscard]] TraversalAbort abort_reason() const { return abort_; }
+  /// The opening being traversed (refined after reconfirmation).
+  [[nodiscard]] const OpeningCandidate& opening() const { return opening_; }
+  [[nodiscard]] const Pose& approach_pose() const { return approach_; }
+  [[nodiscard]] const Pose& exit_pose() const { return exit_; }
+  /// Approach point → exit point, straight along the normal through the opening's centre.
+  [[nodiscard]] std::span<const Waypoint> through_path() const { return {through_.data(), through_count_}; }
+  /// Valid in kBackOut/kAborted: from where the abort happened back to the approach point.
+  [[nodiscard]] std::span<const Waypoint> back_out_path() const { return {back_out_.data(), back_out_count_}; }
+  [[nodiscard]] const AxisError& last_error() const { return last_error_; }
+  /// The axis error of `robot_enu` against the current opening (also what update() checks).
+  [[nodiscard]] AxisError axis_error(const Pose& robot_enu) const;
+
+ private:
+  void plan();
+  void abort(TraversalAbort reason, const Eigen::Vector3d& from_enu);
+  static std::size_t line(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double spacing_m, double yaw_rad,
+                          double speed_mps, std::vector<Waypoint>& out, std::size_t count);
+
+  TraversalParams params_;
+  TraversalPhase phase_ = TraversalPhase::kIdle;
+  TraversalAbort abort_ = TraversalAbort::kNone;
+  OpeningCandidate opening_;
+  double yaw_rad_ = 0.0;
+  Pose approach_;
+  Pose exit_;
+  std::vector<Waypoint> through_;
+  std::size_t through_count_ = 0;
+  std::vector<Waypoint> back_out_;
+  std::size_t back_out_count_ = 0;
+  AxisError last_error_;
+  TimeNs phase_start_ns_ = 0;
+  // Re-detections while reconfirming.
+  std::uint32_t reconfirm_hits_ = 0;
+  std::uint32_t reconfirm_scans_ = 0;
+  Eigen::Vector3d sum_centre_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_normal_ = Eigen::Vector3d::Zero();
+  double sum_width_ = 0.0;
+  double sum_height_ = 0.0;
+};
+
+}  // namespace ballast::mission
