@@ -4,7 +4,7 @@
 // A single scan can be fooled (a dropout, a transient occlusion); the tracker associates each scan's
 // candidates with tracks (gated on centre, normal and size), keeps a running average of each track,
 // and calls a track confirmed once it has `confirm_hits` hits whose centres agree within
-// `max_centre_spread_m`. Tracks that are not seen for `max_misses` scans of the wall are dropped.
+// `max_centre_spread_m`. Tracks missed in more than `max_misses` scans of the wall in a row are dropped.
 // Fixed capacity: after construction nothing allocates.
 #include <cstdint>
 #include <optional>
@@ -29,7 +29,7 @@ struct ManholeTrackerParams {
   double gate_size_m = 0.15;
   /// m, default 0.05. A track confirms only while the RMS distance of its hits from their mean is below this.
   double max_centre_spread_m = 0.05;
-  /// default 5. Scans of the wall in a row without a hit after which a track is dropped.
+  /// default 5. A track is dropped once it has missed more than this many scans of the wall in a row.
   std::uint32_t max_misses = 5;
   /// default 8. Tracks held at most; further new candidates are counted and ignored.
   std::uint32_t max_tracks = 8;

@@ -1,0 +1,272 @@
+// Manhole traversal: approach, re-confirmation, alignment, the straight centred path, and abort.
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "mission/manhole/traversal.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace ballast::mission {
+namespace {
+
+constexpr TimeNs kScanNs = 100 * kNsPerMs;  // 10 Hz
+
+OpeningCandidate opening(double width_m = 0.6, double height_m = 0.8) {
+  OpeningCandidate c;
+  c.centre_enu = Eigen::Vector3d(4.0, -1.0, 0.9);
+  // A wall at 30° to the world axes: nothing in the traversal assumes axis-aligned walls.
+  const double a = std::numbers::pi / 6.0;
+  c.normal_enu = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+  c.width_axis_enu = Eigen::Vector3d::UnitZ().cross(c.normal_enu);
+  c.width_m = width_m;
+  c.height_m = height_m;
+  return c;
+}
+
+/// A pose `along` the normal from the opening's centre, offset sideways/vertically, yawed by `yaw_error_deg`.
+Pose on_axis(const OpeningCandidate& o, double along_m, double lateral_m = 0.0, double vertical_m = 0.0,
+             double yaw_error_deg = 0.0) {
+  const Eigen::Vector3d p = o.centre_enu + along_m * o.normal_enu + lateral_m * o.width_axis_enu +
+                            vertical_m * o.normal_enu.cross(o.width_axis_enu);
+  return Pose::from_position_yaw(p, std::atan2(o.normal_enu.y(), o.normal_enu.x()) + yaw_error_deg * std::numbers::pi / 180.0);
+}
+
+/// Drives a traversal to the start of the through phase: arrive, three re-detections, align.
+TimeNs to_through(ManholeTraversal& t, const OpeningCandidate& o) {
+  TimeNs now = 0;
+  EXPECT_EQ(t.begin(o, now), TraversalPhase::kApproach);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -3.0)), TraversalPhase::kApproach) << "not there yet";
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.75)), TraversalPhase::kReconfirm);
+  const std::vector<OpeningCandidate> seen = {o};
+  for (int i = 0; i < 3; ++i) {
+    t.observe(now += kScanNs, seen);
+    t.update(now, on_axis(o, -1.75));
+  }
+  EXPECT_EQ(t.phase(), TraversalPhase::kAlign);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.75, 0.0, 0.0, 20.0)), TraversalPhase::kAlign) << "yaw not aligned";
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.75)), TraversalPhase::kThrough);
+  return now;
+}
+
+TEST(ManholeTraversal, PlansAStraightCentredSlowPathAlongTheNormal) {
+  const TraversalParams params;
+  ManholeTraversal t(params);
+  const OpeningCandidate o = opening();
+  ASSERT_EQ(t.begin(o, 0), TraversalPhase::kApproach);
+  EXPECT_LT((t.approach_pose().position - (o.centre_enu - 1.75 * o.normal_enu)).norm(), 1e-9);
+  EXPECT_LT((t.exit_pose().position - (o.centre_enu + 1.75 * o.normal_enu)).norm(), 1e-9);
+  EXPECT_NEAR(t.approach_pose().yaw_rad(), std::numbers::pi / 6.0, 1e-9);
+  const auto path = t.through_path();
+  ASSERT_GE(path.size(), 15U);
+  EXPECT_LT((path.front().position_enu - t.approach_pose().position).norm(), 1e-9);
+  EXPECT_LT((path.back().position_enu - t.exit_pose().position).norm(), 1e-9);
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const Eigen::Vector3d rel = path[i].position_enu - o.centre_enu;
+    EXPECT_LT((rel - rel.dot(o.normal_enu) * o.normal_enu).norm(), 1e-9) << "waypoint " << i << " off the axis";
+    EXPECT_NEAR(path[i].yaw_rad, std::numbers::pi / 6.0, 1e-12);
+    EXPECT_DOUBLE_EQ(path[i].speed_mps, params.through_speed_mps);
+    if (i > 0) {
+      EXPECT_LE((path[i].position_enu - path[i - 1].position_enu).norm(), params.waypoint_spacing_m + 1e-9);
+    }
+  }
+  EXPECT_LT(params.through_speed_mps, 1.0) << "slower than the nominal 1.0 m/s";
+}
+
+TEST(ManholeTraversal, FliesThroughWhenTrackingStaysInsideTheBudget) {
+  ManholeTraversal t(TraversalParams{});
+  const OpeningCandidate o = opening();
+  TimeNs now = to_through(t, o);
+  // Budget for 0.6 m and the 0.38 m robot: (0.6 − 0.38)/2 − 0.03 = 0.08 m. Wobble at 0.07 m.
+  for (double along = -1.75; along < 1.5; along += 0.05) {  // done counts from 1.75 − 0.2 m
+    const double lateral = 0.07 * std::sin(3.0 * along);
+    t.update(now += kScanNs, on_axis(o, along, lateral, -0.05));
+    ASSERT_EQ(t.phase(), TraversalPhase::kThrough) << "along " << along;
+    EXPECT_NEAR(t.last_error().lateral_budget_m, 0.08, 1e-9);
+  }
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 1.7)), TraversalPhase::kDone);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kNone);
+}
+
+TEST(ManholeTraversal, AbortsAndBacksOutStraightWhenTheTrackingErrorExceedsTheBudget) {
+  const TraversalParams params;
+  ManholeTraversal t(params);
+  const OpeningCandidate o = opening();
+  TimeNs now = to_through(t, o);
+  t.update(now += kScanNs, on_axis(o, -0.5, 0.05));
+  ASSERT_EQ(t.phase(), TraversalPhase::kThrough);
+  const Pose stray = on_axis(o, -0.05, 0.09, 0.0);  // in the opening, 9 cm off: beyond the 8 cm budget
+  EXPECT_EQ(t.update(now += kScanNs, stray), TraversalPhase::kBackOut);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kTrackingError);
+
+  const auto back = t.back_out_path();
+  ASSERT_GE(back.size(), 3U);
+  EXPECT_LT((back.front().position_enu - stray.position).norm(), 1e-9);
+  EXPECT_LT((back.back().position_enu - t.approach_pose().position).norm(), 1e-9);
+  // Straight back along the normal, keeping the offset, until clear of the wall by the approach distance.
+  for (const Waypoint& w : back) {
+    const Eigen::Vector3d rel = w.position_enu - o.centre_enu;
+    const double along = rel.dot(o.normal_enu);
+    const double lateral = rel.dot(o.width_axis_enu);
+    EXPECT_LE(along, -0.05 + 1e-9);
+    if (along > -1.75 + 1e-6) {
+      EXPECT_NEAR(lateral, 0.09, 1e-9) << "moved sideways near the wall";
+    }
+    EXPECT_NEAR(w.yaw_rad, std::numbers::pi / 6.0, 1e-12) << "keeps facing the opening";
+    EXPECT_DOUBLE_EQ(w.speed_mps, params.back_out_speed_mps);
+  }
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.0, 0.09)), TraversalPhase::kBackOut);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.75)), TraversalPhase::kAborted);
+}
+
+TEST(ManholeTraversal, VerticalErrorAndYawShrinkTheBudget) {
+  ManholeTraversal t(TraversalParams{});
+  const OpeningCandidate o = opening(0.6, 0.8);
+  TimeNs now = to_through(t, o);
+  // Vertical budget: (0.8 − 0.24)/2 − 0.03 = 0.25 m.
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.0, 0.0, -0.24)), TraversalPhase::kThrough);
+  EXPECT_NEAR(t.last_error().vertical_budget_m, 0.25, 1e-9);
+  // Yawed 10°, the 0.38 m square is 0.38·(cos 10° + sin 10°) = 0.440 m wide: budget 0.050 m.
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.0, 0.045, 0.0, 10.0)), TraversalPhase::kThrough);
+  EXPECT_NEAR(t.last_error().lateral_budget_m, 0.5 * (0.6 - 0.38 * (std::cos(0.1745329) + std::sin(0.1745329))) - 0.03, 1e-6);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.0, 0.06, 0.0, 10.0)), TraversalPhase::kBackOut);
+
+  ManholeTraversal low(TraversalParams{});
+  now = to_through(low, o);
+  EXPECT_EQ(low.update(now += kScanNs, on_axis(o, 0.1, 0.0, 0.26)), TraversalPhase::kBackOut);
+  EXPECT_EQ(low.abort_reason(), TraversalAbort::kTrackingError);
+}
+
+TEST(ManholeTraversal, DoesNotAbortOnceTheRobotHasClearedTheWall) {
+  ManholeTraversal t(TraversalParams{});
+  const OpeningCandidate o = opening();
+  TimeNs now = to_through(t, o);
+  // Rear clear: along > 0.19 + 0.1. Drifting sideways now is harmless; backing out would not be.
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.35, 0.25)), TraversalPhase::kThrough);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 1.6, 0.3)), TraversalPhase::kDone);
+  // But the budget already holds before the front reaches the wall: 0.75 m + half the robot ahead of it.
+  ManholeTraversal early(TraversalParams{});
+  now = to_through(early, o);
+  EXPECT_EQ(early.update(now += kScanNs, on_axis(o, -1.0, 0.12)), TraversalPhase::kThrough) << "not yet checked";
+  EXPECT_EQ(early.update(now += kScanNs, on_axis(o, -0.9, 0.12)), TraversalPhase::kBackOut);
+}
+
+TEST(ManholeTraversal, AbortsWhenTheOpeningIsNotReconfirmedInTime) {
+  TraversalParams params;
+  params.reconfirm_timeout_s = 2.0;
+  ManholeTraversal t(params);
+  const OpeningCandidate o = opening();
+  ASSERT_EQ(t.begin(o, 0), TraversalPhase::kApproach);
+  TimeNs now = 10 * kNsPerS;  // the approach flight took 10 s: the budget starts on arrival
+  ASSERT_EQ(t.update(now, on_axis(o, -1.75)), TraversalPhase::kReconfirm);
+  OpeningCandidate elsewhere = o;  // another opening 0.5 m to the side: no re-confirmation
+  elsewhere.centre_enu += 0.5 * o.width_axis_enu;
+  const std::vector<OpeningCandidate> wrong = {elsewhere};
+  for (int i = 0; i < 19; ++i) {
+    t.observe(now += kScanNs, i % 2 == 0 ? std::span<const OpeningCandidate>(wrong) : std::span<const OpeningCandidate>{});
+    ASSERT_EQ(t.update(now, on_axis(o, -1.75)), TraversalPhase::kReconfirm) << "scan " << i;
+  }
+  t.observe(now += 2 * kScanNs, {});  // 2.1 s after arrival
+  EXPECT_EQ(t.update(now, on_axis(o, -1.75)), TraversalPhase::kBackOut);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kNotReconfirmed);
+  ASSERT_FALSE(t.back_out_path().empty());
+  EXPECT_LT((t.back_out_path().back().position_enu - t.approach_pose().position).norm(), 1e-9);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.75)), TraversalPhase::kAborted);
+}
+
+TEST(ManholeTraversal, AbortsWhenTheScanBudgetRunsOut) {
+  TraversalParams params;
+  params.reconfirm_max_scans = 8;
+  ManholeTraversal t(params);
+  const OpeningCandidate o = opening();
+  t.begin(o, 0);
+  t.update(0, on_axis(o, -1.75));
+  const std::vector<OpeningCandidate> seen = {o};
+  TimeNs now = 0;
+  for (int i = 0; i < 7; ++i) {
+    t.observe(now += kNsPerMs, i == 3 ? std::span<const OpeningCandidate>(seen) : std::span<const OpeningCandidate>{});
+    ASSERT_EQ(t.update(now, on_axis(o, -1.75)), TraversalPhase::kReconfirm);
+  }
+  t.observe(now += kNsPerMs, seen);  // 8 scans, 2 hits of 3
+  EXPECT_EQ(t.update(now, on_axis(o, -1.75)), TraversalPhase::kBackOut);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kNotReconfirmed);
+}
+
+TEST(ManholeTraversal, RefinesTheOpeningAndPathFromTheReDetections) {
+  ManholeTraversal t(TraversalParams{});
+  const OpeningCandidate o = opening();
+  t.begin(o, 0);
+  t.update(0, on_axis(o, -1.75));
+  OpeningCandidate better = o;  // seen from 1.75 m the centre is 6 cm to the side and 3 cm lower
+  better.centre_enu += 0.06 * o.width_axis_enu - Eigen::Vector3d(0.0, 0.0, 0.03);
+  better.width_m = 0.62;
+  const std::vector<OpeningCandidate> seen = {better};
+  for (int i = 0; i < 3; ++i) t.observe(kScanNs * (i + 1), seen);
+  EXPECT_EQ(t.update(4 * kScanNs, on_axis(o, -1.75)), TraversalPhase::kAlign);
+  EXPECT_LT((t.opening().centre_enu - better.centre_enu).norm(), 1e-9);
+  EXPECT_NEAR(t.opening().width_m, 0.62, 1e-12);
+  EXPECT_LT((t.approach_pose().position - (better.centre_enu - 1.75 * o.normal_enu)).norm(), 1e-9);
+  EXPECT_LT((t.through_path().back().position_enu - (better.centre_enu + 1.75 * o.normal_enu)).norm(), 1e-9);
+  // Still on the old axis, 6 cm off the refined one: half the budget (0.04 m) is not met, so no start yet.
+  EXPECT_EQ(t.update(5 * kScanNs, on_axis(o, -1.75)), TraversalPhase::kAlign);
+  EXPECT_EQ(t.update(6 * kScanNs, Pose::from_position_yaw(t.approach_pose().position, std::numbers::pi / 6.0)),
+            TraversalPhase::kThrough);
+}
+
+TEST(ManholeTraversal, AbortsWhenAlignmentTimesOut) {
+  TraversalParams params;
+  params.align_timeout_s = 1.0;
+  ManholeTraversal t(params);
+  const OpeningCandidate o = opening();
+  t.begin(o, 0);
+  t.update(0, on_axis(o, -1.75));
+  const std::vector<OpeningCandidate> seen = {o};
+  for (int i = 0; i < 3; ++i) t.observe(0, seen);
+  ASSERT_EQ(t.update(0, on_axis(o, -1.75)), TraversalPhase::kAlign);
+  EXPECT_EQ(t.update(kNsPerS / 2, on_axis(o, -1.75, 0.1)), TraversalPhase::kAlign);
+  EXPECT_EQ(t.update(kNsPerS + kNsPerMs, on_axis(o, -1.75, 0.1)), TraversalPhase::kBackOut);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kAlignTimeout);
+}
+
+TEST(ManholeTraversal, RefusesAnOpeningTheRobotDoesNotFit) {
+  ManholeTraversal t(TraversalParams{});
+  EXPECT_EQ(t.begin(opening(0.46, 0.8), 0), TraversalPhase::kAborted);  // 0.46 < 0.38 + 2 · 0.05
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kNoFit);
+  EXPECT_EQ(t.begin(opening(0.5, 0.7), 0), TraversalPhase::kApproach);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kNone);
+}
+
+TEST(ManholeTraversal, DoesNotAllocateWhileRunningOrAborting) {
+  ManholeTraversal t(TraversalParams{});
+  const OpeningCandidate o = opening();
+  const std::vector<OpeningCandidate> seen = {o};
+  test::AllocationWindow window;
+  for (int run = 0; run < 5; ++run) {
+    TimeNs now = 0;
+    t.begin(o, now);
+    t.update(now, on_axis(o, -1.75));
+    for (int i = 0; i < 3; ++i) t.observe(now += kScanNs, seen);
+    t.update(now, on_axis(o, -1.75));
+    t.update(now += kScanNs, on_axis(o, -1.75));
+    for (double along = -1.75; along < 0.0; along += 0.1) t.update(now += kScanNs, on_axis(o, along, run == 4 ? 0.1 : 0.0));
+  }
+  EXPECT_EQ(window.allocations(), 0U);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kTrackingError);
+}
+
+TEST(TraversalParams, BadValuesNameTheField) {
+  EXPECT_TRUE(TraversalParams{}.validate().ok());
+  TraversalParams p;
+  p.through_speed_mps = 0.0;
+  EXPECT_NE(p.validate().error().message.find("through_speed_mps"), std::string::npos);
+  p = {};
+  p.approach_distance_m = 0.5;
+  EXPECT_NE(p.validate().error().message.find("approach_distance_m"), std::string::npos);
+  p = {};
+  p.reconfirm_max_scans = 1;
+  EXPECT_NE(p.validate().error().message.find("reconfirm_max_scans"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ballast::mission
