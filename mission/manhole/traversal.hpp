@@ -49,8 +49,9 @@ struct TraversalParams {
   std::uint32_t reconfirm_hits = 3;
   /// s, default 5. Time budget for the re-detections, from arrival at the approach point.
   double reconfirm_timeout_s = 5.0;
-  /// default 30. Scan budget for the re-detections (scans observed while reconfirming).
-  std::uint32_t reconfirm_max_scans = 30;
+  /// default 50. Scan budget for the re-detections (scans observed while reconfirming): 5 s at the
+  /// OS0's 10 Hz, so at 20 Hz the scan budget ends the wait first.
+  std::uint32_t reconfirm_max_scans = 50;
   /// m, default 0.2. A re-detection matches when its centre is within this of the planned opening …
   double reconfirm_gate_m = 0.2;
   /// deg, default 10. … and its normal within this angle.
