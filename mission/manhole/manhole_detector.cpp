@@ -37,6 +37,33 @@ class SplitMix64 {
   std::uint64_t state_;
 };
 
+/// A rigid transform as plain floats (row-major rotation), for the per-pixel loops.
+struct RigidF {
+  float r[9];
+  float t[3];
+  explicit RigidF(const Pose& pose) {
+    const Eigen::Matrix3d m = pose.orientation.toRotationMatrix();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) r[3 * i + j] = static_cast<float>(m(i, j));
+      t[i] = static_cast<float>(pose.position[i]);
+    }
+  }
+  void apply(const Eigen::Vector3f& p, float out[3]) const {
+    const float x = p.x(), y = p.y(), z = p.z();
+    for (int i = 0; i < 3; ++i) out[i] = r[3 * i] * x + r[3 * i + 1] * y + r[3 * i + 2] * z + t[i];
+  }
+  void rotate(const Eigen::Vector3f& d, float out[3]) const {
+    const float x = d.x(), y = d.y(), z = d.z();
+    for (int i = 0; i < 3; ++i) out[i] = r[3 * i] * x + r[3 * i + 1] * y + r[3 * i + 2] * z;
+  }
+};
+
+inline float dot3(const float a[3], const float b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+void to_floats(const Eigen::Vector3d& v, float out[3]) {
+  for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(v[i]);
+}
+
 /// Inside a rounded rectangle centred at the origin with half sizes (hw, hh) and corner radius r.
 bool inside_rounded_rect(double du, double dv, double hw, double hh, double r) {
   const double adu = std::abs(du);
@@ -138,12 +165,12 @@ ManholeDetector::ManholeDetector(LidarRayTable rays, const ManholeDetectorParams
     : rays_(std::move(rays)), params_(params) {
   assert(params_.validate().ok());
   const std::size_t n = rays_.size();
-  slab_points_.resize(n);
+  slab_points_.resize(n, Point3{0.0F, 0.0F, 0.0F});
   class_.resize(n, PixelClass::kNotViewed);
-  plane_uv_.resize(n, Eigen::Vector2f::Zero());
+  plane_uv_.resize(n, PlaneUv{0.0F, 0.0F});
   label_.resize(n, -1);
   queue_.resize(n, 0);
-  box_points_uv_.resize(n, Eigen::Vector2f::Zero());
+  box_points_uv_.resize(n, PlaneUv{0.0F, 0.0F});
   row_min_.resize(rays_.rings(), kNone);
   row_max_.resize(rays_.rings(), kNone);
   col_min_.resize(rays_.columns(), kNone);
@@ -213,11 +240,11 @@ const DetectionReport& ManholeDetector::detect(const LidarScan& scan, const Pose
   }
 
   // Returns in the slab around the expected wall feed RANSAC.
-  const Eigen::Matrix3f rotation = world_from_sensor.orientation.toRotationMatrix().cast<float>();
-  const Eigen::Vector3f translation = world_from_sensor.position.cast<float>();
-  const Eigen::Vector3f n0 = expected.normal.cast<float>();
-  const Eigen::Vector3f u0 = expected.width_axis.cast<float>();
-  const Eigen::Vector3f c0 = expected.centre.cast<float>();
+  const RigidF world_from_sensor_f(world_from_sensor);
+  float n0[3], u0[3], c0[3];
+  to_floats(expected.normal, n0);
+  to_floats(expected.width_axis, u0);
+  to_floats(expected.centre, c0);
   const auto half_depth = static_cast<float>(params_.wall_search_half_depth_m);
   const auto half_u = static_cast<float>(expected.half_width_m + params_.wall_region_margin_m);
   const auto half_v = static_cast<float>(expected.half_height_m + params_.wall_region_margin_m);
@@ -225,11 +252,12 @@ const DetectionReport& ManholeDetector::detect(const LidarScan& scan, const Pose
   for (std::size_t i = 0; i < n; ++i) {
     if (scan.range_mm[i] == 0) continue;
     const Eigen::Vector3f& p_sensor = scan.points_sensor[i];
-    if (!p_sensor.allFinite()) continue;
-    const Eigen::Vector3f p = rotation * p_sensor + translation;
-    const Eigen::Vector3f rel = p - c0;
-    if (std::abs(n0.dot(rel)) <= half_depth && std::abs(u0.dot(rel)) <= half_u && std::abs(rel.z()) <= half_v) {
-      slab_points_[slab_count_++] = p;
+    if (!std::isfinite(p_sensor.x()) || !std::isfinite(p_sensor.y()) || !std::isfinite(p_sensor.z())) continue;
+    float p[3];
+    world_from_sensor_f.apply(p_sensor, p);
+    const float rel[3] = {p[0] - c0[0], p[1] - c0[1], p[2] - c0[2]};
+    if (std::abs(dot3(n0, rel)) <= half_depth && std::abs(dot3(u0, rel)) <= half_u && std::abs(rel[2]) <= half_v) {
+      slab_points_[slab_count_++] = Point3{p[0], p[1], p[2]};
     }
   }
   if (!fit_wall(expected)) {
@@ -253,57 +281,62 @@ const DetectionReport& ManholeDetector::detect(const LidarScan& scan, const Pose
 bool ManholeDetector::fit_wall(const ExpectedWall& expected) {
   const std::uint32_t count = slab_count_;
   if (count < params_.min_wall_inliers) return false;
-  const Eigen::Vector3f n0 = expected.normal.cast<float>();
+  float n0[3];
+  to_floats(expected.normal, n0);
   const auto cos_tilt = static_cast<float>(std::cos(deg_to_rad(params_.max_wall_tilt_deg)));
   const auto inlier = static_cast<float>(params_.plane_inlier_m);
   const std::uint32_t stride =
       std::max<std::uint32_t>(1, (count + params_.ransac_max_points - 1) / params_.ransac_max_points);
+  const Point3* points = slab_points_.data();
 
   SplitMix64 rng(params_.seed);
   std::uint32_t best_score = 0;
-  Eigen::Vector3f best_normal = n0;
+  float best_normal[3] = {n0[0], n0[1], n0[2]};
   float best_offset = 0.0F;
   for (std::uint32_t it = 0; it < params_.ransac_iterations; ++it) {
-    const std::uint32_t a = rng.below(count);
-    const std::uint32_t b = rng.below(count);
-    const std::uint32_t c = rng.below(count);
-    if (a == b || b == c || a == c) continue;
-    Eigen::Vector3f normal = (slab_points_[b] - slab_points_[a]).cross(slab_points_[c] - slab_points_[a]);
-    const float norm = normal.norm();
-    if (!(norm > 1e-6F)) continue;
-    normal /= norm;
-    if (normal.dot(n0) < 0.0F) normal = -normal;
-    if (normal.dot(n0) < cos_tilt) continue;
-    const float offset = normal.dot(slab_points_[a]);
+    const Point3& a = points[rng.below(count)];
+    const Point3& b = points[rng.below(count)];
+    const Point3& c = points[rng.below(count)];
+    const float ab[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
+    const float ac[3] = {c.x - a.x, c.y - a.y, c.z - a.z};
+    float normal[3] = {ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2], ab[0] * ac[1] - ab[1] * ac[0]};
+    const float norm = std::sqrt(dot3(normal, normal));
+    if (!(norm > 1e-6F)) continue;  // repeated or collinear sample
+    const float sign = dot3(normal, n0) < 0.0F ? -1.0F / norm : 1.0F / norm;
+    for (float& x : normal) x *= sign;
+    if (dot3(normal, n0) < cos_tilt) continue;
+    const float offset = normal[0] * a.x + normal[1] * a.y + normal[2] * a.z;
     std::uint32_t score = 0;
     for (std::uint32_t i = 0; i < count; i += stride) {
-      if (std::abs(normal.dot(slab_points_[i]) - offset) <= inlier) ++score;
+      const Point3& p = points[i];
+      if (std::abs(normal[0] * p.x + normal[1] * p.y + normal[2] * p.z - offset) <= inlier) ++score;
     }
     if (score > best_score) {
       best_score = score;
-      best_normal = normal;
+      for (int k = 0; k < 3; ++k) best_normal[k] = normal[k];
       best_offset = offset;
     }
   }
   if (best_score == 0) return false;
 
   // Least-squares refinement on every slab return within the inlier distance (twice: the first pass
-  // can pull in a few points that the refined plane no longer holds).
-  Eigen::Vector3d normal = best_normal.cast<double>();
+  // can pull in a few points that the refined plane no longer holds), then the final inlier count.
+  Eigen::Vector3d normal(best_normal[0], best_normal[1], best_normal[2]);
   double offset = best_offset;
   std::uint32_t inliers = 0;
   double rms = 0.0;
   for (int pass = 0; pass < 3; ++pass) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    const double nx = normal.x(), ny = normal.y(), nz = normal.z();
+    double s[3] = {0.0, 0.0, 0.0};
+    double ss[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // xx xy xz yy yz zz
     std::uint32_t k = 0;
     double sq = 0.0;
     for (std::uint32_t i = 0; i < count; ++i) {
-      const Eigen::Vector3d p = slab_points_[i].cast<double>();
-      const double d = normal.dot(p) - offset;
+      const double x = points[i].x, y = points[i].y, z = points[i].z;
+      const double d = nx * x + ny * y + nz * z - offset;
       if (std::abs(d) > params_.plane_inlier_m) continue;
-      sum += p;
-      outer += p * p.transpose();
+      s[0] += x, s[1] += y, s[2] += z;
+      ss[0] += x * x, ss[1] += x * y, ss[2] += x * z, ss[3] += y * y, ss[4] += y * z, ss[5] += z * z;
       sq += d * d;
       ++k;
     }
@@ -311,8 +344,10 @@ bool ManholeDetector::fit_wall(const ExpectedWall& expected) {
     rms = k > 0 ? std::sqrt(sq / k) : 0.0;
     if (k < params_.min_wall_inliers) return false;
     if (pass == 2) break;
-    const Eigen::Vector3d mean = sum / k;
-    const Eigen::Matrix3d covariance = outer / k - mean * mean.transpose();
+    const Eigen::Vector3d mean = Eigen::Vector3d(s[0], s[1], s[2]) / k;
+    Eigen::Matrix3d covariance;
+    covariance << ss[0], ss[1], ss[2], ss[1], ss[3], ss[4], ss[2], ss[4], ss[5];
+    covariance = covariance / k - mean * mean.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
     Eigen::Vector3d refined = eigen.eigenvectors().col(0);  // eigenvalues ascending: least spread
     if (refined.dot(expected.normal) < 0.0) refined = -refined;
@@ -331,21 +366,23 @@ bool ManholeDetector::fit_wall(const ExpectedWall& expected) {
 }
 
 void ManholeDetector::classify(const LidarScan& scan, const Pose& world_from_sensor) {
-  const Eigen::Matrix3f rotation = world_from_sensor.orientation.toRotationMatrix().cast<float>();
-  const Eigen::Vector3f translation = world_from_sensor.position.cast<float>();
+  const RigidF world_from_sensor_f(world_from_sensor);
   const WallPlane& wall = report_.wall;
-  const Eigen::Vector3f normal = wall.normal_enu.cast<float>();
+  float normal[3], eu[3], ev[3], origin[3];
+  to_floats(wall.normal_enu, normal);
+  to_floats(wall.width_axis_enu, eu);
+  to_floats(wall.height_axis_enu, ev);
+  to_floats(plane_origin_, origin);
   const auto offset = static_cast<float>(wall.offset_m);
-  const Eigen::Vector3f eu = wall.width_axis_enu.cast<float>();
-  const Eigen::Vector3f ev = wall.height_axis_enu.cast<float>();
-  const Eigen::Vector3f origin = plane_origin_.cast<float>();
   const auto cos_incidence = static_cast<float>(std::cos(deg_to_rad(params_.max_incidence_deg)));
   const auto min_range = static_cast<float>(params_.min_range_m);
   const auto tolerance = static_cast<float>(params_.wall_tolerance_m);
   const auto front_depth = static_cast<float>(params_.front_check_depth_m);
   const auto empty_depth = static_cast<float>(params_.empty_depth_m);
-  const Eigen::Vector2f region_min = region_min_uv_.cast<float>();
-  const Eigen::Vector2f region_max = region_max_uv_.cast<float>();
+  const auto u_lo = static_cast<float>(region_min_uv_.x());
+  const auto v_lo = static_cast<float>(region_min_uv_.y());
+  const auto u_hi = static_cast<float>(region_max_uv_.x());
+  const auto v_hi = static_cast<float>(region_max_uv_.y());
   const std::size_t rings = rays_.rings();
   const std::size_t columns = rays_.columns();
   box_point_count_ = 0;
@@ -355,33 +392,37 @@ void ManholeDetector::classify(const LidarScan& scan, const Pose& world_from_sen
       const std::size_t raw = r * columns + c;
       const std::size_t pixel = r * columns + rays_.destaggered_column(r, c);
       const Eigen::Vector3f& p_sensor = scan.points_sensor[raw];
-      const bool has_return = scan.range_mm[raw] != 0 && p_sensor.allFinite();
+      const bool has_return = scan.range_mm[raw] != 0 && std::isfinite(p_sensor.x()) && std::isfinite(p_sensor.y()) &&
+                              std::isfinite(p_sensor.z());
       float distance = 0.0F;
-      Eigen::Vector3f p = Eigen::Vector3f::Zero();
+      float p_rel[3] = {0.0F, 0.0F, 0.0F};
       if (has_return) {
-        p = rotation * p_sensor + translation;
-        distance = normal.dot(p) - offset;
+        float p[3];
+        world_from_sensor_f.apply(p_sensor, p);
+        distance = dot3(normal, p) - offset;
+        for (int k = 0; k < 3; ++k) p_rel[k] = p[k] - origin[k];
         if (distance >= -front_depth && distance <= empty_depth) {
-          const Eigen::Vector3f rel = p - origin;
-          box_points_uv_[box_point_count_++] = Eigen::Vector2f(eu.dot(rel), ev.dot(rel));
+          box_points_uv_[box_point_count_++] = PlaneUv{dot3(eu, p_rel), dot3(ev, p_rel)};
         }
       }
-      const Eigen::Vector3f o = rotation * rays_.origin_sensor(raw) + translation;
-      const Eigen::Vector3f d = rotation * rays_.direction_sensor(raw);
-      const float facing = normal.dot(d);
+      float o[3], d[3];
+      world_from_sensor_f.apply(rays_.origin_sensor(raw), o);
+      world_from_sensor_f.rotate(rays_.direction_sensor(raw), d);
+      const float facing = dot3(normal, d);
       if (facing < cos_incidence) {
         class_[pixel] = PixelClass::kNotViewed;
         continue;
       }
-      const float t_plane = (offset - normal.dot(o)) / facing;
+      const float t_plane = (offset - dot3(normal, o)) / facing;
       if (t_plane < min_range) {
         class_[pixel] = PixelClass::kNotViewed;
         continue;
       }
-      const Eigen::Vector3f rel = o + t_plane * d - origin;
-      const Eigen::Vector2f uv(eu.dot(rel), ev.dot(rel));
+      float rel[3];
+      for (int k = 0; k < 3; ++k) rel[k] = o[k] + t_plane * d[k] - origin[k];
+      const PlaneUv uv{dot3(eu, rel), dot3(ev, rel)};
       plane_uv_[pixel] = uv;
-      if ((uv.array() < region_min.array()).any() || (uv.array() > region_max.array()).any()) {
+      if (uv.u < u_lo || uv.u > u_hi || uv.v < v_lo || uv.v > v_hi) {
         class_[pixel] = PixelClass::kOutside;
       } else if (!has_return || distance > tolerance) {
         class_[pixel] = PixelClass::kThrough;  // no return, or a return beyond the wall: the ray went through
@@ -389,8 +430,7 @@ void ManholeDetector::classify(const LidarScan& scan, const Pose& world_from_sen
         class_[pixel] = PixelClass::kFront;
       } else {
         class_[pixel] = PixelClass::kWall;
-        const Eigen::Vector3f on = p - origin;
-        plane_uv_[pixel] = Eigen::Vector2f(eu.dot(on), ev.dot(on));
+        plane_uv_[pixel] = PlaneUv{dot3(eu, p_rel), dot3(ev, p_rel)};
       }
     }
   }
@@ -472,20 +512,20 @@ void ManholeDetector::measure_component(std::size_t begin, std::size_t end, std:
     const std::uint32_t p = queue_[k];
     const std::uint32_t ring = p / columns;
     const std::uint32_t col = p % columns;
-    const Eigen::Vector2f& uv = plane_uv_[p];
-    u_min = std::min(u_min, uv.x());
-    u_max = std::max(u_max, uv.x());
-    v_min = std::min(v_min, uv.y());
-    v_max = std::max(v_max, uv.y());
-    if (row_min_[ring] == kNone || uv.x() < plane_uv_[row_min_[ring]].x()) row_min_[ring] = p;
-    if (row_max_[ring] == kNone || uv.x() > plane_uv_[row_max_[ring]].x()) row_max_[ring] = p;
+    const PlaneUv& uv = plane_uv_[p];
+    u_min = std::min(u_min, uv.u);
+    u_max = std::max(u_max, uv.u);
+    v_min = std::min(v_min, uv.v);
+    v_max = std::max(v_max, uv.v);
+    if (row_min_[ring] == kNone || uv.u < plane_uv_[row_min_[ring]].u) row_min_[ring] = p;
+    if (row_max_[ring] == kNone || uv.u > plane_uv_[row_max_[ring]].u) row_max_[ring] = p;
     if (col_min_[col] == kNone) {
       touched_columns_[touched++] = static_cast<std::uint16_t>(col);
       col_min_[col] = p;
       col_max_[col] = p;
     } else {
-      if (uv.y() < plane_uv_[col_min_[col]].y()) col_min_[col] = p;
-      if (uv.y() > plane_uv_[col_max_[col]].y()) col_max_[col] = p;
+      if (uv.v < plane_uv_[col_min_[col]].v) col_min_[col] = p;
+      if (uv.v > plane_uv_[col_max_[col]].v) col_max_[col] = p;
     }
   }
 
@@ -501,8 +541,8 @@ void ManholeDetector::measure_component(std::size_t begin, std::size_t end, std:
   std::size_t ends_total = 0, ends_wall = 0;
   auto wall_beyond = [&](std::uint32_t p, std::uint32_t q, int axis, bool upwards, EdgeSample& out) {
     if (label_[q] == label || class_[q] != PixelClass::kWall) return false;
-    const float open = plane_uv_[p][axis];
-    const float wall = plane_uv_[q][axis];
+    const float open = axis == 0 ? plane_uv_[p].u : plane_uv_[p].v;
+    const float wall = axis == 0 ? plane_uv_[q].u : plane_uv_[q].v;
     if (upwards ? !(wall > open) : !(wall < open)) return false;
     out = EdgeSample{open, wall};
     return true;
@@ -519,7 +559,7 @@ void ManholeDetector::measure_component(std::size_t begin, std::size_t end, std:
          {ring * columns + (lo_col + 1) % columns, ring * columns + (lo_col + columns - 1) % columns}) {
       if (!left && wall_beyond(lo, q, 0, false, sample)) left = true;
     }
-    const bool in_band = std::abs(0.5F * (plane_uv_[lo].y() + plane_uv_[hi].y()) - v_mid) <= v_band;
+    const bool in_band = std::abs(0.5F * (plane_uv_[lo].v + plane_uv_[hi].v) - v_mid) <= v_band;
     ends_total += 2;
     if (left) {
       ++ends_wall;
@@ -541,7 +581,7 @@ void ManholeDetector::measure_component(std::size_t begin, std::size_t end, std:
     const std::uint32_t hi = col_max_[col];
     col_min_[col] = kNone;  // leave the column tables clean for the next component
     col_max_[col] = kNone;
-    const bool in_band = std::abs(0.5F * (plane_uv_[lo].x() + plane_uv_[hi].x()) - u_mid) <= u_band;
+    const bool in_band = std::abs(0.5F * (plane_uv_[lo].u + plane_uv_[hi].u) - u_mid) <= u_band;
     EdgeSample sample{};
     bool bottom = false;
     for (const std::uint32_t q : {lo - columns, lo + columns}) {
@@ -605,9 +645,9 @@ void ManholeDetector::measure_component(std::size_t begin, std::size_t end, std:
       std::clamp(params_.assumed_corner_radius_m - params_.box_margin_m, 0.0, std::min(half_w, half_h));
   std::size_t blocking = 0;
   for (std::uint32_t i = 0; i < box_point_count_; ++i) {
-    const Eigen::Vector2f& uv = box_points_uv_[i];
-    if (inside_rounded_rect(static_cast<double>(uv.x()) - u_centre, static_cast<double>(uv.y()) - v_centre, half_w,
-                            half_h, radius))
+    const PlaneUv& uv = box_points_uv_[i];
+    if (inside_rounded_rect(static_cast<double>(uv.u) - u_centre, static_cast<double>(uv.v) - v_centre, half_w, half_h,
+                            radius))
       ++blocking;
   }
   if (static_cast<double>(blocking) > params_.max_blocking_fraction * static_cast<double>(pixel_count)) {

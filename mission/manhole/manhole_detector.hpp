@@ -178,6 +178,13 @@ class ManholeDetector {
 
  private:
   enum class PixelClass : std::uint8_t { kNotViewed, kOutside, kWall, kFront, kThrough };
+  // Plain scratch types: the per-pixel loops stay cheap in unoptimised (sanitizer) builds too.
+  struct Point3 {
+    float x, y, z;
+  };
+  struct PlaneUv {
+    float u, v;  ///< metres along width_axis_enu and height_axis_enu from the plane origin
+  };
   struct ExpectedWall;
   struct EdgeSample {
     float open;  ///< coordinate of the open pixel at the boundary
@@ -197,13 +204,13 @@ class ManholeDetector {
   std::uint64_t rejected_scans_ = 0;
 
   // Scratch, sized at construction. Destaggered image order: ring · columns + destaggered column.
-  std::vector<Eigen::Vector3f> slab_points_;  ///< returns near the expected wall (RANSAC input)
+  std::vector<Point3> slab_points_;  ///< returns near the expected wall (RANSAC input), world frame
   std::uint32_t slab_count_ = 0;
-  std::vector<PixelClass> class_;               ///< per destaggered pixel
-  std::vector<Eigen::Vector2f> plane_uv_;       ///< ray/plane intersection (wall: the return), plane frame
-  std::vector<std::int32_t> label_;             ///< component label per destaggered pixel, −1 = none
-  std::vector<std::uint32_t> queue_;            ///< component pixels, in discovery order
-  std::vector<Eigen::Vector2f> box_points_uv_;  ///< returns within the passage depth, projected, plane frame
+  std::vector<PixelClass> class_;       ///< per destaggered pixel
+  std::vector<PlaneUv> plane_uv_;       ///< ray/plane intersection (wall: the return), plane frame
+  std::vector<std::int32_t> label_;     ///< component label per destaggered pixel, −1 = none
+  std::vector<std::uint32_t> queue_;    ///< component pixels, in discovery order
+  std::vector<PlaneUv> box_points_uv_;  ///< returns within the passage depth, projected, plane frame
   std::uint32_t box_point_count_ = 0;
   std::vector<std::uint32_t> row_min_;  ///< per ring: component pixel of least u (or kNone)
   std::vector<std::uint32_t> row_max_;

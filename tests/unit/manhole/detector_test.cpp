@@ -1,10 +1,10 @@
 // The manhole detector on synthetic OS0-64 scans of a wall between two compartments (issue 8).
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
-#include <tuple>
-#include <cstdio>
 #include <numbers>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -97,6 +97,28 @@ TEST_F(DetectorTest, LocatesTheThreeManholeSizesFromManyPoses) {
               worst_size_m);
 }
 
+TEST_F(DetectorTest, MeasuresAnObroundManholeWithSemicircularEnds) {
+  // 0.6 × 0.8 m with 0.3 m corner radius: straight sides only 0.2 m long, top and bottom fully round.
+  const TankScene scene = scene_with({RoundedHole{0.0, 0.9, 0.6, 0.8, 0.3}});
+  ManholeDetector detector(model_->ray_table(512), ManholeDetectorParams{});
+  double worst_centre_m = 0.0, worst_width_m = 0.0, worst_height_m = 0.0;
+  for (const double distance : {1.0, 2.0, 3.0}) {
+    for (const double lateral : {-1.0, 0.0, 1.0}) {
+      const DetectionReport& report =
+          detect(detector, scene, test::sensor_pose_facing_wall(scene, distance, lateral, 1.2, 0.0));
+      ASSERT_EQ(report.candidates.size(), 1U) << "d=" << distance << " y=" << lateral;
+      const OpeningCandidate& c = report.candidates[0];
+      worst_centre_m = std::max(worst_centre_m, (c.centre_enu - scene.hole_centre_world(0)).norm());
+      worst_width_m = std::max(worst_width_m, std::abs(c.width_m - 0.6));
+      worst_height_m = std::max(worst_height_m, std::abs(c.height_m - 0.8));
+    }
+  }
+  EXPECT_LE(worst_centre_m, 0.05);
+  EXPECT_LE(worst_width_m, 0.07);
+  EXPECT_LE(worst_height_m, 0.09);
+  std::printf("obround: worst centre error %.3f m, width %.3f m, height %.3f m\n", worst_centre_m, worst_width_m,
+              worst_height_m);
+}
 
 TEST_F(DetectorTest, RejectsALargeOpeningOutsideTheSizeWindow) {
   // A 2 m wide large opening (DESIGN §1: compartments "joined by large openings or by manholes").
@@ -147,7 +169,8 @@ TEST_F(DetectorTest, IgnoresStiffenersPipesAndDrainHoles) {
   ManholeDetector detector(model_->ray_table(512), ManholeDetectorParams{});
   for (const auto& [distance, lateral, yaw] : {std::tuple{1.2, 0.5, 0.0}, {2.0, -1.2, 60.0}, {3.0, 1.0, -20.0}}) {
     SCOPED_TRACE(::testing::Message() << "d=" << distance << " y=" << lateral);
-    const DetectionReport& report = detect(detector, scene, test::sensor_pose_facing_wall(scene, distance, lateral, 1.3, yaw));
+    const DetectionReport& report =
+        detect(detector, scene, test::sensor_pose_facing_wall(scene, distance, lateral, 1.3, yaw));
     ASSERT_EQ(report.status, DetectionStatus::kOk);
     ASSERT_EQ(report.candidates.size(), 1U);
     EXPECT_LE((report.candidates[0].centre_enu - scene.hole_centre_world(0)).norm(), 0.05);
@@ -160,7 +183,8 @@ TEST_F(DetectorTest, ReportsNothingOnAClutteredWallWithoutManhole) {
   ManholeDetector detector(model_->ray_table(512), ManholeDetectorParams{});
   for (const double distance : {1.0, 2.0, 3.0}) {
     for (const double lateral : {-1.0, 0.0, 1.2}) {
-      const DetectionReport& report = detect(detector, scene, test::sensor_pose_facing_wall(scene, distance, lateral, 1.4, 15.0));
+      const DetectionReport& report =
+          detect(detector, scene, test::sensor_pose_facing_wall(scene, distance, lateral, 1.4, 15.0));
       ASSERT_EQ(report.status, DetectionStatus::kOk);
       EXPECT_TRUE(report.candidates.empty()) << "d=" << distance << " y=" << lateral;
     }
@@ -206,7 +230,8 @@ TEST_F(DetectorTest, CountsRaysWithoutReturnThroughTheOpeningAsOpen) {
 TEST_F(DetectorTest, WorksOnWallsFacingEveryAxisAndATiltedSensor) {
   for (const double wall_yaw_deg : {0.0, 90.0, 180.0, -90.0}) {
     TankScene scene = scene_with({RoundedHole{-0.4, 0.95, 0.5, 0.7, 0.12}});
-    scene.world_from_wall = Pose::from_position_yaw(Eigen::Vector3d(3.0, -2.0, 0.5), wall_yaw_deg * std::numbers::pi / 180.0);
+    scene.world_from_wall =
+        Pose::from_position_yaw(Eigen::Vector3d(3.0, -2.0, 0.5), wall_yaw_deg * std::numbers::pi / 180.0);
     ManholeDetector detector(model_->ray_table(512), ManholeDetectorParams{});
     const Pose sensor = test::sensor_pose_facing_wall(scene, 2.2, 0.3, 1.1, -20.0, /*pitch=*/6.0, /*roll=*/-4.0);
     const DetectionReport& report = detect(detector, scene, sensor);
@@ -241,7 +266,8 @@ TEST_F(DetectorTest, WorksWith1024Columns) {
   ManholeDetector detector(model_->ray_table(1024), ManholeDetectorParams{});
   RenderOptions options;
   options.columns = 1024;
-  const DetectionReport& report = detect(detector, scene, test::sensor_pose_facing_wall(scene, 3.0, 1.2, 1.4, 80.0), options);
+  const DetectionReport& report =
+      detect(detector, scene, test::sensor_pose_facing_wall(scene, 3.0, 1.2, 1.4, 80.0), options);
   ASSERT_EQ(report.candidates.size(), 1U);
   EXPECT_LE((report.candidates[0].centre_enu - scene.hole_centre_world(0)).norm(), 0.05);
   EXPECT_NEAR(report.candidates[0].width_m, 0.5, 0.05);
@@ -266,11 +292,13 @@ TEST_F(DetectorTest, SameScanAndSeedGiveTheSameBytes) {
 }
 
 TEST_F(DetectorTest, DoesNotAllocatePerScan) {
-  const TankScene scene = cluttered_scene({RoundedHole{0.0, 0.9, 0.6, 0.8, 0.15}, RoundedHole{1.3, 1.0, 0.5, 0.7, 0.12}});
+  const TankScene scene =
+      cluttered_scene({RoundedHole{0.0, 0.9, 0.6, 0.8, 0.15}, RoundedHole{1.3, 1.0, 0.5, 0.7, 0.12}});
   std::vector<LidarScan> scans(4);
   std::vector<Pose> poses;
   for (std::size_t i = 0; i < scans.size(); ++i) {
-    poses.push_back(test::sensor_pose_facing_wall(scene, 1.5 + 0.4 * static_cast<double>(i), 0.2 * static_cast<double>(i), 1.2, 10.0 * static_cast<double>(i)));
+    poses.push_back(test::sensor_pose_facing_wall(scene, 1.5 + 0.4 * static_cast<double>(i),
+                                                  0.2 * static_cast<double>(i), 1.2, 10.0 * static_cast<double>(i)));
     test::render_scan(scene, *model_, poses.back(), {}, scans[i]);
   }
   const WallHint hint = scene.hint();

@@ -1,10 +1,11 @@
 // The per-pixel ray table against the real OS0-64 metadata and the Ouster XYZ formula (DESIGN §4).
+#include "mission/manhole/lidar_rays.hpp"
+
 #include <cmath>
 #include <limits>
 
 #include <gtest/gtest.h>
 
-#include "mission/manhole/lidar_rays.hpp"
 #include "tank_scene.hpp"
 
 namespace ballast::mission {

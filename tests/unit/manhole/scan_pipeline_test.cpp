@@ -30,8 +30,9 @@ class ScanPipelineTest : public ::testing::Test {
   /// Scans of `scene` from `sensor` (jittered by a few cm and degrees per scan, as a hovering robot).
   const DetectionReport& scan_from(const TankScene& scene, const Pose& sensor, int k) {
     const Eigen::Vector3d jitter(0.02 * std::sin(1.3 * k), 0.03 * std::cos(0.7 * k), 0.02 * std::sin(2.1 * k));
-    const Pose jittered{sensor.position + jitter,
-                        sensor.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.03 * std::sin(k), Eigen::Vector3d::UnitZ()))};
+    const Pose jittered{
+        sensor.position + jitter,
+        sensor.orientation * Eigen::Quaterniond(Eigen::AngleAxisd(0.03 * std::sin(k), Eigen::Vector3d::UnitZ()))};
     test::RenderOptions options;
     options.seed = 100 + static_cast<std::uint64_t>(k);
     test::render_scan(scene, *model_, jittered, options, scan_);
@@ -41,9 +42,9 @@ class ScanPipelineTest : public ::testing::Test {
   static TankScene three_manholes() {
     TankScene scene;
     scene.world_from_wall = Pose::from_position_yaw(Eigen::Vector3d(6.0, 2.0, 0.0), std::numbers::pi / 2.0);
-    scene.holes = {RoundedHole{-1.3, 0.9, 0.6, 0.8, 0.15},    // fits, 1.3 m from the middle
-                   RoundedHole{0.0, 0.8, 0.42, 0.6, 0.12},    // nearest, but too narrow for 0.38 m + 2 × 5 cm
-                   RoundedHole{1.0, 0.85, 0.5, 0.7, 0.12}};   // fits, 1.0 m from the middle: the one to take
+    scene.holes = {RoundedHole{-1.3, 0.9, 0.6, 0.8, 0.15},   // fits, 1.3 m from the middle
+                   RoundedHole{0.0, 0.8, 0.42, 0.6, 0.12},   // nearest, but too narrow for 0.38 m + 2 × 5 cm
+                   RoundedHole{1.0, 0.85, 0.5, 0.7, 0.12}};  // fits, 1.0 m from the middle: the one to take
     scene.add_stiffeners(0.2, 0.7, 0.2, 0.2);
     return scene;
   }
@@ -102,7 +103,8 @@ TEST_F(ScanPipelineTest, ConfirmsRefinesAndFliesThroughAManhole) {
   ASSERT_EQ(traversal.phase(), TraversalPhase::kAlign);
   const double error_refined = (traversal.opening().centre_enu - scene.hole_centre_world(0)).norm();
   EXPECT_LE(error_refined, 0.03) << "re-detected from the approach point";
-  EXPECT_LT(std::acos(std::min(1.0, traversal.opening().normal_enu.dot(scene.normal_world()))), 1.0 * std::numbers::pi / 180.0);
+  EXPECT_LT(std::acos(std::min(1.0, traversal.opening().normal_enu.dot(scene.normal_world()))),
+            1.0 * std::numbers::pi / 180.0);
 
   robot = traversal.approach_pose();  // guidance settles on the refined axis
   ASSERT_EQ(traversal.update(now += kScanNs, robot), TraversalPhase::kThrough);
@@ -131,7 +133,10 @@ TEST_F(ScanPipelineTest, BacksOutWhenAConfirmedManholeIsNotSeenAgain) {
 
   TankScene closed = scene;  // by the time the robot is in front of it, it is covered (a hatch, a tarpaulin)
   closed.block_hole_behind(0, 0.1, 0.1);
-  ManholeTraversal traversal(TraversalParams{});
+  TraversalParams params;  // a short budget keeps the test quick: 2 s or 20 scans
+  params.reconfirm_timeout_s = 2.0;
+  params.reconfirm_max_scans = 20;
+  ManholeTraversal traversal(params);
   TimeNs now = 0;
   traversal.begin(tracker_.tracks()[*chosen].estimate, now);
   const Pose robot = traversal.approach_pose();
@@ -147,9 +152,9 @@ TEST_F(ScanPipelineTest, BacksOutWhenAConfirmedManholeIsNotSeenAgain) {
   }
   EXPECT_EQ(traversal.phase(), TraversalPhase::kBackOut);
   EXPECT_EQ(traversal.abort_reason(), TraversalAbort::kNotReconfirmed);
-  // Arrived at 0.1 s; 50 scans at 10 Hz later both budgets (5 s, 50 scans) are spent.
-  EXPECT_NEAR(ns_to_seconds(now), 0.1 + TraversalParams{}.reconfirm_timeout_s, 0.01) << "gave up at the budget";
-  EXPECT_EQ(scans, 50);
+  // Arrived at 0.1 s; 20 scans at 10 Hz later both budgets (2 s, 20 scans) are spent.
+  EXPECT_NEAR(ns_to_seconds(now), 0.1 + params.reconfirm_timeout_s, 0.01) << "gave up at the budget";
+  EXPECT_EQ(scans, 20);
   EXPECT_EQ(traversal.update(now += kScanNs, robot), TraversalPhase::kAborted);
 }
 

@@ -21,8 +21,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// Exit distance of a ray that starts inside the box [lo, hi]; `axis` receives the face's axis and
 /// `positive` whether it is the upper face.
-double exit_inside(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
-                   const Eigen::Vector3d& hi, int& axis, bool& positive) {
+double exit_inside(const double o[3], const double d[3], const double lo[3], const double hi[3], int& axis,
+                   bool& positive) {
   double best = kInf;
   for (int k = 0; k < 3; ++k) {
     if (d[k] > 0.0) {
@@ -37,21 +37,24 @@ double exit_inside(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eig
 }
 
 /// Entry distance of a ray into a solid box (slab method), +inf when it misses or starts inside.
-double enter_solid(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const SolidBox& box) {
+double enter_solid(const double o[3], const double d[3], const SolidBox& box) {
   double t_near = -kInf;
   double t_far = kInf;
   for (int k = 0; k < 3; ++k) {
+    const double lo = box.min_m[k];
+    const double hi = box.max_m[k];
     if (d[k] == 0.0) {
-      if (o[k] < box.min_m[k] || o[k] > box.max_m[k]) return kInf;
+      if (o[k] < lo || o[k] > hi) return kInf;
       continue;
     }
-    double t0 = (box.min_m[k] - o[k]) / d[k];
-    double t1 = (box.max_m[k] - o[k]) / d[k];
+    double t0 = (lo - o[k]) / d[k];
+    double t1 = (hi - o[k]) / d[k];
     if (t0 > t1) std::swap(t0, t1);
     t_near = std::max(t_near, t0);
     t_far = std::min(t_far, t1);
+    if (t_near > t_far) return kInf;
   }
-  if (t_near > t_far || t_near <= 0.0) return kInf;
+  if (t_near <= 0.0) return kInf;
   return t_near;
 }
 
@@ -77,31 +80,34 @@ double TankScene::cast(const Eigen::Vector3d& origin_world, const Eigen::Vector3
   const Pose wall_from_world = world_from_wall.inverse();
   const Eigen::Vector3d o = wall_from_world.transform(origin_world);
   const Eigen::Vector3d d = wall_from_world.orientation * direction_world;
+  return cast_wall(o.data(), d.data());
+}
+
+double TankScene::cast_wall(const double o[3], const double d[3]) const {
   const double hw = 0.5 * width_m;
   double hit = kInf;
-
   int axis = 0;
   bool positive = false;
-  const double t_exit = exit_inside(o, d, Eigen::Vector3d(-current_length_m, -hw, 0.0),
-                                    Eigen::Vector3d(0.0, hw, height_m), axis, positive);
+  const double current_lo[3] = {-current_length_m, -hw, 0.0};
+  const double current_hi[3] = {0.0, hw, height_m};
+  const double t_exit = exit_inside(o, d, current_lo, current_hi, axis, positive);
   if (axis == 0 && positive) {
-    const Eigen::Vector3d q = o + t_exit * d;
+    const double qy = o[1] + t_exit * d[1];
+    const double qz = o[2] + t_exit * d[2];
     const RoundedHole* hole = nullptr;
     for (const auto& h : holes) {
-      if (h.contains(q.y(), q.z())) hole = &h;
+      if (h.contains(qy, qz)) hole = &h;
     }
     if (hole == nullptr) {
       hit = t_exit;  // the plate's front face
     } else {
-      const double t_back = (plate_thickness_m - o.x()) / d.x();
-      const Eigen::Vector3d q_back = o + t_back * d;
-      if (!hole->contains(q_back.y(), q_back.z())) {
+      const double t_back = (plate_thickness_m - o[0]) / d[0];
+      if (!hole->contains(o[1] + t_back * d[1], o[2] + t_back * d[2])) {
         hit = t_back;  // grazes the hole's rim inside the plate
       } else if (next_returns) {
-        int axis2 = 0;
-        bool positive2 = false;
-        hit = exit_inside(o, d, Eigen::Vector3d(plate_thickness_m, -hw, 0.0),
-                          Eigen::Vector3d(plate_thickness_m + next_length_m, hw, height_m), axis2, positive2);
+        const double next_lo[3] = {plate_thickness_m, -hw, 0.0};
+        const double next_hi[3] = {plate_thickness_m + next_length_m, hw, height_m};
+        hit = exit_inside(o, d, next_lo, next_hi, axis, positive);
       }
     }
   } else {
@@ -199,21 +205,48 @@ void render_scan(const TankScene& scene, const OusterModel& model, const Pose& w
   std::normal_distribution<double> noise(0.0, options.range_noise_sigma_m);
   const Eigen::Matrix3d r_ls = model.lidar_to_sensor.topLeftCorner<3, 3>();
   const Eigen::Vector3d t_ls = model.lidar_to_sensor.topRightCorner<3, 1>() * 1e-3;
+  // Lidar frame → wall frame, once per scan, as plain numbers.
+  const Pose wall_from_sensor = scene.world_from_wall.inverse().compose(world_from_sensor);
+  const Eigen::Matrix3d r_wl_m = wall_from_sensor.orientation.toRotationMatrix() * r_ls;
+  const Eigen::Vector3d t_wl_v = wall_from_sensor.transform(t_ls);
+  double r_wl[9];
+  double t_wl[3];
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r_wl[3 * i + j] = r_wl_m(i, j);
+    t_wl[i] = t_wl_v[i];
+  }
   const double n_m = model.lidar_origin_to_beam_origin_mm * 1e-3;
   constexpr double kTwoPi = 2.0 * std::numbers::pi;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  double r_ls_a[9];
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r_ls_a[3 * i + j] = r_ls(i, j);
+  }
+  // θe per column and φ, θa per ring (DESIGN §4), as sines and cosines.
+  std::vector<double> cos_e(columns), sin_e(columns);
+  for (std::uint16_t c = 0; c < columns; ++c) {
+    const double encoder = 90112.0 * c / columns;
+    const double theta_e = kTwoPi * (1.0 - encoder / 90112.0);
+    cos_e[c] = std::cos(theta_e);
+    sin_e[c] = std::sin(theta_e);
+  }
   for (std::uint16_t r = 0; r < rings; ++r) {
     const double phi = kTwoPi * model.altitude_deg[r] / 360.0;
     const double theta_a = -kTwoPi * model.azimuth_deg[r] / 360.0;
+    const double cos_phi = std::cos(phi), sin_phi = std::sin(phi);
+    const double cos_a = std::cos(theta_a), sin_a = std::sin(theta_a);
     for (std::uint16_t c = 0; c < columns; ++c) {
-      const double encoder = 90112.0 * c / columns;
-      const double theta_e = kTwoPi * (1.0 - encoder / 90112.0);
-      const Eigen::Vector3d d_l(std::cos(theta_e + theta_a) * std::cos(phi),
-                                std::sin(theta_e + theta_a) * std::cos(phi), std::sin(phi));
-      const Eigen::Vector3d o_l(n_m * std::cos(theta_e), n_m * std::sin(theta_e), 0.0);
-      const Eigen::Vector3d o_world = world_from_sensor.transform(r_ls * o_l + t_ls);
-      const Eigen::Vector3d d_world = world_from_sensor.orientation * (r_ls * d_l);
-      const double t = scene.cast(o_world, d_world);
+      // cos/sin(θe + θa) by the addition theorems.
+      const double cos_ea = cos_e[c] * cos_a - sin_e[c] * sin_a;
+      const double sin_ea = sin_e[c] * cos_a + cos_e[c] * sin_a;
+      const double d_l[3] = {cos_ea * cos_phi, sin_ea * cos_phi, sin_phi};
+      const double o_l[3] = {n_m * cos_e[c], n_m * sin_e[c], 0.0};
+      double o_wall[3], d_wall[3];
+      for (int k = 0; k < 3; ++k) {
+        o_wall[k] = r_wl[3 * k] * o_l[0] + r_wl[3 * k + 1] * o_l[1] + r_wl[3 * k + 2] * o_l[2] + t_wl[k];
+        d_wall[k] = r_wl[3 * k] * d_l[0] + r_wl[3 * k + 1] * d_l[1] + r_wl[3 * k + 2] * d_l[2];
+      }
+      const double t = scene.cast_wall(o_wall, d_wall);
       const std::size_t i = scan.index(r, c);
       const double range_m = t + n_m;
       if (!std::isfinite(t) || range_m < options.min_range_m || range_m > options.max_range_m) {
@@ -224,8 +257,14 @@ void render_scan(const TankScene& scene, const OusterModel& model, const Pose& w
       const double noisy_m = range_m + noise(rng);
       const auto range_mm = static_cast<std::uint32_t>(std::lround(std::max(noisy_m, n_m) * 1000.0));
       scan.range_mm[i] = range_mm;
-      const double r_m = range_mm * 1e-3;
-      scan.points_sensor[i] = (r_ls * ((r_m - n_m) * d_l + o_l) + t_ls).cast<float>();
+      const double along = range_mm * 1e-3 - n_m;
+      const double p_l[3] = {along * d_l[0] + o_l[0], along * d_l[1] + o_l[1], along * d_l[2] + o_l[2]};
+      float p_s[3];
+      for (int k = 0; k < 3; ++k) {
+        p_s[k] = static_cast<float>(r_ls_a[3 * k] * p_l[0] + r_ls_a[3 * k + 1] * p_l[1] + r_ls_a[3 * k + 2] * p_l[2] +
+                                    t_ls[k]);
+      }
+      scan.points_sensor[i] = Eigen::Vector3f(p_s[0], p_s[1], p_s[2]);
     }
   }
   for (std::uint16_t c = 0; c < columns; ++c) {

@@ -48,6 +48,8 @@ struct TankScene {
 
   /// Distance along the unit ray (world frame) to the first surface, or +inf.
   [[nodiscard]] double cast(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& direction_world) const;
+  /// The same for a ray given in the wall frame (plain arrays: cheap in sanitizer builds).
+  [[nodiscard]] double cast_wall(const double o[3], const double d[3]) const;
 
   /// The blueprint boxes of the two compartments, in the world (exact; tests perturb them).
   [[nodiscard]] mission::CompartmentPrior current_prior() const;

@@ -63,7 +63,8 @@ TEST(ManholeTracker, AveragesNoisyDetectionsIntoABetterEstimate) {
   double single_error_sum = 0.0;
   const int n = 16;
   for (int i = 0; i < n; ++i) {
-    OpeningCandidate c = candidate(truth + Eigen::Vector3d(0.0, noise(rng), noise(rng)), 0.6 + noise(rng), 0.8 + noise(rng));
+    OpeningCandidate c =
+        candidate(truth + Eigen::Vector3d(0.0, noise(rng), noise(rng)), 0.6 + noise(rng), 0.8 + noise(rng));
     c.normal_enu = (Eigen::Vector3d::UnitX() + Eigen::Vector3d(0.0, 0.02 * noise(rng) / 0.015, 0.0)).normalized();
     single_error_sum += (c.centre_enu - truth).norm();
     tracker.update(std::vector<OpeningCandidate>{c});
@@ -102,7 +103,8 @@ TEST(ManholeTracker, KeepsSeparateTracksAndCountsOverflow) {
   ManholeTrackerParams params;
   params.max_tracks = 2;
   ManholeTracker tracker(params);
-  const std::vector<OpeningCandidate> three = {candidate(Eigen::Vector3d(0, 0, 1)), candidate(Eigen::Vector3d(0, 1.0, 1)),
+  const std::vector<OpeningCandidate> three = {candidate(Eigen::Vector3d(0, 0, 1)),
+                                               candidate(Eigen::Vector3d(0, 1.0, 1)),
                                                candidate(Eigen::Vector3d(0, 2.0, 1))};
   tracker.update(three);
   tracker.update(three);
@@ -120,10 +122,12 @@ TEST(ManholeTracker, KeepsSeparateTracksAndCountsOverflow) {
 
 TEST(ManholeTracker, DoesNotAllocateWhenUpdating) {
   ManholeTracker tracker(ManholeTrackerParams{});
-  const std::vector<OpeningCandidate> two = {candidate(Eigen::Vector3d(0, 0, 1)), candidate(Eigen::Vector3d(0, 1.0, 1))};
+  const std::vector<OpeningCandidate> two = {candidate(Eigen::Vector3d(0, 0, 1)),
+                                             candidate(Eigen::Vector3d(0, 1.0, 1))};
   const std::vector<OpeningCandidate> empty;
   test::AllocationWindow window;
-  for (int i = 0; i < 100; ++i) tracker.update(i % 10 < 7 ? std::span<const OpeningCandidate>(two) : std::span<const OpeningCandidate>(empty));
+  for (int i = 0; i < 100; ++i)
+    tracker.update(i % 10 < 7 ? std::span<const OpeningCandidate>(two) : std::span<const OpeningCandidate>(empty));
   EXPECT_EQ(window.allocations(), 0U);
   EXPECT_EQ(tracker.tracks().size(), 2U);
 }

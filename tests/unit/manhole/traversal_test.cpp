@@ -1,11 +1,12 @@
 // Manhole traversal: approach, re-confirmation, alignment, the straight centred path, and abort.
+#include "mission/manhole/traversal.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "mission/manhole/traversal.hpp"
 #include "support/alloc_counter.hpp"
 
 namespace ballast::mission {
@@ -30,7 +31,8 @@ Pose on_axis(const OpeningCandidate& o, double along_m, double lateral_m = 0.0, 
              double yaw_error_deg = 0.0) {
   const Eigen::Vector3d p = o.centre_enu + along_m * o.normal_enu + lateral_m * o.width_axis_enu +
                             vertical_m * o.normal_enu.cross(o.width_axis_enu);
-  return Pose::from_position_yaw(p, std::atan2(o.normal_enu.y(), o.normal_enu.x()) + yaw_error_deg * std::numbers::pi / 180.0);
+  return Pose::from_position_yaw(
+      p, std::atan2(o.normal_enu.y(), o.normal_enu.x()) + yaw_error_deg * std::numbers::pi / 180.0);
 }
 
 /// Drives a traversal to the start of the through phase: arrive, three re-detections, align.
@@ -129,7 +131,8 @@ TEST(ManholeTraversal, VerticalErrorAndYawShrinkTheBudget) {
   EXPECT_NEAR(t.last_error().vertical_budget_m, 0.25, 1e-9);
   // Yawed 10°, the 0.38 m square is 0.38·(cos 10° + sin 10°) = 0.440 m wide: budget 0.050 m.
   EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.0, 0.045, 0.0, 10.0)), TraversalPhase::kThrough);
-  EXPECT_NEAR(t.last_error().lateral_budget_m, 0.5 * (0.6 - 0.38 * (std::cos(0.1745329) + std::sin(0.1745329))) - 0.03, 1e-6);
+  EXPECT_NEAR(t.last_error().lateral_budget_m, 0.5 * (0.6 - 0.38 * (std::cos(0.1745329) + std::sin(0.1745329))) - 0.03,
+              1e-6);
   EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.0, 0.06, 0.0, 10.0)), TraversalPhase::kBackOut);
 
   ManholeTraversal low(TraversalParams{});
@@ -164,7 +167,8 @@ TEST(ManholeTraversal, AbortsWhenTheOpeningIsNotReconfirmedInTime) {
   elsewhere.centre_enu += 0.5 * o.width_axis_enu;
   const std::vector<OpeningCandidate> wrong = {elsewhere};
   for (int i = 0; i < 19; ++i) {
-    t.observe(now += kScanNs, i % 2 == 0 ? std::span<const OpeningCandidate>(wrong) : std::span<const OpeningCandidate>{});
+    t.observe(now += kScanNs,
+              i % 2 == 0 ? std::span<const OpeningCandidate>(wrong) : std::span<const OpeningCandidate>{});
     ASSERT_EQ(t.update(now, on_axis(o, -1.75)), TraversalPhase::kReconfirm) << "scan " << i;
   }
   t.observe(now += 2 * kScanNs, {});  // 2.1 s after arrival
@@ -249,7 +253,8 @@ TEST(ManholeTraversal, DoesNotAllocateWhileRunningOrAborting) {
     for (int i = 0; i < 3; ++i) t.observe(now += kScanNs, seen);
     t.update(now, on_axis(o, -1.75));
     t.update(now += kScanNs, on_axis(o, -1.75));
-    for (double along = -1.75; along < 0.0; along += 0.1) t.update(now += kScanNs, on_axis(o, along, run == 4 ? 0.1 : 0.0));
+    for (double along = -1.75; along < 0.0; along += 0.1)
+      t.update(now += kScanNs, on_axis(o, along, run == 4 ? 0.1 : 0.0));
   }
   EXPECT_EQ(window.allocations(), 0U);
   EXPECT_EQ(t.abort_reason(), TraversalAbort::kTrackingError);
