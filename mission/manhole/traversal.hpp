@@ -102,7 +102,8 @@ class ManholeTraversal {
   /// Starts with a confirmed opening: plans the approach and through paths, phase kApproach. Aborts at
   /// once (kNoFit, phase kAborted) when the robot does not fit through it.
   TraversalPhase begin(const OpeningCandidate& opening, TimeNs now_ns);
-  /// One scan's detections (any phase; only used while reconfirming).
+  /// One scan's detections (any phase; only used while reconfirming). The budgets are evaluated in
+  /// update(), with its clock; `now_ns` is the scan's time, kept for symmetry with update().
   void observe(TimeNs now_ns, std::span<const OpeningCandidate> detections);
   /// Advances with the robot's pose (guidance rate) and returns the phase.
   TraversalPhase update(TimeNs now_ns, const Pose& robot_enu);
