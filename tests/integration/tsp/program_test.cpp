@@ -1,4 +1,5 @@
-// build/bin/ballast-tsp end to end: the real program on real files (built with the rest of the tree).
+// build/bin/ballast-tsp end to end: the real program on real files (a host test: flight-only cross builds
+// leave it out, since an emulated test cannot spawn another emulated program).
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
