@@ -1,0 +1,140 @@
+#pragma once
+// The planners' hot-path questions to the map (DESIGN §1: VE and GVI), all const on the map, allocation-free
+// with caller-provided scratch (VoxelSet), safe to run concurrently on different scratch:
+// - box_collision / segment_collision: robot-box status at a point and swept along a segment, exact on the
+//   voxel lattice (every voxel the swept box overlaps is checked, each once);
+// - volume_gain: the *unique* unknown voxels a sparse LiDAR ray set sees from a pose (GBPlanner VolumeGain,
+//   de-duplicated);
+// - visual_gain: the unseen occupied voxels of a surface subset V_C that the camera frustum sees within
+//   δ_max, occlusion-aware (GVI VisualGain, Algorithm 1 line 4), returned as an index set for the greedy
+//   set cover;
+// - update_camera_coverage: the one writer here, marks what the camera saw (seen + minimum δ).
+// Rays are walked with ray.hpp from the sensor position; a ray stops at the first occupied voxel (and at the
+// first unknown one when the camera model says unknown occludes).
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/geometry.hpp"
+#include "mission/map/grid.hpp"
+#include "mission/map/sensor_models.hpp"
+#include "mission/map/voxel_map.hpp"
+
+namespace ballast::map {
+
+/// A set of voxels of one map: insertion-ordered index list plus a membership bitset over the whole map.
+/// Built once per map (allocates N/8 bytes + capacity × 4 bytes), then clear()/insert() never allocate;
+/// clear() costs O(size()), not O(N).
+class VoxelSet {
+ public:
+  VoxelSet() = default;
+  /// A set for maps of `voxel_count` voxels holding up to `capacity` members.
+  VoxelSet(std::size_t voxel_count, std::size_t capacity);
+  /// Inserts v; false if it was already a member or the set is full (then overflowed() is true).
+  bool insert(VoxelIndex v) {
+    std::uint64_t& word = bits_[v >> 6];
+    const std::uint64_t bit = std::uint64_t{1} << (v & 63U);
+    if ((word & bit) != 0) return false;
+    if (size_ == members_.size()) {
+      overflowed_ = true;
+      return false;
+    }
+    word |= bit;
+    members_[size_++] = v;
+    return true;
+  }
+  [[nodiscard]] bool contains(VoxelIndex v) const { return (bits_[v >> 6] >> (v & 63U) & 1U) != 0; }
+  void clear();
+  [[nodiscard]] std::size_t size() const { return size_; }
+  [[nodiscard]] std::size_t capacity() const { return members_.size(); }
+  [[nodiscard]] std::size_t voxel_count() const { return bits_.size() * 64; }
+  [[nodiscard]] bool overflowed() const { return overflowed_; }
+  [[nodiscard]] std::span<const VoxelIndex> indices() const { return {members_.data(), size_}; }
+
+ private:
+  std::vector<std::uint64_t> bits_;
+  std::vector<VoxelIndex> members_;
+  std::size_t size_ = 0;
+  bool overflowed_ = false;
+};
+
+/// The surface subset V_C for inspection: which occupied voxels count, decided on the voxel centre.
+/// A voxel is in V_C when (no include box is set, or its centre is in one of them) and its centre is in no
+/// exclude box. Example: "everything but the floor band" = exclude_z_band(floor_z − 1, floor_z + 0.15).
+/// Boxes are closed, world frame (m). At most kMaxBoxes of each kind; fixed size, copyable, no allocation.
+class SurfaceFilter {
+ public:
+  static constexpr std::size_t kMaxBoxes = 16;
+
+  /// Adds a box; false (and no change) when kMaxBoxes are set or the box is invalid.
+  bool include(const Aabb& box_world);
+  bool exclude(const Aabb& box_world);
+  /// Excludes the horizontal band z_min_m <= z <= z_max_m everywhere (e.g. the floor, where the robot lands).
+  bool exclude_z_band(double z_min_m, double z_max_m);
+  [[nodiscard]] bool accepts(const Eigen::Vector3d& center_world_m) const;
+
+ private:
+  std::array<Aabb, kMaxBoxes> include_{};
+  std::array<Aabb, kMaxBoxes> exclude_{};
+  std::size_t include_count_ = 0;
+  std::size_t exclude_count_ = 0;
+};
+
+// ---- collision ---------------------------------------------------------------------------------------------
+
+/// The robot as an axis-aligned box (DESIGN §1: RMF-Owl 0.38 × 0.38 × 0.24 m) plus a margin on every side.
+struct RobotBox {
+  Eigen::Vector3d size_m{0.38, 0.38, 0.24};
+  double margin_m = 0.1;
+  [[nodiscard]] Eigen::Vector3d half_extents_m() const { return 0.5 * size_m + Eigen::Vector3d::Constant(margin_m); }
+};
+
+/// Worst voxel under the box, in this priority: occupied, outside the map, unknown, free.
+enum class CollisionStatus : std::uint8_t { kFree, kUnknown, kOutside, kOccupied };
+const char* to_string(CollisionStatus s);
+
+struct CollisionOptions {
+  /// Unknown voxels count as free (optimistic planning). Outside the map is never free.
+  bool unknown_is_free = false;
+};
+
+/// Status of the robot box centred at `center_world_m`. Voxels the box overlaps with positive volume count
+/// (a box face lying on a voxel face does not touch the neighbour).
+CollisionStatus box_collision(const VoxelMap& map, const Eigen::Vector3d& center_world_m, const RobotBox& robot,
+                              const CollisionOptions& options = {});
+/// Status of the box swept from `from` to `to` (its centre moves on the segment, axes fixed): every voxel the
+/// swept volume overlaps, found analytically per voxel row. Returns at the first occupied voxel.
+CollisionStatus segment_collision(const VoxelMap& map, const Eigen::Vector3d& from_world_m,
+                                  const Eigen::Vector3d& to_world_m, const RobotBox& robot,
+                                  const CollisionOptions& options = {});
+
+// ---- gains ---------------------------------------------------------------------------------------------------
+
+/// VolumeGain: fills `out` (cleared first) with the unique unknown voxels the rays see from `sensor_pose_world`
+/// up to rays.range_m(), rays passing through free and unknown voxels and stopping at occupied ones. With
+/// `region`, only voxels inside it count (GBPlanner counts within the local planning box). Returns out.size();
+/// 0 when the pose is outside the map. Precondition: `out` was made for this map's voxel_count().
+std::size_t volume_gain(const VoxelMap& map, const LidarRays& rays, const Pose& sensor_pose_world, VoxelSet& out,
+                        const IndexBox* region = nullptr);
+
+/// VisualGain: fills `out` (cleared first) with the occupied voxels in V_C (`filter`) not yet seen within
+/// `delta_max_m` that a camera at `camera_pose_world` would see first along one of its rays, with the voxel
+/// centre within min(delta_max_m, max_range_m) of the camera. Returns out.size().
+std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world, double delta_max_m,
+                        const SurfaceFilter& filter, VoxelSet& out);
+
+struct CoverageStats {
+  std::uint32_t rays = 0;
+  std::uint32_t voxels_hit = 0;         ///< ray hits on occupied voxels within max range (not unique)
+  std::uint32_t distance_improved = 0;  ///< hits that lowered a voxel's δ (first sightings included)
+  bool pose_outside = false;            ///< camera outside the map: nothing marked
+};
+
+/// Camera coverage: marks every occupied voxel a ray of `rays` hits first within max_range_m as seen and keeps
+/// its smallest viewing distance δ (camera position to voxel centre). Never allocates.
+CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world);
+
+}  // namespace ballast::map

@@ -1,0 +1,389 @@
+#include "mission/map/voxel_map.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cassert>
+#include <cmath>
+#include <sstream>
+
+#include "mission/map/ray.hpp"
+
+namespace ballast::map {
+namespace {
+
+// OctoMap's logodds() (octomap_utils.h): computed in double, stored as float.
+float log_odds_of(double probability) { return static_cast<float>(std::log(probability / (1.0 - probability))); }
+
+constexpr std::uint8_t kMarkMiss = 0x80;
+constexpr std::uint8_t kMarkHitMask = 0x7F;
+constexpr std::size_t kAutoTouchedCapacity = std::size_t{4} << 20;
+
+std::uint16_t saturating_add_u16(std::uint16_t a, std::uint32_t b) {
+  return static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFFU, a + b));
+}
+
+}  // namespace
+
+const char* to_string(Occupancy o) {
+  switch (o) {
+    case Occupancy::kOutside:
+      return "outside";
+    case Occupancy::kUnknown:
+      return "unknown";
+    case Occupancy::kFree:
+      return "free";
+    case Occupancy::kOccupied:
+      return "occupied";
+  }
+  return "?";
+}
+
+std::string ScanStats::describe() const {
+  std::ostringstream s;
+  switch (outcome) {
+    case Outcome::kIntegrated:
+      s << "scan at " << stamp_ns << " ns integrated: " << points << " points, " << returns_integrated << " returns, "
+        << carved_beyond_range << " beyond max range (carved), " << carved_no_return << " no-returns carved, "
+        << no_return_skipped << " no-returns skipped, " << returns_outside_map << " returns outside the map, "
+        << dropped_invalid << " invalid (inf/NaN) dropped, " << dropped_too_close << " too close dropped; "
+        << voxels_updated << " voxels updated"
+        << (touched_list_overflowed ? " (touched list overflowed: full sweep)" : "");
+      break;
+    case Outcome::kRejectedPoseNotFinite:
+      s << "scan at " << stamp_ns << " ns refused: the sensor pose is not finite or its quaternion is zero";
+      break;
+    case Outcome::kRejectedPoseOutside:
+      s << "scan at " << stamp_ns << " ns refused: sensor origin (" << sensor_origin_world_m.transpose()
+        << ") m is outside the map bounds";
+      break;
+  }
+  return s.str();
+}
+
+Result<VoxelMap> VoxelMap::create(const MapConfig& config) {
+  if (Status st = validate(config); !st.ok()) return st.error();
+  auto grid =
+      GridGeometry::create(config.bounds_world.inflated(config.margin_m), config.resolution_m, config.max_voxels);
+  if (!grid.ok()) return grid.error();
+  VoxelMap m;
+  m.config_ = config;
+  m.grid_ = grid.value();
+  const OccupancyModel& o = config.occupancy;
+  m.lo_hit_ = log_odds_of(o.prob_hit);
+  m.lo_miss_ = log_odds_of(o.prob_miss);
+  m.lo_min_ = log_odds_of(o.clamp_min);
+  m.lo_max_ = log_odds_of(o.clamp_max);
+  m.lo_threshold_ = log_odds_of(o.occupancy_threshold);
+  const std::size_t n = m.grid_.voxel_count();
+  m.state_.assign(n, 0);
+  m.log_odds_.assign(n, 0.0F);
+  m.view_mm_.assign(n, kUnseenMm);
+  m.points_.assign(n, 0);
+  m.marks_.assign(n, 0);
+  const std::size_t cap = config.touched_capacity != 0 ? config.touched_capacity : kAutoTouchedCapacity;
+  m.touched_.assign(std::min(cap, n), 0);
+  m.task_counters_.assign(kMaxTasks, TaskCounters{});
+  return m;
+}
+
+std::size_t VoxelMap::memory_bytes() const {
+  return state_.size() + log_odds_.size() * sizeof(float) + view_mm_.size() * sizeof(std::uint16_t) +
+         points_.size() * sizeof(std::uint16_t) + marks_.size() + touched_.size() * sizeof(VoxelIndex) +
+         task_counters_.size() * sizeof(TaskCounters);
+}
+
+double VoxelMap::probability(VoxelIndex v) const {
+  // OctoMap's probability(): 1 − 1 / (1 + e^logodds).
+  return 1.0 - 1.0 / (1.0 + std::exp(static_cast<double>(log_odds_[v])));
+}
+
+void VoxelMap::set_log_odds(VoxelIndex v, float log_odds) {
+  const float lo = std::clamp(log_odds, lo_min_, lo_max_);
+  log_odds_[v] = lo;
+  state_[v] =
+      static_cast<std::uint8_t>((state_[v] & kStateSeen) | kStateKnown | (lo >= lo_threshold_ ? kStateOccupied : 0U));
+}
+
+void VoxelMap::mark_seen(VoxelIndex v, double distance_m) {
+  const double mm = std::round(std::max(0.0, distance_m) * 1000.0);
+  const auto d = static_cast<std::uint16_t>(std::min(mm, static_cast<double>(kUnseenMm - 1)));
+  if (d < view_mm_[v]) view_mm_[v] = d;
+  state_[v] = static_cast<std::uint8_t>(state_[v] | kStateSeen);
+}
+
+void VoxelMap::clear() {
+  std::fill(state_.begin(), state_.end(), std::uint8_t{0});
+  std::fill(log_odds_.begin(), log_odds_.end(), 0.0F);
+  std::fill(view_mm_.begin(), view_mm_.end(), kUnseenMm);
+  std::fill(points_.begin(), points_.end(), std::uint16_t{0});
+  std::fill(marks_.begin(), marks_.end(), std::uint8_t{0});
+  touched_count_ = 0;
+}
+
+void VoxelMap::clear_coverage() {
+  std::fill(view_mm_.begin(), view_mm_.end(), kUnseenMm);
+  for (auto& s : state_) s = static_cast<std::uint8_t>(s & ~kStateSeen);
+}
+
+Status VoxelMap::copy_from(const VoxelMap& other) {
+  if (!(grid_ == other.grid_)) return Error{"map copy_from: the two maps have different lattices"};
+  if (lo_hit_ != other.lo_hit_ || lo_miss_ != other.lo_miss_ || lo_min_ != other.lo_min_ || lo_max_ != other.lo_max_ ||
+      lo_threshold_ != other.lo_threshold_) {
+    return Error{"map copy_from: the two maps have different occupancy models"};
+  }
+  std::copy(other.state_.begin(), other.state_.end(), state_.begin());
+  std::copy(other.log_odds_.begin(), other.log_odds_.end(), log_odds_.begin());
+  std::copy(other.view_mm_.begin(), other.view_mm_.end(), view_mm_.begin());
+  std::copy(other.points_.begin(), other.points_.end(), points_.begin());
+  return {};
+}
+
+// ---- scan integration ----------------------------------------------------------------------------------
+
+struct VoxelMap::ScanJob {
+  VoxelMap* map = nullptr;
+  const Eigen::Vector3f* points = nullptr;
+  std::size_t count = 0;
+  const Eigen::Vector3f* dirs = nullptr;
+  const std::uint8_t* column_valid = nullptr;
+  std::size_t columns = 0;
+  Eigen::Matrix3d rotation_grid;  // sensor → world rotation, scaled to grid units
+  Eigen::Vector3d origin_grid;
+  double min_range_sq = 0, max_range = 0, max_range_sq = 0, carve_range = 0;
+  std::size_t tasks = 1;
+  bool sweep = false;
+};
+
+template <bool kConcurrent>
+void VoxelMap::push_touched(VoxelIndex v) {
+  if constexpr (kConcurrent) {
+    const std::size_t slot = std::atomic_ref<std::size_t>(touched_count_).fetch_add(1, std::memory_order_relaxed);
+    if (slot < touched_.size()) touched_[slot] = v;
+  } else {
+    if (touched_count_ < touched_.size()) touched_[touched_count_] = v;
+    ++touched_count_;
+  }
+}
+
+template <bool kConcurrent>
+void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t end, TaskCounters& c) {
+  const Index3 dims = grid_.dims();
+  const std::int64_t stride[3] = {1, grid_.stride_y(), grid_.stride_z()};
+  std::uint8_t* const marks = marks_.data();
+
+  auto mark_miss = [&](std::int64_t idx) {
+    if constexpr (kConcurrent) {
+      std::atomic_ref<std::uint8_t> m(marks[idx]);
+      if (m.load(std::memory_order_relaxed) == 0 && m.fetch_or(kMarkMiss, std::memory_order_relaxed) == 0) {
+        push_touched<true>(static_cast<VoxelIndex>(idx));
+      }
+    } else {
+      if (marks[idx] == 0) {
+        marks[idx] = kMarkMiss;
+        push_touched<false>(static_cast<VoxelIndex>(idx));
+      }
+    }
+  };
+  auto mark_hit = [&](std::int64_t idx) {
+    if constexpr (kConcurrent) {
+      std::atomic_ref<std::uint8_t> m(marks[idx]);
+      std::uint8_t old = m.load(std::memory_order_relaxed);
+      std::uint8_t next = 0;
+      do {
+        const auto hits = static_cast<std::uint8_t>(old & kMarkHitMask);
+        next = static_cast<std::uint8_t>((old & kMarkMiss) | (hits < kMarkHitMask ? hits + 1 : hits));
+      } while (!m.compare_exchange_weak(old, next, std::memory_order_relaxed));
+      if (old == 0) push_touched<true>(static_cast<VoxelIndex>(idx));
+    } else {
+      const std::uint8_t old = marks[idx];
+      const auto hits = static_cast<std::uint8_t>(old & kMarkHitMask);
+      marks[idx] = static_cast<std::uint8_t>((old & kMarkMiss) | (hits < kMarkHitMask ? hits + 1 : hits));
+      if (old == 0) push_touched<false>(static_cast<VoxelIndex>(idx));
+    }
+  };
+
+  for (std::size_t i = begin; i < end; ++i) {
+    const Eigen::Vector3f& p = job.points[i];
+    Eigen::Vector3d p_sensor;
+    bool is_hit = true;
+    if (!p.allFinite()) {
+      if (!p.array().isNaN().all()) {
+        ++c.dropped_invalid;
+        continue;
+      }
+      const bool column_ok = job.column_valid == nullptr || job.column_valid[i % job.columns] != 0;
+      if (job.carve_range <= 0.0 || job.dirs == nullptr || !column_ok || !job.dirs[i].allFinite()) {
+        ++c.no_return_skipped;
+        continue;
+      }
+      const Eigen::Vector3d d = job.dirs[i].cast<double>();
+      const double n = d.norm();
+      if (!(n > 1e-9)) {
+        ++c.no_return_skipped;
+        continue;
+      }
+      p_sensor = d * (job.carve_range / n);
+      is_hit = false;
+      ++c.carved_no_return;
+    } else {
+      p_sensor = p.cast<double>();
+      const double r2 = p_sensor.squaredNorm();
+      if (r2 < job.min_range_sq) {
+        ++c.dropped_too_close;
+        continue;
+      }
+      if (r2 > job.max_range_sq) {
+        p_sensor *= job.max_range / std::sqrt(r2);
+        is_hit = false;
+        ++c.carved_beyond_range;
+      }
+    }
+    const Eigen::Vector3d end_grid = job.origin_grid + job.rotation_grid * p_sensor;
+    GridRay ray = make_grid_ray(job.origin_grid, end_grid, &dims);
+    bool mark_last_free = false;  // OctoMap leaves the end voxel of a carving ray untouched
+    if (ray.clipped) {
+      if (is_hit) ++c.returns_outside_map;
+      is_hit = false;
+      mark_last_free = true;  // the ray passes through the edge voxel and leaves the map
+    } else if (is_hit) {
+      ++c.returns_integrated;
+    }
+    const std::int64_t delta[3] = {ray.step[0] * stride[0], ray.step[1] * stride[1], ray.step[2] * stride[2]};
+    std::int64_t idx = grid_.linear(ray.start);
+    for (std::int32_t n = ray.total_steps(); n > 0; --n) {
+      mark_miss(idx);
+      const int axis = ray.next_axis();
+      idx += delta[axis];
+      ray.advance(axis);
+    }
+    if (is_hit) {
+      mark_hit(idx);
+    } else if (mark_last_free) {
+      mark_miss(idx);
+    }
+  }
+}
+
+void VoxelMap::apply_voxel(VoxelIndex v, TaskCounters& c) {
+  const std::uint8_t m = marks_[v];
+  marks_[v] = 0;
+  const std::uint32_t hits = m & kMarkHitMask;
+  float lo = log_odds_[v];
+  if (hits != 0) {
+    lo += lo_hit_;
+    if (lo > lo_max_) lo = lo_max_;
+    points_[v] = saturating_add_u16(points_[v], hits);
+  } else {
+    lo += lo_miss_;
+    if (lo < lo_min_) lo = lo_min_;
+  }
+  log_odds_[v] = lo;
+  state_[v] =
+      static_cast<std::uint8_t>((state_[v] & kStateSeen) | kStateKnown | (lo >= lo_threshold_ ? kStateOccupied : 0U));
+  ++c.voxels_updated;
+}
+
+void VoxelMap::apply_range(std::size_t begin, std::size_t end, bool sweep, TaskCounters& c) {
+  if (sweep) {
+    for (std::size_t v = begin; v < end; ++v) {
+      if (marks_[v] != 0) apply_voxel(static_cast<VoxelIndex>(v), c);
+    }
+  } else {
+    for (std::size_t k = begin; k < end; ++k) apply_voxel(touched_[k], c);
+  }
+}
+
+namespace {
+std::pair<std::size_t, std::size_t> chunk(std::size_t count, std::size_t tasks, std::size_t task) {
+  return {count * task / tasks, count * (task + 1) / tasks};
+}
+}  // namespace
+
+void VoxelMap::trace_task(void* context, std::size_t task) {
+  const auto& job = *static_cast<const ScanJob*>(context);
+  const auto [b, e] = chunk(job.count, job.tasks, task);
+  job.map->trace_range<true>(job, b, e, job.map->task_counters_[task]);
+}
+
+void VoxelMap::apply_task(void* context, std::size_t task) {
+  const auto& job = *static_cast<const ScanJob*>(context);
+  VoxelMap& m = *job.map;
+  const std::size_t n = job.sweep ? m.voxel_count() : m.touched_count_;
+  const auto [b, e] = chunk(n, job.tasks, task);
+  m.apply_range(b, e, job.sweep, m.task_counters_[task]);
+}
+
+ScanStats VoxelMap::integrate_points(std::span<const Eigen::Vector3f> points_sensor, const Pose& sensor_pose_world,
+                                     TimeNs stamp_ns, TaskRunner* runner,
+                                     std::span<const Eigen::Vector3f> beam_dirs_sensor,
+                                     std::span<const std::uint8_t> column_valid, std::size_t columns) {
+  ScanStats stats;
+  stats.stamp_ns = stamp_ns;
+  stats.points = static_cast<std::uint32_t>(points_sensor.size());
+  stats.sensor_origin_world_m = sensor_pose_world.position;
+  const Eigen::Quaterniond& q = sensor_pose_world.orientation;
+  if (!sensor_pose_world.position.allFinite() || !q.coeffs().allFinite() || !(q.norm() > 1e-9)) {
+    stats.outcome = ScanStats::Outcome::kRejectedPoseNotFinite;
+    return stats;
+  }
+  const Eigen::Vector3d origin_grid = grid_.to_grid(sensor_pose_world.position);
+  const Index3 dims = grid_.dims();
+  if (!(origin_grid.x() >= 0 && origin_grid.y() >= 0 && origin_grid.z() >= 0 && origin_grid.x() < dims.x &&
+        origin_grid.y() < dims.y && origin_grid.z() < dims.z)) {
+    stats.outcome = ScanStats::Outcome::kRejectedPoseOutside;
+    return stats;
+  }
+
+  ScanJob job;
+  job.map = this;
+  job.points = points_sensor.data();
+  job.count = points_sensor.size();
+  job.dirs = beam_dirs_sensor.size() == points_sensor.size() ? beam_dirs_sensor.data() : nullptr;
+  job.column_valid = (columns != 0 && column_valid.size() == columns) ? column_valid.data() : nullptr;
+  job.columns = columns;
+  job.rotation_grid = q.normalized().toRotationMatrix() * grid_.inv_resolution();
+  job.origin_grid = origin_grid;
+  job.min_range_sq = config_.min_range_m * config_.min_range_m;
+  job.max_range = config_.max_range_m;
+  job.max_range_sq = config_.max_range_m * config_.max_range_m;
+  job.carve_range = config_.no_return_carve_range_m;
+  touched_count_ = 0;
+
+  const bool parallel = runner != nullptr && runner->concurrency() > 1;
+  job.tasks = parallel ? std::min(kMaxTasks, 4 * runner->concurrency()) : 1;
+  if (parallel) {
+    runner->run(job.tasks, &VoxelMap::trace_task, &job);
+  } else {
+    trace_range<false>(job, 0, job.count, task_counters_[0]);
+  }
+  job.sweep = touched_count_ > touched_.size();
+  stats.touched_list_overflowed = job.sweep;
+  if (parallel) {
+    runner->run(job.tasks, &VoxelMap::apply_task, &job);
+  } else {
+    apply_range(0, job.sweep ? voxel_count() : touched_count_, job.sweep, task_counters_[0]);
+  }
+  touched_count_ = 0;
+
+  for (std::size_t t = 0; t < job.tasks; ++t) {
+    TaskCounters& c = task_counters_[t];
+    stats.returns_integrated += c.returns_integrated;
+    stats.returns_outside_map += c.returns_outside_map;
+    stats.carved_beyond_range += c.carved_beyond_range;
+    stats.carved_no_return += c.carved_no_return;
+    stats.no_return_skipped += c.no_return_skipped;
+    stats.dropped_invalid += c.dropped_invalid;
+    stats.dropped_too_close += c.dropped_too_close;
+    stats.voxels_updated += c.voxels_updated;
+    c = TaskCounters{};
+  }
+  return stats;
+}
+
+ScanStats VoxelMap::integrate_scan(const LidarScan& scan, const Pose& sensor_pose_world, TaskRunner* runner,
+                                   std::span<const Eigen::Vector3f> beam_dirs_sensor) {
+  return integrate_points(scan.points_sensor, sensor_pose_world, scan.stamp_ns, runner, beam_dirs_sensor,
+                          scan.column_valid, scan.columns);
+}
+
+}  // namespace ballast::map
