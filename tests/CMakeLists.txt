@@ -40,6 +40,9 @@ endforeach()
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp")
 ballast_program(ballast-bench SOURCES ${bench_sources} DEPS ballast_test_support benchmark::benchmark)
 target_include_directories(ballast-bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+# The map suite's ESDF baseline (DESIGN §7): dynamicEDT3D, found in the top-level CMakeLists.
+target_include_directories(ballast-bench SYSTEM PRIVATE ${DYNAMICEDT3D_INCLUDE_DIRS})
+target_link_libraries(ballast-bench PRIVATE ${DYNAMICEDT3D_LIBRARIES})
 add_test(NAME bench.lists_suites COMMAND ballast-bench --list)
 
 # Every program answers --help (exit 0) and refuses an unknown option (non-zero, one line).

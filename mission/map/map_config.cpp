@@ -50,6 +50,7 @@ Status validate(const MapConfig& c) {
         c.no_return_carve_range_m <= c.max_range_m)) {
     return field_error("no_return_carve_range_m", c.no_return_carve_range_m, "must be in [0, max_range_m]");
   }
+  if (c.max_points_per_scan == 0) return field_error("max_points_per_scan", 0, "must be > 0");
   return {};
 }
 

@@ -34,10 +34,9 @@ struct MapConfig {
   /// No-return pixels (NaN point) carve free space to this range along their beam when the beam directions
   /// are given (VoxelMap::integrate_scan). 0 disables carving for no-returns.
   double no_return_carve_range_m = 0.0;  ///< [0, max_range_m]
-  /// Capacity of the list of voxels touched by one scan. 0 = automatic: min(voxels, 4 Mi). A scan that
-  /// touches more still integrates correctly, through a slower full sweep (counted in ScanStats).
-  std::size_t touched_capacity = 0;
-  /// Refuse maps larger than this (memory guard): about 10 bytes per voxel (VoxelMap::kBytesPerVoxel).
+  /// Largest scan, in points (rings × columns: OS0-128 at 2048 columns is 262144). Larger scans are refused.
+  std::size_t max_points_per_scan = 262'144;  ///< > 0
+  /// Refuse maps larger than this (memory guard): 10 bytes per voxel (VoxelMap::kBytesPerVoxel).
   std::size_t max_voxels = 200'000'000;
 };
 

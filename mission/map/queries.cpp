@@ -14,25 +14,13 @@ bool inside_grid(const Eigen::Vector3d& g, const Index3& dims) {
   return g.x() >= 0 && g.y() >= 0 && g.z() >= 0 && g.x() < dims.x && g.y() < dims.y && g.z() < dims.z;
 }
 
-/// Walks the ray from `origin_grid` along `dir_grid` (unit-free direction, any length; the ray ends at
-/// origin + dir_grid) clipped to the lattice, calling visit(linear index, Index3) until it returns false.
+/// Walks the ray from `origin_grid` to `end_grid` (grid coordinates), clipped to the lattice, calling
+/// visit(linear index, xyz[3]) until it returns false.
 template <class Visit>
 void cast_ray(const GridGeometry& grid, const Eigen::Vector3d& origin_grid, const Eigen::Vector3d& end_grid,
               Visit&& visit) {
   const Index3 dims = grid.dims();
-  GridRay r = make_grid_ray(origin_grid, end_grid, &dims);
-  const std::int64_t stride[3] = {1, grid.stride_y(), grid.stride_z()};
-  const std::int64_t delta[3] = {r.step[0] * stride[0], r.step[1] * stride[1], r.step[2] * stride[2]};
-  std::int64_t idx = grid.linear(r.start);
-  std::int32_t cur[3] = {r.start.x, r.start.y, r.start.z};
-  if (!visit(idx, cur)) return;
-  for (std::int32_t n = r.total_steps(); n > 0; --n) {
-    const int axis = r.next_axis();
-    idx += delta[axis];
-    cur[axis] += r.step[axis];
-    r.advance(axis);
-    if (!visit(idx, cur)) return;
-  }
+  walk_linear_ray<true>(make_grid_ray(origin_grid, end_grid, &dims), grid.stride_y(), grid.stride_z(), visit);
 }
 
 double squared_distance_to_center(const Eigen::Vector3d& origin_grid, const std::int32_t cur[3]) {

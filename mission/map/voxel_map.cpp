@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include "mission/map/ray.hpp"
@@ -13,14 +14,6 @@ namespace {
 
 // OctoMap's logodds() (octomap_utils.h): computed in double, stored as float.
 float log_odds_of(double probability) { return static_cast<float>(std::log(probability / (1.0 - probability))); }
-
-constexpr std::uint8_t kMarkMiss = 0x80;
-constexpr std::uint8_t kMarkHitMask = 0x7F;
-constexpr std::size_t kAutoTouchedCapacity = std::size_t{4} << 20;
-
-std::uint16_t saturating_add_u16(std::uint16_t a, std::uint32_t b) {
-  return static_cast<std::uint16_t>(std::min<std::uint32_t>(0xFFFFU, a + b));
-}
 
 }  // namespace
 
@@ -46,8 +39,11 @@ std::string ScanStats::describe() const {
         << carved_beyond_range << " beyond max range (carved), " << carved_no_return << " no-returns carved, "
         << no_return_skipped << " no-returns skipped, " << returns_outside_map << " returns outside the map, "
         << dropped_invalid << " invalid (inf/NaN) dropped, " << dropped_too_close << " too close dropped; "
-        << voxels_updated << " voxels updated"
-        << (touched_list_overflowed ? " (touched list overflowed: full sweep)" : "");
+        << voxels_updated << " voxels updated";
+      break;
+    case Outcome::kRejectedTooManyPoints:
+      s << "scan at " << stamp_ns << " ns refused: " << points
+        << " points exceed map.max_points_per_scan = " << capacity;
       break;
     case Outcome::kRejectedPoseNotFinite:
       s << "scan at " << stamp_ns << " ns refused: the sensor pose is not finite or its quaternion is zero";
@@ -80,15 +76,14 @@ Result<VoxelMap> VoxelMap::create(const MapConfig& config) {
   m.view_mm_.assign(n, kUnseenMm);
   m.points_.assign(n, 0);
   m.marks_.assign(n, 0);
-  const std::size_t cap = config.touched_capacity != 0 ? config.touched_capacity : kAutoTouchedCapacity;
-  m.touched_.assign(std::min(cap, n), 0);
+  m.end_voxels_.assign(config.max_points_per_scan, 0);
   m.task_counters_.assign(kMaxTasks, TaskCounters{});
   return m;
 }
 
 std::size_t VoxelMap::memory_bytes() const {
   return state_.size() + log_odds_.size() * sizeof(float) + view_mm_.size() * sizeof(std::uint16_t) +
-         points_.size() * sizeof(std::uint16_t) + marks_.size() + touched_.size() * sizeof(VoxelIndex) +
+         points_.size() * sizeof(std::uint16_t) + marks_.size() + end_voxels_.size() * sizeof(VoxelIndex) +
          task_counters_.size() * sizeof(TaskCounters);
 }
 
@@ -117,7 +112,6 @@ void VoxelMap::clear() {
   std::fill(view_mm_.begin(), view_mm_.end(), kUnseenMm);
   std::fill(points_.begin(), points_.end(), std::uint16_t{0});
   std::fill(marks_.begin(), marks_.end(), std::uint8_t{0});
-  touched_count_ = 0;
 }
 
 void VoxelMap::clear_coverage() {
@@ -139,6 +133,21 @@ Status VoxelMap::copy_from(const VoxelMap& other) {
 }
 
 // ---- scan integration ----------------------------------------------------------------------------------
+//
+// Three phases, each split into tasks when a runner is given:
+//   1. trace: walk every ray, store kMarkMiss in the scan mark of every voxel before its end voxel (a plain
+//      byte store: no read, no dependency between steps), note each return's end voxel and the box the rays
+//      span;
+//   2. hits (single task): store kMarkHit on the end voxel of every return and count the point — after all
+//      misses, so a voxel that is both is a hit, whatever the order the rays ran in;
+//   3. apply: sweep the marks inside the rays' box, give each marked voxel one log-odds update, clear it.
+// The result depends on no ordering between tasks, so it is the same with any number of them.
+
+namespace {
+constexpr std::uint8_t kMarkMiss = 1;
+constexpr std::uint8_t kMarkHit = 2;
+constexpr VoxelIndex kNoHit = 0xFFFF'FFFFU;
+}  // namespace
 
 struct VoxelMap::ScanJob {
   VoxelMap* map = nullptr;
@@ -151,58 +160,31 @@ struct VoxelMap::ScanJob {
   Eigen::Vector3d origin_grid;
   double min_range_sq = 0, max_range = 0, max_range_sq = 0, carve_range = 0;
   std::size_t tasks = 1;
-  bool sweep = false;
+  IndexBox sweep_box;  // phase 3: the rays' box
 };
-
-template <bool kConcurrent>
-void VoxelMap::push_touched(VoxelIndex v) {
-  if constexpr (kConcurrent) {
-    const std::size_t slot = std::atomic_ref<std::size_t>(touched_count_).fetch_add(1, std::memory_order_relaxed);
-    if (slot < touched_.size()) touched_[slot] = v;
-  } else {
-    if (touched_count_ < touched_.size()) touched_[touched_count_] = v;
-    ++touched_count_;
-  }
-}
 
 template <bool kConcurrent>
 void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t end, TaskCounters& c) {
   const Index3 dims = grid_.dims();
-  const std::int64_t stride[3] = {1, grid_.stride_y(), grid_.stride_z()};
+  const std::int64_t stride_y = grid_.stride_y();
+  const std::int64_t stride_z = grid_.stride_z();
   std::uint8_t* const marks = marks_.data();
-
+  VoxelIndex* const ends = end_voxels_.data();
   auto mark_miss = [&](std::int64_t idx) {
     if constexpr (kConcurrent) {
-      std::atomic_ref<std::uint8_t> m(marks[idx]);
-      if (m.load(std::memory_order_relaxed) == 0 && m.fetch_or(kMarkMiss, std::memory_order_relaxed) == 0) {
-        push_touched<true>(static_cast<VoxelIndex>(idx));
-      }
+      std::atomic_ref<std::uint8_t>(marks[idx]).store(kMarkMiss, std::memory_order_relaxed);  // a plain store
     } else {
-      if (marks[idx] == 0) {
-        marks[idx] = kMarkMiss;
-        push_touched<false>(static_cast<VoxelIndex>(idx));
-      }
+      marks[idx] = kMarkMiss;
     }
   };
-  auto mark_hit = [&](std::int64_t idx) {
-    if constexpr (kConcurrent) {
-      std::atomic_ref<std::uint8_t> m(marks[idx]);
-      std::uint8_t old = m.load(std::memory_order_relaxed);
-      std::uint8_t next = 0;
-      do {
-        const auto hits = static_cast<std::uint8_t>(old & kMarkHitMask);
-        next = static_cast<std::uint8_t>((old & kMarkMiss) | (hits < kMarkHitMask ? hits + 1 : hits));
-      } while (!m.compare_exchange_weak(old, next, std::memory_order_relaxed));
-      if (old == 0) push_touched<true>(static_cast<VoxelIndex>(idx));
-    } else {
-      const std::uint8_t old = marks[idx];
-      const auto hits = static_cast<std::uint8_t>(old & kMarkHitMask);
-      marks[idx] = static_cast<std::uint8_t>((old & kMarkMiss) | (hits < kMarkHitMask ? hits + 1 : hits));
-      if (old == 0) push_touched<false>(static_cast<VoxelIndex>(idx));
-    }
+  auto grow = [&](const Index3& i) {
+    c.box.min = {std::min(c.box.min.x, i.x), std::min(c.box.min.y, i.y), std::min(c.box.min.z, i.z)};
+    c.box.max_exclusive = {std::max(c.box.max_exclusive.x, i.x + 1), std::max(c.box.max_exclusive.y, i.y + 1),
+                           std::max(c.box.max_exclusive.z, i.z + 1)};
   };
 
   for (std::size_t i = begin; i < end; ++i) {
+    ends[i] = kNoHit;
     const Eigen::Vector3f& p = job.points[i];
     Eigen::Vector3d p_sensor;
     bool is_hit = true;
@@ -217,12 +199,12 @@ void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t en
         continue;
       }
       const Eigen::Vector3d d = job.dirs[i].cast<double>();
-      const double n = d.norm();
-      if (!(n > 1e-9)) {
+      const double norm = d.norm();
+      if (!(norm > 1e-9)) {
         ++c.no_return_skipped;
         continue;
       }
-      p_sensor = d * (job.carve_range / n);
+      p_sensor = d * (job.carve_range / norm);
       is_hit = false;
       ++c.carved_no_return;
     } else {
@@ -239,7 +221,7 @@ void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t en
       }
     }
     const Eigen::Vector3d end_grid = job.origin_grid + job.rotation_grid * p_sensor;
-    GridRay ray = make_grid_ray(job.origin_grid, end_grid, &dims);
+    const GridRay ray = make_grid_ray(job.origin_grid, end_grid, &dims);
     bool mark_last_free = false;  // OctoMap leaves the end voxel of a carving ray untouched
     if (ray.clipped) {
       if (is_hit) ++c.returns_outside_map;
@@ -248,31 +230,27 @@ void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t en
     } else if (is_hit) {
       ++c.returns_integrated;
     }
-    const std::int64_t delta[3] = {ray.step[0] * stride[0], ray.step[1] * stride[1], ray.step[2] * stride[2]};
-    std::int64_t idx = grid_.linear(ray.start);
-    for (std::int32_t n = ray.total_steps(); n > 0; --n) {
-      mark_miss(idx);
-      const int axis = ray.next_axis();
-      idx += delta[axis];
-      ray.advance(axis);
+    grow(ray.end);
+    // Every voxel before the end voxel is a miss; the end voxel is a hit (phase 2), a miss (the ray leaves the
+    // map there) or untouched (a carving ray's last voxel, as in OctoMap).
+    LinearWalk walk(ray, stride_y, stride_z);
+    for (std::int32_t n = ray.steps; n > 0; --n) {
+      mark_miss(walk.idx);
+      walk.step();
     }
     if (is_hit) {
-      mark_hit(idx);
+      ends[i] = static_cast<VoxelIndex>(walk.idx);
     } else if (mark_last_free) {
-      mark_miss(idx);
+      mark_miss(walk.idx);
     }
   }
 }
 
-void VoxelMap::apply_voxel(VoxelIndex v, TaskCounters& c) {
-  const std::uint8_t m = marks_[v];
-  marks_[v] = 0;
-  const std::uint32_t hits = m & kMarkHitMask;
+void VoxelMap::apply_voxel(VoxelIndex v, std::uint8_t mark) {
   float lo = log_odds_[v];
-  if (hits != 0) {
+  if (mark == kMarkHit) {
     lo += lo_hit_;
     if (lo > lo_max_) lo = lo_max_;
-    points_[v] = saturating_add_u16(points_[v], hits);
   } else {
     lo += lo_miss_;
     if (lo < lo_min_) lo = lo_min_;
@@ -280,16 +258,30 @@ void VoxelMap::apply_voxel(VoxelIndex v, TaskCounters& c) {
   log_odds_[v] = lo;
   state_[v] =
       static_cast<std::uint8_t>((state_[v] & kStateSeen) | kStateKnown | (lo >= lo_threshold_ ? kStateOccupied : 0U));
-  ++c.voxels_updated;
 }
 
-void VoxelMap::apply_range(std::size_t begin, std::size_t end, bool sweep, TaskCounters& c) {
-  if (sweep) {
-    for (std::size_t v = begin; v < end; ++v) {
-      if (marks_[v] != 0) apply_voxel(static_cast<VoxelIndex>(v), c);
+void VoxelMap::apply_slabs(const IndexBox& box, std::int32_t z_begin, std::int32_t z_end, TaskCounters& c) {
+  std::uint8_t* const marks = marks_.data();
+  const auto width = static_cast<std::size_t>(box.max_exclusive.x - box.min.x);
+  for (std::int32_t z = z_begin; z < z_end; ++z) {
+    for (std::int32_t y = box.min.y; y < box.max_exclusive.y; ++y) {
+      const std::size_t row = grid_.linear({box.min.x, y, z});
+      auto handle = [&](std::size_t v) {
+        const std::uint8_t m = marks[v];
+        if (m == 0) return;
+        marks[v] = 0;
+        apply_voxel(static_cast<VoxelIndex>(v), m);
+        ++c.voxels_updated;
+      };
+      std::size_t x = 0;
+      for (; x + 8 <= width; x += 8) {  // eight at a time: most of the box is untouched by a scan
+        std::uint64_t word;
+        std::memcpy(&word, marks + row + x, sizeof word);
+        if (word == 0) continue;
+        for (std::size_t k = 0; k < 8; ++k) handle(row + x + k);
+      }
+      for (; x < width; ++x) handle(row + x);
     }
-  } else {
-    for (std::size_t k = begin; k < end; ++k) apply_voxel(touched_[k], c);
   }
 }
 
@@ -307,10 +299,10 @@ void VoxelMap::trace_task(void* context, std::size_t task) {
 
 void VoxelMap::apply_task(void* context, std::size_t task) {
   const auto& job = *static_cast<const ScanJob*>(context);
-  VoxelMap& m = *job.map;
-  const std::size_t n = job.sweep ? m.voxel_count() : m.touched_count_;
-  const auto [b, e] = chunk(n, job.tasks, task);
-  m.apply_range(b, e, job.sweep, m.task_counters_[task]);
+  const IndexBox& box = job.sweep_box;
+  const auto [b, e] = chunk(static_cast<std::size_t>(box.max_exclusive.z - box.min.z), job.tasks, task);
+  job.map->apply_slabs(box, box.min.z + static_cast<std::int32_t>(b), box.min.z + static_cast<std::int32_t>(e),
+                       job.map->task_counters_[task]);
 }
 
 ScanStats VoxelMap::integrate_points(std::span<const Eigen::Vector3f> points_sensor, const Pose& sensor_pose_world,
@@ -321,6 +313,11 @@ ScanStats VoxelMap::integrate_points(std::span<const Eigen::Vector3f> points_sen
   stats.stamp_ns = stamp_ns;
   stats.points = static_cast<std::uint32_t>(points_sensor.size());
   stats.sensor_origin_world_m = sensor_pose_world.position;
+  if (points_sensor.size() > end_voxels_.size()) {
+    stats.outcome = ScanStats::Outcome::kRejectedTooManyPoints;
+    stats.capacity = end_voxels_.size();
+    return stats;
+  }
   const Eigen::Quaterniond& q = sensor_pose_world.orientation;
   if (!sensor_pose_world.position.allFinite() || !q.coeffs().allFinite() || !(q.norm() > 1e-9)) {
     stats.outcome = ScanStats::Outcome::kRejectedPoseNotFinite;
@@ -347,26 +344,45 @@ ScanStats VoxelMap::integrate_points(std::span<const Eigen::Vector3f> points_sen
   job.max_range = config_.max_range_m;
   job.max_range_sq = config_.max_range_m * config_.max_range_m;
   job.carve_range = config_.no_return_carve_range_m;
-  touched_count_ = 0;
 
   const bool parallel = runner != nullptr && runner->concurrency() > 1;
   job.tasks = parallel ? std::min(kMaxTasks, 4 * runner->concurrency()) : 1;
+  const Index3 origin_voxel{static_cast<std::int32_t>(origin_grid.x()), static_cast<std::int32_t>(origin_grid.y()),
+                            static_cast<std::int32_t>(origin_grid.z())};
+  for (std::size_t t = 0; t < job.tasks; ++t) {
+    task_counters_[t] = TaskCounters{};
+    task_counters_[t].box = {origin_voxel, {origin_voxel.x + 1, origin_voxel.y + 1, origin_voxel.z + 1}};
+  }
+  // Phase 1: trace.
   if (parallel) {
     runner->run(job.tasks, &VoxelMap::trace_task, &job);
   } else {
     trace_range<false>(job, 0, job.count, task_counters_[0]);
   }
-  job.sweep = touched_count_ > touched_.size();
-  stats.touched_list_overflowed = job.sweep;
+  // Phase 2: hits, after every miss.
+  for (std::size_t i = 0; i < job.count; ++i) {
+    const VoxelIndex v = end_voxels_[i];
+    if (v == kNoHit) continue;
+    marks_[v] = kMarkHit;
+    if (points_[v] != 0xFFFF) ++points_[v];
+  }
+  // Phase 3: one update per marked voxel, inside the rays' box (origin and every end voxel).
+  job.sweep_box = task_counters_[0].box;
+  for (std::size_t t = 1; t < job.tasks; ++t) {
+    const IndexBox& b = task_counters_[t].box;
+    IndexBox& s = job.sweep_box;
+    s.min = {std::min(s.min.x, b.min.x), std::min(s.min.y, b.min.y), std::min(s.min.z, b.min.z)};
+    s.max_exclusive = {std::max(s.max_exclusive.x, b.max_exclusive.x), std::max(s.max_exclusive.y, b.max_exclusive.y),
+                       std::max(s.max_exclusive.z, b.max_exclusive.z)};
+  }
   if (parallel) {
     runner->run(job.tasks, &VoxelMap::apply_task, &job);
   } else {
-    apply_range(0, job.sweep ? voxel_count() : touched_count_, job.sweep, task_counters_[0]);
+    apply_slabs(job.sweep_box, job.sweep_box.min.z, job.sweep_box.max_exclusive.z, task_counters_[0]);
   }
-  touched_count_ = 0;
 
   for (std::size_t t = 0; t < job.tasks; ++t) {
-    TaskCounters& c = task_counters_[t];
+    const TaskCounters& c = task_counters_[t];
     stats.returns_integrated += c.returns_integrated;
     stats.returns_outside_map += c.returns_outside_map;
     stats.carved_beyond_range += c.carved_beyond_range;
@@ -375,7 +391,6 @@ ScanStats VoxelMap::integrate_points(std::span<const Eigen::Vector3f> points_sen
     stats.dropped_invalid += c.dropped_invalid;
     stats.dropped_too_close += c.dropped_too_close;
     stats.voxels_updated += c.voxels_updated;
-    c = TaskCounters{};
   }
   return stats;
 }

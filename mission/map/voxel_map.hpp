@@ -8,9 +8,9 @@
 //   log-odds     4 B  float, as OcTreeNode, so updates are bit-for-bit OctoMap's arithmetic
 //   view mm      2 B  smallest camera viewing distance δ in mm (0xFFFF: never seen)
 //   points       2 B  LiDAR returns that fell in the voxel (saturating), for ϱ
-//   scan mark    1 B  per-scan scratch: hit count (7 bits) and miss bit, zero between scans
-// = kBytesPerVoxel, plus 4 B per entry of the touched-voxel list. All of it is allocated by create();
-// nothing after that allocates (proved in tests/unit/map with AllocationWindow).
+//   scan mark    1 B  per-scan scratch (miss / hit), zero between scans; written with plain stores while tracing
+// = kBytesPerVoxel, plus 4 B per point of the largest scan (map.max_points_per_scan). All of it is allocated by
+// create(); nothing after that allocates (proved in tests/unit/map with AllocationWindow).
 //
 // Threading: one writer. Queries are const and may run concurrently with each other, not with an update;
 // the caller serialises (or queries a snapshot taken with copy_from(), which does not allocate).
@@ -43,6 +43,7 @@ struct ScanStats {
     kIntegrated,
     kRejectedPoseNotFinite,  ///< sensor pose has NaN/inf or a zero quaternion
     kRejectedPoseOutside,    ///< sensor origin outside the map's lattice: nothing integrated
+    kRejectedTooManyPoints,  ///< more points than map.max_points_per_scan (`capacity`)
   };
   Outcome outcome = Outcome::kIntegrated;
   TimeNs stamp_ns = 0;
@@ -56,7 +57,7 @@ struct ScanStats {
   std::uint32_t dropped_invalid = 0;      ///< inf or partly-NaN coordinates: dropped
   std::uint32_t dropped_too_close = 0;    ///< closer than min_range_m: dropped
   std::uint32_t voxels_updated = 0;       ///< distinct voxels that received one log-odds update
-  bool touched_list_overflowed = false;   ///< more voxels than touched_capacity: finished by a full sweep
+  std::size_t capacity = 0;               ///< map.max_points_per_scan, for kRejectedTooManyPoints
 
   [[nodiscard]] bool ok() const { return outcome == Outcome::kIntegrated; }
   /// One line for a log (allocates; never call on the real-time path).
@@ -123,8 +124,10 @@ class VoxelMap {
   /// `beam_dirs_sensor` (optional, same length as the points, unit vectors) lets no-return pixels carve
   /// free space to no_return_carve_range_m; `column_valid` (optional, one byte per column, `columns` columns
   /// in image order) stops carving for lost columns. With `runner`, tracing and updating are split into
-  /// tasks; the result is identical to the single-threaded one (per-scan marks are commutative: a saturating
-  /// hit count and a miss bit, set with atomics; each voxel is then updated once). Never allocates.
+  /// tasks; the result is identical to the single-threaded one (misses are marked by all tasks, hits after
+  /// all misses, and each marked voxel is then updated once; nothing depends on task order). Never allocates.
+  /// Refused (nothing changes, see ScanStats): a non-finite pose, a sensor origin outside the lattice, more
+  /// points than map.max_points_per_scan.
   ScanStats integrate_points(std::span<const Eigen::Vector3f> points_sensor, const Pose& sensor_pose_world,
                              TimeNs stamp_ns, TaskRunner* runner = nullptr,
                              std::span<const Eigen::Vector3f> beam_dirs_sensor = {},
@@ -148,20 +151,18 @@ class VoxelMap {
   static constexpr Occupancy kOccupancyOfState[4] = {Occupancy::kUnknown, Occupancy::kFree, Occupancy::kUnknown,
                                                      Occupancy::kOccupied};
   struct ScanJob;
-  struct TaskCounters {
+  struct alignas(64) TaskCounters {  // one cache line per task
     std::uint32_t returns_integrated = 0, returns_outside_map = 0, carved_beyond_range = 0, carved_no_return = 0,
                   no_return_skipped = 0, dropped_invalid = 0, dropped_too_close = 0;
     std::uint32_t voxels_updated = 0;
-    char pad[32] = {};  // keep tasks' counters on separate cache lines
+    IndexBox box;  // voxels the task's rays span
   };
 
   VoxelMap() = default;
   template <bool kConcurrent>
   void trace_range(const ScanJob& job, std::size_t begin, std::size_t end, TaskCounters& counters);
-  template <bool kConcurrent>
-  void push_touched(VoxelIndex v);
-  void apply_range(std::size_t begin, std::size_t end, bool sweep, TaskCounters& counters);
-  void apply_voxel(VoxelIndex v, TaskCounters& counters);
+  void apply_slabs(const IndexBox& box, std::int32_t z_begin, std::int32_t z_end, TaskCounters& counters);
+  void apply_voxel(VoxelIndex v, std::uint8_t mark);
   static void trace_task(void* context, std::size_t task);
   static void apply_task(void* context, std::size_t task);
 
@@ -172,9 +173,8 @@ class VoxelMap {
   std::vector<float> log_odds_;
   std::vector<std::uint16_t> view_mm_;
   std::vector<std::uint16_t> points_;
-  std::vector<std::uint8_t> marks_;
-  std::vector<VoxelIndex> touched_;
-  std::size_t touched_count_ = 0;  // accessed through std::atomic_ref in concurrent tracing
+  std::vector<std::uint8_t> marks_;     // per scan: 0, miss or hit
+  std::vector<VoxelIndex> end_voxels_;  // per scan, per point: the voxel of a return (or none)
   std::vector<TaskCounters> task_counters_;
 };
 

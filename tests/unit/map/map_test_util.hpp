@@ -34,3 +34,28 @@ inline std::vector<Eigen::Vector3f> quick_scan(const map_scene::BoxWorld& world,
 }
 
 }  // namespace ballast::test
+
+namespace ballast::test {
+
+/// Paints a known map of `world`: voxels whose centre lies in the room and in no obstacle are free, all the
+/// others occupied (solid walls out to the lattice edge).
+inline void paint_world(map::VoxelMap& m, const map_scene::BoxWorld& world) {
+  for (map::VoxelIndex v = 0; v < m.voxel_count(); ++v) {
+    const Eigen::Vector3d c = m.grid().center_of(v);
+    bool free = world.room.contains(c);
+    for (const auto& o : world.obstacles) free = free && !o.contains(c);
+    m.set_log_odds(v, free ? m.clamp_min_log_odds() : m.clamp_max_log_odds());
+  }
+}
+
+/// A map of the room [0, 4] × [0, 4] × [0, 3] m (lattice margin 0.3 m) at `resolution_m`.
+inline map::MapConfig room_config(double resolution_m) {
+  map::MapConfig c;
+  c.bounds_world = {{0.0, 0.0, 0.0}, {4.0, 4.0, 3.0}};
+  c.margin_m = 0.3;
+  c.resolution_m = resolution_m;
+  return c;
+}
+inline map_scene::BoxWorld room_world() { return {{{0.0, 0.0, 0.0}, {4.0, 4.0, 3.0}}, {}}; }
+
+}  // namespace ballast::test

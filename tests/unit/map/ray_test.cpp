@@ -56,7 +56,7 @@ TEST(GridRay, StartOnAFaceBelongsToTheVoxelAbove) {
 TEST(GridRay, ZeroLengthRayVisitsOneVoxel) {
   expect_sequence(walk({3.25, 4.5, 5.75}, {3.25, 4.5, 5.75}), {{3, 4, 5}});
   const GridRay r = make_grid_ray({3.25, 4.5, 5.75}, {3.25, 4.5, 5.75}, nullptr);
-  EXPECT_EQ(r.total_steps(), 0);
+  EXPECT_EQ(r.steps, 0);
 }
 
 TEST(GridRay, NegativeCoordinatesUseFloor) {

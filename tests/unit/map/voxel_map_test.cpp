@@ -79,7 +79,7 @@ TEST(VoxelMap, LatticeCoversBoundsPlusMarginOnOctomapKeys) {
   EXPECT_EQ(m.grid().dims().x, 89);
   EXPECT_TRUE(m.grid().bounds().contains({-0.187, -0.173, -0.189}));
   EXPECT_TRUE(m.grid().bounds().contains({4.213, 3.727, 3.211}));
-  EXPECT_GE(m.memory_bytes(), VoxelMap::kBytesPerVoxel * m.voxel_count());
+  EXPECT_GE(static_cast<double>(m.memory_bytes()), VoxelMap::kBytesPerVoxel * static_cast<double>(m.voxel_count()));
 }
 
 TEST(VoxelMap, QueriesOutsideTheLatticeAnswerOutside) {
@@ -153,7 +153,9 @@ TEST(VoxelMap, BoxWorldScanMakesWallsOccupiedAndInsideFree) {
     EXPECT_EQ(st.returns_integrated, pts.size());
     // Every return's voxel is occupied.
     for (const auto& p : pts) {
-      ASSERT_EQ(m.occupancy_at(pose.transform(p.cast<double>())), Occupancy::kOccupied) << res;
+      const Eigen::Vector3d w = pose.transform(p.cast<double>());
+      ASSERT_EQ(m.occupancy_at(w), Occupancy::kOccupied)
+          << res << " point " << w.transpose() << " grid " << m.grid().to_grid(w).transpose();
     }
     // No voxel whose centre is a voxel or more inside the room is occupied, and rays made many of them free;
     // nothing beyond the walls is known.
@@ -205,20 +207,16 @@ TEST(VoxelMap, MultiThreadedIntegrationEqualsSingleThreaded) {
   expect_identical(single, multi);
 }
 
-TEST(VoxelMap, TouchedListOverflowFallsBackToASweepWithTheSameResult) {
-  const scene::BoxWorld world = scene::compartment();
-  MapConfig tiny = compartment_config(0.1);
-  tiny.touched_capacity = 100;
-  VoxelMap overflowing = make_map(tiny);
-  VoxelMap normal = make_map(compartment_config(0.1));
-  const Pose pose = scene::compartment_sensor_pose();
-  const auto pts = quick_scan(world, pose);
-  const ScanStats a = overflowing.integrate_points(pts, pose, 0);
-  const ScanStats b = normal.integrate_points(pts, pose, 0);
-  EXPECT_TRUE(a.touched_list_overflowed);
-  EXPECT_FALSE(b.touched_list_overflowed);
-  EXPECT_EQ(a.voxels_updated, b.voxels_updated);
-  expect_identical(overflowing, normal);
+TEST(VoxelMap, ScanLargerThanTheConfiguredMaximumIsRefused) {
+  MapConfig c = small_config();
+  c.max_points_per_scan = 4;
+  VoxelMap m = make_map(c);
+  const std::vector<Eigen::Vector3f> pts(5, Eigen::Vector3f(0.3F, 0.0F, 0.0F));
+  const ScanStats st = m.integrate_points(pts, center_pose(), 7);
+  EXPECT_EQ(st.outcome, ScanStats::Outcome::kRejectedTooManyPoints);
+  EXPECT_NE(st.describe().find("max_points_per_scan = 4"), std::string::npos) << st.describe();
+  for (VoxelIndex v = 0; v < m.voxel_count(); ++v) ASSERT_EQ(m.occupancy(v), Occupancy::kUnknown);
+  EXPECT_TRUE(m.integrate_points(std::span(pts).first(4), center_pose(), 8).ok());
 }
 
 TEST(VoxelMap, NonFiniteCloseAndFarPointsAreCountedAndHandled) {

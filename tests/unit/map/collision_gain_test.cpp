@@ -1,0 +1,220 @@
+// Robot-box collision and VolumeGain (queries.hpp).
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "mission/map/queries.hpp"
+#include "mission/map/ray.hpp"
+#include "support/alloc_counter.hpp"
+#include "unit/map/map_test_util.hpp"
+
+namespace ballast::map {
+namespace {
+
+using test::make_map;
+using test::paint_world;
+using test::room_config;
+using test::room_world;
+
+TEST(Collision, BoxAtAWallCollidesOnlyWhenItOverlapsIt) {
+  VoxelMap m = make_map(room_config(0.05));
+  paint_world(m, room_world());
+  const RobotBox robot;  // 0.38 × 0.38 × 0.24 m + 0.1 m margin: half extent 0.29 m in x
+  EXPECT_EQ(box_collision(m, {2.0, 2.0, 1.5}, robot), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(m, {4.0 - 0.29 - 0.01, 2.0, 1.5}, robot), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(m, {4.0 - 0.29 + 0.02, 2.0, 1.5}, robot), CollisionStatus::kOccupied);
+  // Exactly touching the wall face (which lies on a voxel face) is not a collision.
+  EXPECT_EQ(box_collision(m, {4.0 - 0.29, 2.0, 1.5}, robot), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(m, {2.0, 2.0, 0.12 + 0.1 - 0.02}, robot), CollisionStatus::kOccupied);  // floor
+  EXPECT_EQ(segment_collision(m, {2.0, 2.0, 1.5}, {3.9, 2.0, 1.5}, robot), CollisionStatus::kOccupied);
+  EXPECT_EQ(segment_collision(m, {1.0, 1.0, 1.0}, {3.0, 3.0, 2.0}, robot), CollisionStatus::kFree);
+}
+
+test::map_scene::BoxWorld wall_with_door(double door_width_m) {
+  // A 0.2 m wall at x = 2.0 … 2.2 with a door centred at y = 2.0, z 1.0 … 1.8.
+  test::map_scene::BoxWorld w = room_world();
+  const double y0 = 2.0 - 0.5 * door_width_m;
+  const double y1 = 2.0 + 0.5 * door_width_m;
+  w.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, y0, 3.0}});
+  w.obstacles.push_back({{2.0, y1, 0.0}, {2.2, 4.0, 3.0}});
+  w.obstacles.push_back({{2.0, y0, 0.0}, {2.2, y1, 1.0}});
+  w.obstacles.push_back({{2.0, y0, 1.8}, {2.2, y1, 3.0}});
+  return w;
+}
+
+TEST(Collision, DoorwayNarrowerThanTheRobotBlocksItAndAWiderOnePasses) {
+  const Eigen::Vector3d before(1.2, 2.0, 1.4);
+  const Eigen::Vector3d after(3.0, 2.0, 1.4);
+  VoxelMap narrow = make_map(room_config(0.05));
+  paint_world(narrow, wall_with_door(0.5));  // 0.5 m < 0.58 m robot + margins
+  const RobotBox robot;
+  EXPECT_EQ(box_collision(narrow, before, robot), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(narrow, after, robot), CollisionStatus::kFree);
+  EXPECT_EQ(segment_collision(narrow, before, after, robot), CollisionStatus::kOccupied);
+  RobotBox bare = robot;
+  bare.margin_m = 0.0;  // 0.38 m fits a 0.5 m door
+  EXPECT_EQ(segment_collision(narrow, before, after, bare), CollisionStatus::kFree);
+  VoxelMap wide = make_map(room_config(0.05));
+  paint_world(wide, wall_with_door(0.8));
+  EXPECT_EQ(segment_collision(wide, before, after, robot), CollisionStatus::kFree);
+  // Off-centre in the wide door by 0.15 m still fits (0.8 − 0.58 = 0.22 m of play), by 0.15 m in z does not
+  // (door 0.8 m high, robot 0.44 m: 0.36 m of play, centre at 1.4 → 1.58 + 0.22 > 1.8).
+  EXPECT_EQ(segment_collision(wide, before + Eigen::Vector3d(0, 0.1, 0), after + Eigen::Vector3d(0, 0.1, 0), robot),
+            CollisionStatus::kFree);
+  EXPECT_EQ(segment_collision(wide, before + Eigen::Vector3d(0, 0, 0.2), after + Eigen::Vector3d(0, 0, 0.2), robot),
+            CollisionStatus::kOccupied);
+}
+
+TEST(Collision, UnknownSpaceIsNotFreeUnlessToldAndOutsideNeverIs) {
+  const VoxelMap m = make_map(room_config(0.05));  // nothing known
+  const RobotBox robot;
+  EXPECT_EQ(box_collision(m, {2.0, 2.0, 1.5}, robot), CollisionStatus::kUnknown);
+  EXPECT_EQ(segment_collision(m, {1.0, 2.0, 1.5}, {3.0, 2.0, 1.5}, robot), CollisionStatus::kUnknown);
+  EXPECT_EQ(box_collision(m, {2.0, 2.0, 1.5}, robot, {.unknown_is_free = true}), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(m, {4.2, 2.0, 1.5}, robot, {.unknown_is_free = true}), CollisionStatus::kOutside);
+  EXPECT_EQ(box_collision(m, {std::nan(""), 2.0, 1.5}, robot), CollisionStatus::kOutside);
+  EXPECT_EQ(box_collision(m, {50.0, 2.0, 1.5}, robot), CollisionStatus::kOutside);
+}
+
+TEST(Collision, SweptBoxFindsAThinWallBetweenFreeEndpoints) {
+  test::map_scene::BoxWorld w = room_world();
+  w.obstacles.push_back({{2.0, 0.0, 0.0}, {2.05, 4.0, 3.0}});  // one voxel thick
+  VoxelMap m = make_map(room_config(0.05));
+  paint_world(m, w);
+  const RobotBox robot;
+  EXPECT_EQ(box_collision(m, {1.5, 2.0, 1.5}, robot), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(m, {2.6, 2.0, 1.5}, robot), CollisionStatus::kFree);
+  EXPECT_EQ(segment_collision(m, {1.5, 2.0, 1.5}, {2.6, 2.0, 1.5}, robot), CollisionStatus::kOccupied);
+  // Diagonally, too.
+  EXPECT_EQ(segment_collision(m, {1.5, 1.0, 1.0}, {2.6, 3.0, 2.0}, robot), CollisionStatus::kOccupied);
+}
+
+TEST(Collision, SweptBoxMatchesDenseSamplingOnRandomMaps) {
+  VoxelMap m = make_map(room_config(0.1));
+  std::mt19937 rng(3);
+  std::bernoulli_distribution occupied(0.002);
+  for (VoxelIndex v = 0; v < m.voxel_count(); ++v) {
+    m.set_log_odds(v, occupied(rng) ? m.clamp_max_log_odds() : m.clamp_min_log_odds());
+  }
+  std::uniform_real_distribution<double> x(0.5, 3.5);
+  std::uniform_real_distribution<double> z(0.5, 2.5);
+  const RobotBox robot{{0.38, 0.38, 0.24}, 0.05};
+  RobotBox shrunk = robot;
+  shrunk.margin_m -= 0.003;
+  RobotBox grown = robot;
+  grown.margin_m += 0.003;
+  int disagreements = 0;
+  int occupied_count = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3d a(x(rng), x(rng), z(rng));
+    const Eigen::Vector3d b = a + Eigen::Vector3d(x(rng) - 2.0, x(rng) - 2.0, z(rng) - 1.5) * 0.5;
+    const CollisionStatus swept = segment_collision(m, a, b, robot);
+    // Dense sampling (steps of 2 mm) with a slightly smaller and a slightly larger box brackets the truth.
+    auto sampled = [&](const RobotBox& box) {
+      const int n = static_cast<int>((b - a).norm() / 0.002) + 1;
+      for (int k = 0; k <= n; ++k) {
+        if (box_collision(m, a + (b - a) * (static_cast<double>(k) / n), box) == CollisionStatus::kOccupied) {
+          return true;
+        }
+      }
+      return false;
+    };
+    const bool hit = swept == CollisionStatus::kOccupied;
+    occupied_count += hit;
+    if (sampled(shrunk) && !hit) ++disagreements;  // missed a collision
+    if (!sampled(grown) && hit) ++disagreements;   // reported one that is not there
+  }
+  EXPECT_EQ(disagreements, 0);
+  EXPECT_GT(occupied_count, 20);
+  EXPECT_LT(occupied_count, 280);
+}
+
+TEST(Collision, ChecksDoNotAllocate) {
+  VoxelMap m = make_map(room_config(0.05));
+  paint_world(m, wall_with_door(0.8));
+  test::AllocationWindow window;
+  int free_count = 0;
+  for (int k = 0; k < 200; ++k) {
+    free_count +=
+        segment_collision(m, {1.2, 2.0, 1.4}, {3.0, 2.0 + 0.001 * k, 1.4}, RobotBox{}) == CollisionStatus::kFree;
+  }
+  EXPECT_EQ(window.allocations(), 0U);
+  EXPECT_GT(free_count, 0);
+}
+
+// ---- VolumeGain ---------------------------------------------------------------------------------------------
+
+LidarRays sparse_rays(double range_m) {
+  auto r = LidarRays::uniform(-M_PI / 4, M_PI / 4, 9, 36, range_m);
+  EXPECT_TRUE(r.ok());
+  return std::move(r).value();
+}
+
+/// Reference: the unknown voxels the rays pass before an occupied one, walked with Index3 arithmetic.
+std::set<VoxelIndex> reference_volume_gain(const VoxelMap& m, const LidarRays& rays, const Pose& pose) {
+  std::set<VoxelIndex> out;
+  const Eigen::Vector3d o = m.grid().to_grid(pose.position);
+  const Index3 dims = m.grid().dims();
+  for (const auto& d : rays.directions_sensor()) {
+    const Eigen::Vector3d end = o + pose.orientation * d.cast<double>() * (rays.range_m() * m.grid().inv_resolution());
+    walk_grid_ray(make_grid_ray(o, end, &dims), [&](const Index3& i) {
+      const Occupancy s = m.occupancy(i);
+      if (s == Occupancy::kUnknown) out.insert(m.grid().linear(i));
+      return s != Occupancy::kOccupied;
+    });
+  }
+  return out;
+}
+
+TEST(VolumeGain, CountsUniqueUnknownVoxelsUpToTheFirstObstacle) {
+  VoxelMap m = make_map(room_config(0.1));
+  // Known: a free 1 m cube around the sensor and an occupied slab at x = 2.6 m; the rest unknown.
+  for (VoxelIndex v = 0; v < m.voxel_count(); ++v) {
+    const Eigen::Vector3d c = m.grid().center_of(v);
+    if ((c - Eigen::Vector3d(2.0, 2.0, 1.5)).cwiseAbs().maxCoeff() < 0.5) m.set_log_odds(v, m.clamp_min_log_odds());
+    if (std::abs(c.x() - 2.65) < 0.01) m.set_log_odds(v, m.clamp_max_log_odds());
+  }
+  const LidarRays rays = sparse_rays(2.0);
+  VoxelSet gain(m.voxel_count(), 200'000);
+  const Pose pose = Pose::from_position_yaw({2.0, 2.0, 1.5}, 0.2);
+  const std::size_t n = volume_gain(m, rays, pose, gain);
+  const std::set<VoxelIndex> want = reference_volume_gain(m, rays, pose);
+  ASSERT_GT(n, 0U);
+  EXPECT_EQ(n, want.size());
+  EXPECT_EQ(std::set<VoxelIndex>(gain.indices().begin(), gain.indices().end()), want);
+  for (VoxelIndex v : gain.indices()) {
+    ASSERT_EQ(m.occupancy(v), Occupancy::kUnknown);
+    ASSERT_LT(m.grid().center_of(v).x(), 2.7);  // nothing behind the slab
+  }
+  // Restricted to a region: a subset, all inside.
+  const IndexBox region = m.grid().index_box_of({{0.0, 0.0, 0.0}, {2.0, 4.0, 3.0}});
+  const std::size_t in_region = volume_gain(m, rays, pose, gain, &region);
+  EXPECT_GT(in_region, 0U);
+  EXPECT_LT(in_region, n);
+  for (VoxelIndex v : gain.indices()) ASSERT_TRUE(region.contains(m.grid().unlinear(v)));
+}
+
+TEST(VolumeGain, IsZeroInAKnownMapAndOutsideTheMap) {
+  VoxelMap m = make_map(room_config(0.1));
+  paint_world(m, room_world());
+  const LidarRays rays = sparse_rays(3.0);
+  VoxelSet gain(m.voxel_count(), 200'000);
+  EXPECT_EQ(volume_gain(m, rays, Pose::from_position_yaw({2.0, 2.0, 1.5}, 0.0), gain), 0U);
+  EXPECT_EQ(volume_gain(m, rays, Pose::from_position_yaw({20.0, 2.0, 1.5}, 0.0), gain), 0U);
+}
+
+TEST(VolumeGain, QueriesDoNotAllocate) {
+  const VoxelMap m = make_map(room_config(0.1));
+  auto beams = LidarRays::from_beam_altitudes(test::map_scene::uniform_altitudes_deg(64, 90.0), 8, 90, 3.0);
+  ASSERT_TRUE(beams.ok());
+  VoxelSet gain(m.voxel_count(), 200'000);
+  test::AllocationWindow window;
+  std::size_t total = 0;
+  for (int k = 0; k < 10; ++k) total += volume_gain(m, *beams, Pose::from_position_yaw({2.0, 2.0, 1.5}, 0.1 * k), gain);
+  EXPECT_EQ(window.allocations(), 0U);
+  EXPECT_GT(total, 0U);
+}
+
+}  // namespace
+}  // namespace ballast::map
