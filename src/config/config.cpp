@@ -217,6 +217,24 @@ bool Section::convert<std::vector<double>>(const YAML::Node& node, const std::st
   return ok;
 }
 
+template <>
+bool Section::convert<std::vector<std::string>>(const YAML::Node& node, const std::string& key_path,
+                                                const Range& range, std::vector<std::string>& out) const {
+  if (!node.IsSequence()) {
+    record(node, key_path, "expected a sequence of strings, got " + describe(node));
+    return false;
+  }
+  std::vector<std::string> values;
+  bool ok = true;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    std::string v;
+    ok = convert<std::string>(node[i], key_path + "[" + std::to_string(i) + "]", range, v) && ok;
+    values.push_back(std::move(v));
+  }
+  if (ok) out = std::move(values);
+  return ok;
+}
+
 template <class T>
 T Section::required(std::string_view key, const Range& range) {
   const YAML::Node node = lookup(key);
@@ -244,6 +262,7 @@ template int Section::required<int>(std::string_view, const Range&);
 template bool Section::required<bool>(std::string_view, const Range&);
 template std::string Section::required<std::string>(std::string_view, const Range&);
 template std::vector<double> Section::required<std::vector<double>>(std::string_view, const Range&);
+template std::vector<std::string> Section::required<std::vector<std::string>>(std::string_view, const Range&);
 template double Section::optional<double>(std::string_view, double, const Range&);
 template std::int64_t Section::optional<std::int64_t>(std::string_view, std::int64_t, const Range&);
 template int Section::optional<int>(std::string_view, int, const Range&);
@@ -251,6 +270,8 @@ template bool Section::optional<bool>(std::string_view, bool, const Range&);
 template std::string Section::optional<std::string>(std::string_view, std::string, const Range&);
 template std::vector<double> Section::optional<std::vector<double>>(std::string_view, std::vector<double>,
                                                                     const Range&);
+template std::vector<std::string> Section::optional<std::vector<std::string>>(std::string_view,
+                                                                              std::vector<std::string>, const Range&);
 
 namespace {
 std::string choices_text(const std::vector<std::string>& choices) {

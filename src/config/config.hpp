@@ -66,7 +66,8 @@ class Reader;
 /// `reject_unknown_keys` reports every key that no read asked for.
 class Section {
  public:
-  /// A required key. On error the issue is recorded and a zero/empty value is returned.
+  /// A required key: double, std::int64_t, int, bool, std::string, std::vector<double> or
+  /// std::vector<std::string>. On error the issue is recorded and a zero/empty value is returned.
   template <class T>
   T required(std::string_view key, const Range& range = {});
   /// An optional key with a default. A present key of the wrong type or range is still an error.

@@ -154,6 +154,24 @@ TEST_F(ConfigFile, SequencesOfSectionsCarryTheirIndexInPaths) {
   EXPECT_THAT(r.message(), HasSubstr("items[2]: expected a mapping of keys, got '7'"));
 }
 
+TEST_F(ConfigFile, ReadsListsOfStringsAndNamesABadItem) {
+  auto doc = Document::parse("labels: [plate, anode]\nbad: [plate, {x: 1}]\nscalar: plate\n", "labels.yaml");
+  ASSERT_TRUE(doc.ok());
+  Reader r(*doc);
+  const auto labels = r.root().required<std::vector<std::string>>("labels");
+  const auto fallback = r.root().optional<std::vector<std::string>>("bad", {"kept"});
+  r.root().optional<std::vector<std::string>>("scalar", {});
+  const auto absent = r.root().optional<std::vector<std::string>>("absent", {"default"});
+  ASSERT_EQ(labels.size(), 2U);
+  EXPECT_EQ(labels[1], "anode");
+  ASSERT_EQ(fallback.size(), 1U);
+  EXPECT_EQ(fallback[0], "kept");
+  ASSERT_EQ(absent.size(), 1U);
+  ASSERT_EQ(r.issues().size(), 2U) << r.message();
+  EXPECT_THAT(r.message(), HasSubstr("labels.yaml:2:14: bad[1]: expected a string, got a mapping"));
+  EXPECT_THAT(r.message(), HasSubstr("scalar: expected a sequence of strings, got 'plate'"));
+}
+
 TEST_F(ConfigFile, TopLevelMustBeAMapping) {
   auto doc = Document::parse("- 1\n- 2\n", "list.yaml");
   ASSERT_FALSE(doc.ok());
