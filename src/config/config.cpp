@@ -329,7 +329,8 @@ Section Section::section(std::string_view key) {
   } else if (!node.IsMap()) {
     record(node, child_path(key), "expected a mapping of keys, got " + describe(node));
   }
-  Section child(reader_, node.IsMap() ? node : YAML::Node(YAML::NodeType::Map), child_path(key));
+  // An undefined (zombie) node throws on IsMap(): test IsDefined() first.
+  Section child(reader_, node.IsDefined() && node.IsMap() ? node : YAML::Node(YAML::NodeType::Map), child_path(key));
   children_->push_back(child);
   return child;
 }
@@ -368,8 +369,15 @@ std::vector<Section> Section::sequence(std::string_view key, bool is_required) {
 
 void Section::reject_unknown_keys() {
   if (node_.IsMap()) {
+    std::vector<std::string> seen;
     for (const auto& entry : node_) {
       const std::string key = entry.first.Scalar();
+      // yaml-cpp keeps the first of two equal keys silently; a repeated key is a typo to report.
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+        record(entry.first, child_path(key), "duplicate key (only the first one would be used)");
+        continue;
+      }
+      seen.push_back(key);
       if (std::find(read_keys_->begin(), read_keys_->end(), key) == read_keys_->end()) {
         record(entry.first, child_path(key), "unknown key (check its spelling and docs)");
       }

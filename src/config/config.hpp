@@ -94,7 +94,8 @@ class Section {
   /// Records an issue at this section (or at `key` within it) — for checks across several keys.
   void fail(std::string_view key, const std::string& reason) const;
 
-  /// Reports every key of this section, and of every section read from it, that was never read.
+  /// Reports every key of this section, and of every section read from it, that was never read,
+  /// and every key given twice in one mapping.
   void reject_unknown_keys();
 
  private:

@@ -372,7 +372,7 @@ std::size_t CoverageTracker::observe(const Pose& world_camera) {
     const Eigen::Vector3d q = s.position_m.cast<double>() + static_cast<double>(kSurfaceOffsetM) * n;
     const Eigen::Vector3d d = q - c;
     const double dist = d.norm();
-    if (dist > delta_max_m_ || dist < 1e-6 || dist >= static_cast<double>(min_distance_m_[i])) return;
+    if (dist > delta_max_m_ || dist < 1e-6 || static_cast<float>(dist) >= min_distance_m_[i]) return;
     if (!s.two_sided && n.dot(d) >= 0) return;
     if (!camera_.in_frustum(r_t * d)) return;
     if (scene_->occluded(c.cast<float>(), (d / dist).cast<float>(), static_cast<float>(dist) - 0.001f)) return;

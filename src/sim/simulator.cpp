@@ -7,7 +7,9 @@ namespace ballast::sim {
 namespace {
 
 constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
-constexpr double kContactReleaseM = 0.01;  // hysteresis: a contact ends once clear by 1 cm
+// Hysteresis: one contact lasts until the robot is 5 cm clear again (a rebound or the tilt of the
+// departure touching again is the same collision, not a new one).
+constexpr double kContactReleaseM = 0.05;
 constexpr std::size_t kCollisionCapacity = 4096;
 
 // Sub-stream ids of the scenario seed (sim/rng.hpp derive_seed): one per random source.
@@ -97,20 +99,38 @@ void Simulator::physics_step() {
   box.half_size = 0.5 * scenario_.vehicle.box_size_m;
   const CollisionWorld::Query q = collision_->nearest(box, options_.clearance_search_m);
   min_clearance_m_ = std::min(min_clearance_m_, q.distance_m);
-  if (q.distance_m <= scenario_.vehicle.contact_tolerance_m) {
+  const double tolerance = scenario_.vehicle.contact_tolerance_m;
+  if (q.distance_m <= tolerance) {
+    // The contact: the closest point of the world to the box as it was before this step (free, so
+    // the closest point is defined), and the normal from there to the robot.
+    OrientedBox was = box;
+    was.centre = before;
+    was.axes = previous_pose_.orientation.toRotationMatrix();
+    const CollisionWorld::Query at_before = collision_->nearest(was, options_.clearance_search_m);
+    const bool known = at_before.piece != CollisionWorld::Query::kNone;
+    Eigen::Vector3d normal = known ? Eigen::Vector3d(before - at_before.point_world) : -s.velocity_enu_mps;
+    normal = normal.squaredNorm() > 1e-18 ? normal.normalized() : Eigen::Vector3d::UnitZ();
     if (!in_contact_) {
       CollisionEvent e;
       e.stamp_ns = now_ns_;
       e.robot_position_m = before;
-      e.contact_point_m = q.point_world;
-      e.label = geometry_->pieces()[q.piece].label;
+      e.contact_point_m = known ? at_before.point_world : q.point_world;
+      e.label = geometry_->pieces()[known ? at_before.piece : q.piece].label;
       e.speed_mps = s.velocity_enu_mps.norm();
       if (collisions_.size() < kCollisionCapacity) collisions_.push_back(e);
       if (sinks_.collision) sinks_.collision(e);
     }
     in_contact_ = true;
-    vehicle_.stop_at(before);
-  } else if (q.distance_m > scenario_.vehicle.contact_tolerance_m + kContactReleaseM) {
+    // Back to the free position, then out along the normal until the (possibly rotated) box is free
+    // again: the frame bumps off instead of sticking.
+    Eigen::Vector3d position = before;
+    for (int k = 0; k < 100; ++k) {
+      box.centre = position;
+      if (collision_->nearest(box, tolerance + 1e-3).distance_m > tolerance) break;
+      position += 1e-3 * normal;
+    }
+    vehicle_.resolve_contact(position, normal);
+  } else if (q.distance_m > tolerance + kContactReleaseM) {
     in_contact_ = false;
   }
   path_length_m_ += (vehicle_.state().pose.position - before).norm();

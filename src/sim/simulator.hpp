@@ -106,6 +106,8 @@ class Simulator {
   [[nodiscard]] const InspectableSet& inspectable() const { return inspectable_; }
   /// Ground-truth coverage so far (what the camera really saw).
   [[nodiscard]] CoverageReport coverage() const;
+  /// Per surface sample, the smallest distance the camera saw it from (+inf = not seen).
+  [[nodiscard]] const std::vector<float>& seen_distance_m() const { return coverage_->min_distance_m(); }
   [[nodiscard]] const std::vector<CollisionEvent>& collisions() const { return collisions_; }
   [[nodiscard]] double min_clearance_m() const { return min_clearance_m_; }
   [[nodiscard]] double path_length_m() const { return path_length_m_; }

@@ -39,9 +39,10 @@ Multirotor::Multirotor(const VehicleSpec& spec, const Pose& start, std::uint64_t
   setpoint_.yaw_rad = yaw_rad_;
 }
 
-void Multirotor::stop_at(const Eigen::Vector3d& position_enu_m) {
+void Multirotor::resolve_contact(const Eigen::Vector3d& position_enu_m, const Eigen::Vector3d& normal_enu) {
   state_.pose.position = position_enu_m;
-  state_.velocity_enu_mps.setZero();
+  const double into = state_.velocity_enu_mps.dot(normal_enu);
+  if (into < 0) state_.velocity_enu_mps -= into * normal_enu;
   state_.accel_enu_mps2.setZero();
   velocity_integral_.setZero();
 }

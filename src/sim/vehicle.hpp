@@ -46,9 +46,11 @@ class Multirotor {
   /// Advances controller and plant by `dt_s`.
   void step(double dt_s);
   [[nodiscard]] const VehicleState& state() const { return state_; }
-  /// After a contact: put the body back where it was and stop it (the collision-tolerant frame
-  /// rests against the structure); the controller's integrators are reset.
-  void stop_at(const Eigen::Vector3d& position_enu_m);
+  /// After a contact: put the body at `position_enu_m` (free of the world) and remove the part of
+  /// its velocity that points into the contact (`normal_enu` points from the world to the robot):
+  /// the collision-tolerant frame rests against the structure and can slide or back off. The
+  /// velocity integrators are reset so they do not wind up against the wall.
+  void resolve_contact(const Eigen::Vector3d& position_enu_m, const Eigen::Vector3d& normal_enu);
   [[nodiscard]] const VehicleSpec& spec() const { return spec_; }
 
  private:

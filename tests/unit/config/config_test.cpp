@@ -172,6 +172,28 @@ TEST_F(ConfigFile, ReadsListsOfStringsAndNamesABadItem) {
   EXPECT_THAT(r.message(), HasSubstr("scalar: expected a sequence of strings, got 'plate'"));
 }
 
+TEST_F(ConfigFile, MissingRequiredSectionIsReportedNotThrown) {
+  auto doc = Document::parse("other: 1\n", "nosection.yaml");
+  ASSERT_TRUE(doc.ok());
+  Reader r(*doc);
+  Section map = r.root().section("map");
+  EXPECT_FALSE(map.has("resolution_m"));
+  EXPECT_DOUBLE_EQ(map.optional<double>("resolution_m", 0.5), 0.5);
+  r.root().optional<int>("other", 0);
+  r.root().reject_unknown_keys();
+  ASSERT_EQ(r.issues().size(), 1U) << r.message();
+  EXPECT_THAT(r.message(), HasSubstr("nosection.yaml:1:1: map: missing required section"));
+}
+
+TEST_F(ConfigFile, DuplicateKeysAreErrors) {
+  auto doc = Document::parse("map: {resolution_m: 0.05, threads: 2, threads: 4}\n", "dup.yaml");
+  ASSERT_TRUE(doc.ok());
+  Reader r(*doc);
+  read_map(r);
+  ASSERT_EQ(r.issues().size(), 1U) << r.message();
+  EXPECT_THAT(r.message(), HasSubstr("dup.yaml:1:39: map.threads: duplicate key"));
+}
+
 TEST_F(ConfigFile, TopLevelMustBeAMapping) {
   auto doc = Document::parse("- 1\n- 2\n", "list.yaml");
   ASSERT_FALSE(doc.ok());
