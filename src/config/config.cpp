@@ -218,8 +218,8 @@ bool Section::convert<std::vector<double>>(const YAML::Node& node, const std::st
 }
 
 template <>
-bool Section::convert<std::vector<std::string>>(const YAML::Node& node, const std::string& key_path,
-                                                const Range& range, std::vector<std::string>& out) const {
+bool Section::convert<std::vector<std::string>>(const YAML::Node& node, const std::string& key_path, const Range& range,
+                                                std::vector<std::string>& out) const {
   if (!node.IsSequence()) {
     record(node, key_path, "expected a sequence of strings, got " + describe(node));
     return false;

@@ -202,7 +202,8 @@ double convex_box_distance(const Vec* vertices, std::size_t count, const Oriente
     // Converged: the new support point brings the hull no closer to the origin.
     if (dist2 - v.dot(w.w) <= 1e-12 * std::max(dist2, 1e-12)) break;
     bool duplicate = false;
-    for (int i = 0; i < s.n; ++i) duplicate = duplicate || (s.p[static_cast<std::size_t>(i)].w - w.w).squaredNorm() < 1e-24;
+    for (int i = 0; i < s.n; ++i)
+      duplicate = duplicate || (s.p[static_cast<std::size_t>(i)].w - w.w).squaredNorm() < 1e-24;
     if (duplicate) break;
     s.p[static_cast<std::size_t>(s.n++)] = w;
     Vec next;
@@ -230,8 +231,8 @@ CollisionWorld::CollisionWorld(const WorldGeometry& geometry, double cell_m) : g
   Vec extent = bounds.size();
   while ((extent / cell_m_).prod() > 4.0e6) cell_m_ *= 1.5;
   for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, static_cast<int>(std::ceil(extent[k] / cell_m_)));
-  const auto cells = static_cast<std::size_t>(dims_.x()) * static_cast<std::size_t>(dims_.y()) *
-                     static_cast<std::size_t>(dims_.z());
+  const auto cells =
+      static_cast<std::size_t>(dims_.x()) * static_cast<std::size_t>(dims_.y()) * static_cast<std::size_t>(dims_.z());
   std::vector<std::uint32_t> counts(cells + 1, 0);
   auto for_cells = [&](const Aabb& b, auto&& fn) {
     const Eigen::Vector3i lo = cell_of(b.min);

@@ -31,8 +31,8 @@ class CollisionWorld {
   explicit CollisionWorld(const WorldGeometry& geometry, double cell_m = 0.5);
 
   struct Query {
-    double distance_m = 0;           ///< to the nearest piece, or `search_m` when none is closer
-    std::uint32_t piece = kNone;     ///< that piece, kNone when nothing within search_m
+    double distance_m = 0;                                  ///< to the nearest piece, or `search_m` when none is closer
+    std::uint32_t piece = kNone;                            ///< that piece, kNone when nothing within search_m
     Eigen::Vector3d point_world = Eigen::Vector3d::Zero();  ///< closest point on it
     static constexpr std::uint32_t kNone = 0xFFFFFFFFU;
   };

@@ -312,8 +312,8 @@ class Generator {
         for (const Longitudinal& l : longs) {
           // The bracket lies in the plane of the longitudinal's web, beside it, on the +x face of the
           // frame: one leg along the profile top, one up the frame.
-          const double plate = l.normal_axis == 2 ? (l.sign > 0 ? in.min.z() : in.max.z())
-                                                  : (l.sign > 0 ? in.min.y() : in.max.y());
+          const double plate =
+              l.normal_axis == 2 ? (l.sign > 0 ? in.min.z() : in.max.z()) : (l.sign > 0 ? in.min.y() : in.max.y());
           const double top = plate + l.sign * height;
           const double lateral0 = l.lateral + 0.5 * L.web_thickness_m;
           auto p = [&](double along_x, double along_normal) {
@@ -459,8 +459,8 @@ class Generator {
 
 Status load_mesh(const MeshSpec& spec, WorldGeometry& g) {
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(spec.file.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                                                   aiProcess_PreTransformVertices);
+  const aiScene* scene = importer.ReadFile(
+      spec.file.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices);
   if (scene == nullptr || scene->mNumMeshes == 0) {
     return Error{spec.file.string() + ": cannot read mesh: " + std::string(importer.GetErrorString())};
   }

@@ -36,7 +36,7 @@ struct Piece {
 struct Face {
   std::uint32_t piece = 0;
   std::uint8_t count = 0;
-  std::array<std::uint32_t, 4> v{};  ///< indices into WorldGeometry::vertices
+  std::array<std::uint32_t, 4> v{};                  ///< indices into WorldGeometry::vertices
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< outward unit normal
   bool two_sided = false;                            ///< mesh triangles: orientation unknown
 };

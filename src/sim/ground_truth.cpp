@@ -16,7 +16,7 @@ namespace ballast::sim {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-constexpr float kSurfaceOffsetM = 0.002f;  // samples are tested 2 mm off the surface, in the free space
+constexpr float kSurfaceOffsetM = 0.002f;         // samples are tested 2 mm off the surface, in the free space
 constexpr std::uint64_t kInspectableVersion = 3;  // bump when the algorithm changes
 constexpr char kCacheMagic[8] = {'B', 'L', 'S', 'T', 'I', 'N', 'S', '1'};
 
@@ -72,7 +72,8 @@ SurfaceSamples SurfaceSamples::build(const Scenario& scenario, const WorldGeomet
     points.clear();
     for (long i = 0; i < nu; ++i) {
       for (long j = 0; j < nv; ++j) {
-        const Eigen::Vector2d p(lo.x() + (static_cast<double>(i) + 0.5) * du, lo.y() + (static_cast<double>(j) + 0.5) * dv);
+        const Eigen::Vector2d p(lo.x() + (static_cast<double>(i) + 0.5) * du,
+                                lo.y() + (static_cast<double>(j) + 0.5) * dv);
         bool inside = true;
         for (std::size_t k = 0; k < poly.size() && inside; ++k) {
           const Eigen::Vector2d a = poly[k];
@@ -88,10 +89,9 @@ SurfaceSamples SurfaceSamples::build(const Scenario& scenario, const WorldGeomet
       points.push_back(centroid / face.count);
     }
     const auto weight = static_cast<float>(area / static_cast<double>(points.size()));
-    const bool in_vc =
-        std::find(scenario.mission.inspect_labels.begin(), scenario.mission.inspect_labels.end(), piece.label) !=
-            scenario.mission.inspect_labels.end() &&
-        (!piece.floor || scenario.mission.inspect_floor);
+    const bool in_vc = std::find(scenario.mission.inspect_labels.begin(), scenario.mission.inspect_labels.end(),
+                                 piece.label) != scenario.mission.inspect_labels.end() &&
+                       (!piece.floor || scenario.mission.inspect_floor);
     for (const Eigen::Vector3d& p : points) {
       Eigen::Vector3d n = face.normal;
       bool visible = false;
@@ -275,8 +275,9 @@ Result<InspectableSet> inspectable_set(const Scenario& scenario, const WorldGeom
       for (int dx = -reach; dx <= reach; ++dx) {
         if (std::sqrt(dx * dx + dy * dy + dz * dz) * g <= delta_max + g) offsets.emplace_back(dx, dy, dz);
       }
-  std::stable_sort(offsets.begin(), offsets.end(),
-                   [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) { return a.squaredNorm() < b.squaredNorm(); });
+  std::stable_sort(offsets.begin(), offsets.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return a.squaredNorm() < b.squaredNorm();
+  });
 
   const CameraModel camera(scenario.camera);
   const double el_min = camera.pitch_up_rad - camera.half_vfov_rad;

@@ -128,8 +128,7 @@ CoverageReport coverage_report(const SurfaceSamples& samples, const std::vector<
 
 class CoverageTracker {
  public:
-  CoverageTracker(const SurfaceSamples& samples, const RayScene& scene, const CameraSpec& camera,
-                  double delta_max_m);
+  CoverageTracker(const SurfaceSamples& samples, const RayScene& scene, const CameraSpec& camera, double delta_max_m);
   /// Marks every sample the camera at `world_camera` sees within δ_max: inside the frustum, facing
   /// the camera, not occluded. Returns how many samples it saw closer than before. Allocation-free.
   std::size_t observe(const Pose& world_camera);

@@ -122,8 +122,8 @@ void LidarModel::cast_column(const RayScene& scene, const WorldGeometry& geometr
     const std::size_t i = scan.index(r, c);
     std::uint32_t range_mm = 0;
     if (triangle_[r] != kNoHit) {
-      const double range_m =
-          static_cast<double>(distance_[r]) + static_cast<double>(beam_offset_m_) + rng_.normal(spec_.range_noise_sigma_m);
+      const double range_m = static_cast<double>(distance_[r]) + static_cast<double>(beam_offset_m_) +
+                             rng_.normal(spec_.range_noise_sigma_m);
       if (range_m >= spec_.min_range_m && range_m <= spec_.max_range_m) {
         range_mm = static_cast<std::uint32_t>(std::lround(range_m * 1000.0));
       }

@@ -1,10 +1,10 @@
 #include "sim/ray_scene.hpp"
 
-#include <embree3/rtcore.h>
-
 #include <algorithm>
 #include <array>
 #include <string>
+
+#include <embree3/rtcore.h>
 
 namespace ballast::sim {
 
@@ -42,7 +42,8 @@ Result<std::unique_ptr<RayScene>> RayScene::create(const WorldGeometry& geometry
   Impl& impl = *self->impl_;
   // threads=1: the BVH is built on the calling thread (deterministic; no worker pool of our own).
   impl.device = rtcNewDevice("threads=1,set_affinity=0");
-  if (impl.device == nullptr) return Error{"embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")"};
+  if (impl.device == nullptr)
+    return Error{"embree: cannot create a device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")"};
   impl.scene = rtcNewScene(impl.device);
   rtcSetSceneFlags(impl.scene, RTC_SCENE_FLAG_ROBUST);  // watertight edges between triangles
   rtcSetSceneBuildQuality(impl.scene, RTC_BUILD_QUALITY_HIGH);
@@ -110,8 +111,8 @@ void RayScene::cast(const RayBatch& batch, float* distance_m, std::uint32_t* tri
   switch (mode) {
     case RayMode::kSingle: {
       for (std::size_t i = 0; i < n; ++i) {
-        const Hit h = cast({batch.ox[i], batch.oy[i], batch.oz[i]}, {batch.dx[i], batch.dy[i], batch.dz[i]},
-                           batch.tmax[i]);
+        const Hit h =
+            cast({batch.ox[i], batch.oy[i], batch.oz[i]}, {batch.dx[i], batch.dy[i], batch.dz[i]}, batch.tmax[i]);
         distance_m[i] = h.distance_m;
         triangle[i] = h.triangle;
       }

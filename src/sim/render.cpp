@@ -32,7 +32,8 @@ class Canvas {
 
   void pixel(int x, int y, const Rgb& c) {
     if (x < 0 || y < 0 || x >= w_ || y >= h_) return;
-    const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(x)) * 3;
+    const std::size_t i =
+        (static_cast<std::size_t>(y) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(x)) * 3;
     rgb_[i] = c[0];
     rgb_[i + 1] = c[1];
     rgb_[i + 2] = c[2];
@@ -219,8 +220,9 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
     }
     order.push_back(i);
   }
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::uint32_t a, std::uint32_t b) { return pieces[a].bounds.max.z() < pieces[b].bounds.max.z(); });
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return pieces[a].bounds.max.z() < pieces[b].bounds.max.z();
+  });
   const auto& vertices = geometry.vertices();
   for (std::uint32_t i : order) {
     const Piece& p = pieces[i];
@@ -249,8 +251,8 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
     bar.max[o.axis] += pad;
     rect(bar.min.x(), bar.min.y(), bar.max.x(), bar.max.y(), manhole ? kManhole : kLarge);
     if (tag_openings) {
-      const Eigen::Vector2d p = to_px(o.axis == 0 ? o.centre_m.x() : hole.max.x() + 0.25,
-                                      o.axis == 0 ? hole.min.y() - 0.25 : o.centre_m.y());
+      const Eigen::Vector2d p =
+          to_px(o.axis == 0 ? o.centre_m.x() : hole.max.x() + 0.25, o.axis == 0 ? hole.min.y() - 0.25 : o.centre_m.y());
       canvas.label(p.x(), p.y(), tags.back(), 2, kBlack);
     }
   }
@@ -328,8 +330,10 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   }
   {
     const Eigen::Vector3d& s = scenario.mission.start_position_m;
-    const Eigen::Vector2d a = to_elev(s.x() - 0.5 * scenario.vehicle.box_size_m.x(), s.z() + 0.5 * scenario.vehicle.box_size_m.z());
-    const Eigen::Vector2d b = to_elev(s.x() + 0.5 * scenario.vehicle.box_size_m.x(), s.z() - 0.5 * scenario.vehicle.box_size_m.z());
+    const Eigen::Vector2d a =
+        to_elev(s.x() - 0.5 * scenario.vehicle.box_size_m.x(), s.z() + 0.5 * scenario.vehicle.box_size_m.z());
+    const Eigen::Vector2d b =
+        to_elev(s.x() + 0.5 * scenario.vehicle.box_size_m.x(), s.z() - 0.5 * scenario.vehicle.box_size_m.z());
     canvas.outline_rect(a.x(), a.y(), b.x(), b.y(), 2, kStart);
   }
 
@@ -394,7 +398,8 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   const double bar_y = height - 60;
   const int bar_m = world.size().x() > 12 ? 5 : 2;
   for (int m = 0; m < bar_m; ++m) {
-    canvas.fill_rect(margin_left + m * ppm, bar_y, margin_left + (m + 1) * ppm, bar_y + 10, m % 2 == 0 ? kBlack : kWhite);
+    canvas.fill_rect(margin_left + m * ppm, bar_y, margin_left + (m + 1) * ppm, bar_y + 10,
+                     m % 2 == 0 ? kBlack : kWhite);
   }
   canvas.outline_rect(margin_left, bar_y, margin_left + bar_m * ppm, bar_y + 10, 1, kBlack);
   canvas.text(margin_left, bar_y + 18, "0", 2, kBlack);

@@ -135,8 +135,8 @@ struct Loader {
         }
         // Facing interiors closer than a plate would have no wall: refuse rather than guess.
         for (int axis = 0; axis < 3; ++axis) {
-          const double gap = std::max(b.interior.min[axis] - a.interior.max[axis],
-                                      a.interior.min[axis] - b.interior.max[axis]);
+          const double gap =
+              std::max(b.interior.min[axis] - a.interior.max[axis], a.interior.min[axis] - b.interior.max[axis]);
           bool face_overlap = true;
           for (int other = 0; other < 3; ++other) {
             if (other == axis) continue;
@@ -218,8 +218,8 @@ struct Loader {
     const double wall_height = wall->z_max - wall->z_min;
     bool ok = true;
     if (p.width_m > span + 1e-9) {
-      item.fail("width_m", "opening " + std::to_string(p.width_m) + " m is wider than the wall between " + pair +
-                               " (" + std::to_string(span) + " m)");
+      item.fail("width_m", "opening " + std::to_string(p.width_m) + " m is wider than the wall between " + pair + " (" +
+                               std::to_string(span) + " m)");
       ok = false;
     } else if (std::abs(p.offset_m) + 0.5 * p.width_m > 0.5 * span + 1e-9) {
       item.fail("offset_m", "the opening reaches past the end of the wall between " + pair);
@@ -389,8 +389,8 @@ struct Loader {
     ms.inspect_floor = m.optional<bool>("inspect_floor", false);
     ms.blueprint_centre_error_m = m.optional<double>("blueprint_centre_error_m", 0.0, {0.0, 10.0});
     ms.blueprint_size_error_m = m.optional<double>("blueprint_size_error_m", 0.0, {0.0, 10.0});
-    const std::vector<std::string> default_labels = {"plate", "longitudinal", "web_frame",
-                                                     "bracket", "stiffener", "anode"};
+    const std::vector<std::string> default_labels = {"plate",   "longitudinal", "web_frame",
+                                                     "bracket", "stiffener",    "anode"};
     for (const std::string& name : m.optional<std::vector<std::string>>("inspect_labels", default_labels)) {
       if (auto l = label_from_name(name)) {
         if (std::find(ms.inspect_labels.begin(), ms.inspect_labels.end(), *l) == ms.inspect_labels.end())
@@ -488,15 +488,15 @@ struct Loader {
     v.velocity_p_z = sec->optional<double>("velocity_p_z", v.velocity_p_z, {0, 50});
     v.velocity_i_z = sec->optional<double>("velocity_i_z", v.velocity_i_z, {0, 50});
     v.velocity_d_z = sec->optional<double>("velocity_d_z", v.velocity_d_z, {0, 50});
-    v.attitude_time_constant_s = sec->optional<double>("attitude_time_constant_s", v.attitude_time_constant_s,
-                                                       {0.005, 2});
+    v.attitude_time_constant_s =
+        sec->optional<double>("attitude_time_constant_s", v.attitude_time_constant_s, {0.005, 2});
     v.thrust_time_constant_s = sec->optional<double>("thrust_time_constant_s", v.thrust_time_constant_s, {0.001, 2});
     v.yaw_gain = sec->optional<double>("yaw_gain", v.yaw_gain, {0, 50});
     v.drag_per_s = sec->optional<double>("drag_per_s", v.drag_per_s, {0, 10});
-    v.disturbance_accel_sigma_mps2 = sec->optional<double>("disturbance_accel_sigma_mps2",
-                                                           v.disturbance_accel_sigma_mps2, {0, 10});
-    v.disturbance_time_constant_s = sec->optional<double>("disturbance_time_constant_s",
-                                                          v.disturbance_time_constant_s, {0.01, 100});
+    v.disturbance_accel_sigma_mps2 =
+        sec->optional<double>("disturbance_accel_sigma_mps2", v.disturbance_accel_sigma_mps2, {0, 10});
+    v.disturbance_time_constant_s =
+        sec->optional<double>("disturbance_time_constant_s", v.disturbance_time_constant_s, {0.01, 100});
     v.contact_tolerance_m = sec->optional<double>("contact_tolerance_m", v.contact_tolerance_m, {0, 0.1});
   }
 

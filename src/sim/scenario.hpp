@@ -163,9 +163,9 @@ struct MissionSpec {
   double delta_min_m = 0.5;
   double delta_max_m = 1.25;
   double nominal_speed_mps = 1.0;
-  double max_flight_height_m = 1e9;  ///< cap on the robot centre's z (world), m
-  std::vector<Label> inspect_labels;  ///< V_C
-  bool inspect_floor = false;         ///< floor plates are in V_C only when true
+  double max_flight_height_m = 1e9;       ///< cap on the robot centre's z (world), m
+  std::vector<Label> inspect_labels;      ///< V_C
+  bool inspect_floor = false;             ///< floor plates are in V_C only when true
   double blueprint_centre_error_m = 0.0;  ///< σ of the perturbation of the blueprint centres
   double blueprint_size_error_m = 0.0;    ///< σ of the perturbation of the blueprint sizes
 };
@@ -181,13 +181,13 @@ struct LidarSpec {
   Eigen::Vector3d mount_rpy_deg = Eigen::Vector3d::Zero();
 };
 
-/// At the body origin (no lever arm). VN-100 defaults from its datasheet (VectorNav VN-100 rugged, rev. 2.x): accel noise density
-/// 0.14 mg/√Hz, gyro 0.0035 °/s/√Hz; bias instability 0.04 mg and 10 °/h used as random-walk scale.
+/// At the body origin (no lever arm). VN-100 defaults from its datasheet (VectorNav VN-100 rugged, rev. 2.x): accel
+/// noise density 0.14 mg/√Hz, gyro 0.0035 °/s/√Hz; bias instability 0.04 mg and 10 °/h used as random-walk scale.
 struct ImuSpec {
   double rate_hz = 400;
-  double accel_noise_density = 0.14e-3 * 9.80665;                 ///< m/s²/√Hz
-  double gyro_noise_density = 0.0035 * 3.14159265358979 / 180.0;  ///< rad/s/√Hz
-  double accel_bias_walk = 0.04e-3 * 9.80665 / 10.0;              ///< m/s²·/√s
+  double accel_noise_density = 0.14e-3 * 9.80665;                           ///< m/s²/√Hz
+  double gyro_noise_density = 0.0035 * 3.14159265358979 / 180.0;            ///< rad/s/√Hz
+  double accel_bias_walk = 0.04e-3 * 9.80665 / 10.0;                        ///< m/s²·/√s
   double gyro_bias_walk = 10.0 / 3600.0 * 3.14159265358979 / 180.0 / 10.0;  ///< rad/s/√s
 };
 

@@ -15,7 +15,9 @@ constexpr std::size_t kCollisionCapacity = 4096;
 // Sub-stream ids of the scenario seed (sim/rng.hpp derive_seed): one per random source.
 enum Stream : std::uint64_t { kLidarStream = 2, kVehicleStream = 3, kImuStream = 4, kOdometryStream = 5 };
 
-Pose start_pose(const Scenario& s) { return Pose::from_position_yaw(s.mission.start_position_m, s.mission.start_yaw_rad); }
+Pose start_pose(const Scenario& s) {
+  return Pose::from_position_yaw(s.mission.start_position_m, s.mission.start_yaw_rad);
+}
 
 }  // namespace
 
@@ -39,8 +41,8 @@ Result<std::unique_ptr<Simulator>> Simulator::create(const Scenario& scenario, c
   sim->scene_ = std::move(scene).value();
   sim->collision_ = std::make_unique<CollisionWorld>(*sim->geometry_);
   sim->samples_ = std::make_unique<SurfaceSamples>(SurfaceSamples::build(scenario, *sim->geometry_, *sim->collision_));
-  sim->coverage_ = std::make_unique<CoverageTracker>(*sim->samples_, *sim->scene_, scenario.camera,
-                                                     scenario.mission.delta_max_m);
+  sim->coverage_ =
+      std::make_unique<CoverageTracker>(*sim->samples_, *sim->scene_, scenario.camera, scenario.mission.delta_max_m);
   if (options.lidar) {
     auto intrinsics = LidarIntrinsics::load(scenario.lidar.metadata);
     if (!intrinsics.ok()) return intrinsics.error();
@@ -48,8 +50,8 @@ Result<std::unique_ptr<Simulator>> Simulator::create(const Scenario& scenario, c
     sim->lidar_->prepare(sim->scan_);
   }
   if (options.inspectable) {
-    auto inspectable = inspectable_set(scenario, *sim->geometry_, *sim->samples_, *sim->scene_, *sim->collision_,
-                                       options.cache_dir);
+    auto inspectable =
+        inspectable_set(scenario, *sim->geometry_, *sim->samples_, *sim->scene_, *sim->collision_, options.cache_dir);
     if (!inspectable.ok()) return inspectable.error();
     sim->inspectable_ = std::move(inspectable).value();
   }
@@ -179,8 +181,9 @@ void Simulator::emit_due_events() {
       const OdometrySpec& spec = scenario_.odometry;
       if (spec.position_noise_sigma_m > 0 || spec.yaw_noise_sigma_rad > 0) {
         for (int k = 0; k < 3; ++k) o.pose.position[k] += odometry_rng_.normal(spec.position_noise_sigma_m);
-        o.pose.orientation = Eigen::AngleAxisd(odometry_rng_.normal(spec.yaw_noise_sigma_rad), Eigen::Vector3d::UnitZ()) *
-                             o.pose.orientation;
+        o.pose.orientation =
+            Eigen::AngleAxisd(odometry_rng_.normal(spec.yaw_noise_sigma_rad), Eigen::Vector3d::UnitZ()) *
+            o.pose.orientation;
       }
       o.velocity_enu_mps = s.velocity_enu_mps;
       o.angular_velocity_flu_radps = s.angular_velocity_flu_radps;

@@ -35,7 +35,7 @@ namespace ballast::sim {
 struct CameraFrame {
   TimeNs stamp_ns = 0;
   std::uint32_t frame_id = 0;
-  Pose world_camera;  ///< camera frame: x optical axis, y left, z up
+  Pose world_camera;             ///< camera frame: x optical axis, y left, z up
   std::size_t samples_seen = 0;  ///< ground-truth samples seen closer than before by this frame
 };
 
@@ -74,10 +74,10 @@ struct SimulatorSinks {
 struct SimulatorOptions {
   bool lidar = true;
   bool imu = true;
-  bool camera = true;       ///< camera frames and the ground-truth coverage they produce
-  bool inspectable = true;  ///< compute (or load) the inspectable set at create()
+  bool camera = true;                                     ///< camera frames and the ground-truth coverage they produce
+  bool inspectable = true;                                ///< compute (or load) the inspectable set at create()
   std::filesystem::path cache_dir = default_cache_dir();  ///< "" = do not cache
-  double clearance_search_m = 1.0;  ///< clearances beyond this are reported as this
+  double clearance_search_m = 1.0;                        ///< clearances beyond this are reported as this
   double battery_rate_hz = 10;
 };
 

@@ -32,7 +32,7 @@ struct Setpoint {
 struct VehicleState {
   Pose pose;  ///< body FLU in world ENU
   Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();
-  Eigen::Vector3d accel_enu_mps2 = Eigen::Vector3d::Zero();       ///< kinematic acceleration
+  Eigen::Vector3d accel_enu_mps2 = Eigen::Vector3d::Zero();  ///< kinematic acceleration
   Eigen::Vector3d angular_velocity_flu_radps = Eigen::Vector3d::Zero();
   double thrust_mps2 = kGravityMps2;  ///< specific thrust along body z
 };

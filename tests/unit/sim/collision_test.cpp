@@ -59,8 +59,8 @@ TEST(Gjk, WitnessPointIsOnTheHullAtTheReportedDistance) {
   Rng rng(21);
   const auto cube = cube_vertices({{0, 0, 0}, {0.8, 0.3, 1.2}});
   for (int trial = 0; trial < 2000; ++trial) {
-    const OrientedBox box = robot_at({rng.uniform(-1.5, 2.5), rng.uniform(-1.5, 2.0), rng.uniform(-1.5, 2.5)},
-                                     rng.uniform(-3.2, 3.2));
+    const OrientedBox box =
+        robot_at({rng.uniform(-1.5, 2.5), rng.uniform(-1.5, 2.0), rng.uniform(-1.5, 2.5)}, rng.uniform(-3.2, 3.2));
     Eigen::Vector3d witness;
     const double d = convex_box_distance(cube.data(), 8, box, &witness);
     ASSERT_GE(d, 0.0);

@@ -118,8 +118,8 @@ TEST(CoverageTracker, OcclusionHidesWhatIsBehindStructure) {
   // A camera looking down the x axis at the east wall 1 m away, with and without a 1 × 1 m plate
   // (a two-sided mesh) half-way between.
   ballast::test::TempDir dir("sim-occl");
-  const auto obj = dir.write("plate.obj",
-                             "v 3.5 1.0 1.0\nv 3.5 2.0 1.0\nv 3.5 2.0 2.0\nv 3.5 1.0 2.0\nf 1 2 3\nf 1 3 4\n");
+  const auto obj =
+      dir.write("plate.obj", "v 3.5 1.0 1.0\nv 3.5 2.0 1.0\nv 3.5 2.0 2.0\nv 3.5 1.0 2.0\nf 1 2 3\nf 1 3 4\n");
   World open(test::empty_box_yaml());
   World blocked(test::empty_box_yaml("geometry:\n  meshes:\n    - {file: " + obj.string() + ", label: bracket}\n"));
   const Pose camera = Pose::from_position_yaw({3.0, 1.5, 1.5}, 0.0);

@@ -28,7 +28,8 @@ double exit_distance(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
 }
 
 struct EmptyBox {
-  explicit EmptyBox(const std::string& lidar_extra = "") : scenario(test::parse_or_die(test::empty_box_yaml("", lidar_extra))) {
+  explicit EmptyBox(const std::string& lidar_extra = "")
+      : scenario(test::parse_or_die(test::empty_box_yaml("", lidar_extra))) {
     auto g = build_world(scenario);
     EXPECT_TRUE(g.ok());
     geometry = std::move(g).value();
@@ -74,9 +75,10 @@ TEST(Lidar, EmptyBoxReturnsTheAnalyticRangesAndTheDriverFormulaPoints) {
       const double theta_a = -2 * std::numbers::pi * box.intrinsics.azimuth_deg[r] / 360.0;
       const double phi = 2 * std::numbers::pi * box.intrinsics.altitude_deg[r] / 360.0;
       auto point_mm = [&](double range_mm) {
-        const Eigen::Vector4d p((range_mm - n_mm) * std::cos(theta_e + theta_a) * std::cos(phi) + n_mm * std::cos(theta_e),
-                                (range_mm - n_mm) * std::sin(theta_e + theta_a) * std::cos(phi) + n_mm * std::sin(theta_e),
-                                (range_mm - n_mm) * std::sin(phi), 1.0);
+        const Eigen::Vector4d p(
+            (range_mm - n_mm) * std::cos(theta_e + theta_a) * std::cos(phi) + n_mm * std::cos(theta_e),
+            (range_mm - n_mm) * std::sin(theta_e + theta_a) * std::cos(phi) + n_mm * std::sin(theta_e),
+            (range_mm - n_mm) * std::sin(phi), 1.0);
         return Eigen::Vector3d((l2s * p).head<3>());
       };
       // The ray: from the beam origin (range = n) towards a far point of the same beam.

@@ -8,9 +8,9 @@
 namespace ballast::sim {
 namespace {
 
-using ::testing::HasSubstr;
 using test::empty_box_yaml;
 using test::two_rooms_yaml;
+using ::testing::HasSubstr;
 
 std::string error_of(const std::string& text) {
   auto s = parse_scenario(text, "bad.yaml");
@@ -76,8 +76,9 @@ TEST(Scenario, BuiltInsLoadAndMatchThePaperDimensions) {
 }
 
 TEST(Scenario, MissingKeyNamesFileLineAndPath) {
-  const std::string text = "name: x\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5]}\n"
-                           "mission:\n  start_position_m: [2, 1.5, 1.5]\n  delta_max_m: 1.25\n";
+  const std::string text =
+      "name: x\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5]}\n"
+      "mission:\n  start_position_m: [2, 1.5, 1.5]\n  delta_max_m: 1.25\n";
   EXPECT_THAT(error_of(text), HasSubstr("bad.yaml:4:7: compartments.list[0].size_m: missing required key"));
   EXPECT_THAT(error_of("name: x\n"), HasSubstr("bad.yaml:1:1: compartments: missing required section"));
 }
@@ -89,9 +90,10 @@ TEST(Scenario, UnknownKeyIsAnErrorWithItsPath) {
 }
 
 TEST(Scenario, OverlappingCompartmentsAreRefused) {
-  const std::string text = "name: x\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5], size_m: [4, 3, 3]}\n"
-                           "    - {id: B, centre_m: [5, 1.5, 1.5], size_m: [4, 3, 3]}\n"
-                           "mission:\n  start_position_m: [2, 1.5, 1.5]\n  delta_max_m: 1.25\n";
+  const std::string text =
+      "name: x\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5], size_m: [4, 3, 3]}\n"
+      "    - {id: B, centre_m: [5, 1.5, 1.5], size_m: [4, 3, 3]}\n"
+      "mission:\n  start_position_m: [2, 1.5, 1.5]\n  delta_max_m: 1.25\n";
   EXPECT_THAT(error_of(text), HasSubstr("compartments: compartments 'A' and 'B' overlap"));
 }
 
@@ -118,8 +120,9 @@ TEST(Scenario, ManholeOnAWallWithNoNeighbourIsRefused) {
 }
 
 TEST(Scenario, NegativeSizesAreRefused) {
-  const std::string text = "name: x\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5], size_m: [4, -3, 3]}\n"
-                           "mission:\n  start_position_m: [2, 1.5, 1.5]\n  delta_max_m: 1.25\n";
+  const std::string text =
+      "name: x\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5], size_m: [4, -3, 3]}\n"
+      "mission:\n  start_position_m: [2, 1.5, 1.5]\n  delta_max_m: 1.25\n";
   EXPECT_THAT(error_of(text), HasSubstr("compartments.list[0].size_m[1]: must be in [0.001, 10000] (got -3)"));
   std::string opening = two_rooms_yaml();
   opening.replace(opening.find("width_m: 0.8"), 12, "width_m: -1");
@@ -132,8 +135,9 @@ TEST(Scenario, NanIsRefused) {
 }
 
 TEST(Scenario, ReportsEveryProblemAtOnce) {
-  const std::string text = "name: x\nseed: -1\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5], size_m: [4, 3, 3]}\n"
-                           "mission:\n  start_position_m: [20, 1.5, 1.5]\n  delta_max_m: 0\nbogus: 1\n";
+  const std::string text =
+      "name: x\nseed: -1\ncompartments:\n  list:\n    - {id: A, centre_m: [2, 1.5, 1.5], size_m: [4, 3, 3]}\n"
+      "mission:\n  start_position_m: [20, 1.5, 1.5]\n  delta_max_m: 0\nbogus: 1\n";
   const std::string msg = error_of(text);
   EXPECT_THAT(msg, HasSubstr("seed: must be in"));
   EXPECT_THAT(msg, HasSubstr("mission.start_position_m: the robot box does not fit inside a compartment"));
@@ -142,7 +146,8 @@ TEST(Scenario, ReportsEveryProblemAtOnce) {
 }
 
 TEST(Scenario, SensorModesAreChecked) {
-  EXPECT_THAT(error_of(empty_box_yaml("", ", columns: 1000")), HasSubstr("sensors.lidar.columns: must be 512, 1024 or 2048"));
+  EXPECT_THAT(error_of(empty_box_yaml("", ", columns: 1000")),
+              HasSubstr("sensors.lidar.columns: must be 512, 1024 or 2048"));
   EXPECT_THAT(error_of(empty_box_yaml("", ", columns: 2048, rate_hz: 20")), HasSubstr("no 2048x20 mode"));
   std::string missing = empty_box_yaml();
   missing.replace(missing.find(test::metadata_path()), test::metadata_path().size(), "/nonexistent/meta.json");

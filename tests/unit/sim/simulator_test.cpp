@@ -21,7 +21,8 @@ SimulatorOptions fast_options() {
 // Two rooms with structure, a 512-column LiDAR and noise on everything: the determinism fixture.
 std::string noisy_two_rooms(std::uint64_t seed) {
   std::string text = test::two_rooms_yaml(
-      "structure:\n  longitudinals: {spacing_m: 0.7}\n  web_frames: {spacing_m: 1.5}\n  anodes: {per_compartment: 2}\n");
+      "structure:\n  longitudinals: {spacing_m: 0.7}\n  web_frames: {spacing_m: 1.5}\n  anodes: {per_compartment: "
+      "2}\n");
   text.replace(text.find("seed: 3"), 7, "seed: " + std::to_string(seed));
   text.replace(text.find("range_noise_sigma_m: 0"), 22, "range_noise_sigma_m: 0.01, columns: 512");
   text.replace(text.find("disturbance_accel_sigma_mps2: 0"), 31, "disturbance_accel_sigma_mps2: 0.1");
@@ -128,7 +129,8 @@ TEST(Simulator, OutputsComeInTimeOrderAtTheirRates) {
   EXPECT_TRUE(std::is_sorted(stamps.begin(), stamps.end()));
   EXPECT_LE(stamps.back(), (*sim)->now_ns());
   ASSERT_EQ(scan_stamps.size(), 10U);  // the 10th sweep's last column is at 1 s - 1/10240 s
-  for (std::size_t k = 0; k < scan_stamps.size(); ++k) EXPECT_EQ(scan_stamps[k], static_cast<TimeNs>(k) * 100 * kNsPerMs);
+  for (std::size_t k = 0; k < scan_stamps.size(); ++k)
+    EXPECT_EQ(scan_stamps[k], static_cast<TimeNs>(k) * 100 * kNsPerMs);
   EXPECT_EQ((*sim)->now_ns(), kNsPerS);  // whole physics steps only
   (*sim)->step_to(kNsPerS / 2);          // the past: nothing happens
   EXPECT_EQ((*sim)->now_ns(), kNsPerS);
@@ -165,7 +167,8 @@ TEST(Simulator, LidarColumnsUseThePoseAtTheirOwnTime) {
   auto pose_at = [&](TimeNs t) {
     for (std::size_t k = 1; k < poses.size(); ++k) {
       if (poses[k].first >= t) {
-        const double a = static_cast<double>(t - poses[k - 1].first) / static_cast<double>(poses[k].first - poses[k - 1].first);
+        const double a =
+            static_cast<double>(t - poses[k - 1].first) / static_cast<double>(poses[k].first - poses[k - 1].first);
         Pose p;
         p.position = poses[k - 1].second.position + a * (poses[k].second.position - poses[k - 1].second.position);
         p.orientation = poses[k - 1].second.orientation.slerp(a, poses[k].second.orientation);
@@ -193,7 +196,7 @@ TEST(Simulator, LidarColumnsUseThePoseAtTheirOwnTime) {
       worst_frame_start = std::max(worst_frame_start, off_the_walls(at_start, last->points_sensor[i]));
     }
   }
-  EXPECT_LT(worst_own, 0.005);          // each column was taken from where the robot was then
+  EXPECT_LT(worst_own, 0.005);         // each column was taken from where the robot was then
   EXPECT_GT(worst_frame_start, 0.05);  // one pose for the whole sweep would smear by v·T ≈ 0.1 m
 }
 
