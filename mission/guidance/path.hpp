@@ -1,0 +1,31 @@
+#pragma once
+// Paths as the planners hand them to guidance (VE local paths, the GVI tour, transit, manhole traversal).
+// World frame ENU, metres, radians.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace ballast::mission {
+
+enum class YawMode : std::uint8_t {
+  kAlongPath,  ///< face the direction of travel (rate-limited); at a stop, keep the last heading
+  kFixed,      ///< turn to `yaw_rad` while flying towards this waypoint (viewpoints, manhole alignment)
+};
+
+struct Waypoint {
+  Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;                  ///< used with YawMode::kFixed
+  YawMode yaw_mode = YawMode::kAlongPath;
+  double max_speed_mps = 0.0;            ///< speed limit on the segment ending here; 0 = the nominal speed
+  bool stop = false;                     ///< come to rest here (and reach the yaw) before going on
+  double dwell_s = 0.0;                  ///< time to hold at a stop once reached (e.g. a camera viewpoint)
+};
+
+using Path = std::vector<Waypoint>;
+
+/// Sum of the straight segments' lengths (m).
+double path_length_m(std::span<const Waypoint> path);
+
+}  // namespace ballast::mission

@@ -1,0 +1,87 @@
+#pragma once
+// Guidance: turns a Path into position/velocity/yaw setpoints for the autopilot at the control rate
+// (DESIGN §3: guidance/control, 50–100 Hz). A reference point moves along the path with a speed
+// profile — the nominal speed, each segment's limit, slower through corners, a deceleration ramp into
+// every stop and the end — and the setpoint is that point with its velocity as feed-forward. The
+// reference waits for the vehicle (it never leads by more than `max_lead_m`), so a slow vehicle is
+// never pulled off the path towards a point far ahead.
+//
+// Pure and allocation-free after construction: set_path copies into storage sized by the config.
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/geometry.hpp"
+#include "core/result.hpp"
+#include "core/time.hpp"
+#include "mission/guidance/path.hpp"
+
+namespace ballast::mission {
+
+struct GuidanceConfig {
+  double nominal_speed_mps = 1.0;     ///< > 0: cruise speed (the paper: 1.0 m/s sim, 0.85 m/s field)
+  double max_accel_mps2 = 1.0;        ///< > 0: along-path acceleration and braking of the reference
+  double corner_speed_mps = 0.25;     ///< > 0: speed through a 90° corner; straighter corners go faster
+  double max_yaw_rate_radps = 0.8;    ///< > 0: yaw setpoint rate limit
+  double max_lead_m = 0.6;            ///< > 0: the reference stops when this far ahead of the vehicle
+  double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
+  double yaw_tolerance_rad = 0.08;    ///< > 0: a stop's yaw counts as reached within this
+  std::size_t max_waypoints = 8192;   ///< > 0: capacity of the path storage (set_path refuses longer paths)
+};
+
+Status validate(const GuidanceConfig& config);
+
+struct GuidanceSetpoint {
+  Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();  ///< feed-forward
+  double yaw_rad = 0.0;
+};
+
+class PathFollower {
+ public:
+  explicit PathFollower(const GuidanceConfig& config);
+
+  /// Starts following `path` from the vehicle's current pose (the path should begin near it). An empty
+  /// path holds the current pose. Fails (and keeps the previous path) if the path exceeds max_waypoints or
+  /// holds a non-finite coordinate.
+  Status set_path(std::span<const Waypoint> path, const Pose& vehicle_pose_enu);
+  /// Holds `position` with `yaw` (a path of one stop).
+  void hold(const Eigen::Vector3d& position_enu_m, double yaw_rad);
+
+  /// One control step. `now_ns` must not go backwards.
+  GuidanceSetpoint update(TimeNs now_ns, const Pose& vehicle_pose_enu);
+
+  /// True once the last waypoint is reached (position, yaw if fixed, dwell done).
+  [[nodiscard]] bool finished() const { return finished_; }
+  /// Index of the waypoint the reference is heading to.
+  [[nodiscard]] std::size_t target_index() const { return segment_ + 1 < count_ ? segment_ + 1 : count_ - 1; }
+  /// Distance from the vehicle to the reference point at the last update (m).
+  [[nodiscard]] double tracking_error_m() const { return tracking_error_m_; }
+  /// Arc length of the reference along the path (m) and the path's total length.
+  [[nodiscard]] double progress_m() const { return s_m_; }
+  [[nodiscard]] double length_m() const { return count_ > 0 ? s_at_[count_ - 1] : 0.0; }
+  [[nodiscard]] const GuidanceConfig& config() const { return config_; }
+
+ private:
+  [[nodiscard]] double speed_limit_at(std::size_t waypoint) const;
+  [[nodiscard]] Eigen::Vector3d point_at(double s_m) const;
+
+  GuidanceConfig config_;
+  std::vector<Waypoint> path_;     // capacity max_waypoints
+  std::vector<double> s_at_;       // arc length at each waypoint
+  std::vector<double> v_limit_;    // speed limit at each waypoint after the backward braking pass
+  std::size_t count_ = 0;
+  std::size_t segment_ = 0;        // the reference is on [segment_, segment_ + 1]
+  double s_m_ = 0.0;
+  double v_mps_ = 0.0;
+  double yaw_rad_ = 0.0;
+  TimeNs last_ns_ = -1;
+  TimeNs dwell_until_ns_ = -1;
+  bool at_stop_ = false;
+  bool finished_ = true;
+  double tracking_error_m_ = 0.0;
+};
+
+}  // namespace ballast::mission

@@ -1,0 +1,121 @@
+#pragma once
+// The lockstep software-in-the-loop harness: the simulator, the robot's map and guidance, run by the rt
+// executive in lockstep (rt/executive.hpp) with the same tasks the flight program runs —
+//
+//   mapping  (20 Hz, big)    integrates each new LiDAR scan (deskewed with the odometry history) and each
+//                            camera frame's coverage into the robot's VoxelMap
+//   guidance (50 Hz, big)    PathFollower → setpoint to the (simulated) autopilot
+//
+// while the harness advances the simulator to each tick first. Planners are called by the user between
+// flights (tests, the mission program), on the same map. Deterministic: same scenario, seed and calls →
+// the same trajectory, bit for bit. After create(), fly()/hover() do not allocate except for the copy of
+// the path (guidance storage is pre-sized).
+//
+//   auto h = sitl::Harness::create(scenario, {}).value();
+//   h->hover(seconds_to_ns(1.0));                      // first scans: the map around the start
+//   mission::Path path = planner.plan(h->map(), h->pose(), ...);
+//   auto flown = h->fly(path, seconds_to_ns(60));      // until the path ends, a timeout or a collision
+//   EXPECT_EQ(h->collisions(), 0U);
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "core/geometry.hpp"
+#include "core/result.hpp"
+#include "core/time.hpp"
+#include "mission/guidance/path.hpp"
+#include "mission/guidance/path_follower.hpp"
+#include "mission/map/queries.hpp"
+#include "mission/map/sensor_models.hpp"
+#include "mission/map/voxel_map.hpp"
+#include "rt/clock.hpp"
+#include "rt/executive.hpp"
+#include "sim/scenario.hpp"
+#include "sim/simulator.hpp"
+
+namespace ballast::sitl {
+
+struct HarnessOptions {
+  double map_resolution_m = 0.05;        ///< the robot's map voxel edge
+  double map_margin_m = 1.0;             ///< added around the blueprint priors' bounding box
+  sim::SimulatorOptions simulator;       ///< sensors on/off, ground-truth caches
+  mission::GuidanceConfig guidance;      ///< nominal speed etc. (defaults to the scenario's speed)
+  bool use_scenario_speed = true;        ///< take guidance.nominal_speed_mps from the scenario's mission spec
+  double camera_range_m = 0.0;           ///< camera coverage range in the robot's map; 0 = the scenario's δ_max + 1 m
+  TimeNs base_period_ns = 10 * kNsPerMs; ///< executive base tick (the simulator is stepped to every tick)
+};
+
+enum class FlightOutcome : std::uint8_t {
+  kCompleted,  ///< the path was flown to its end
+  kTimeout,    ///< the time budget ran out first
+  kCollision,  ///< the simulator registered a contact (the flight stops there)
+  kRejected,   ///< guidance refused the path (too long, non-finite)
+};
+const char* to_string(FlightOutcome outcome);
+
+struct FlightResult {
+  FlightOutcome outcome = FlightOutcome::kCompleted;
+  TimeNs duration_ns = 0;
+  double max_tracking_error_m = 0.0;
+};
+
+class Harness {
+ public:
+  static Result<std::unique_ptr<Harness>> create(const sim::Scenario& scenario, const HarnessOptions& options);
+  ~Harness();
+  Harness(const Harness&) = delete;
+  Harness& operator=(const Harness&) = delete;
+
+  /// Flies `path` with guidance until it ends, `timeout_ns` passes, or a collision happens.
+  FlightResult fly(std::span<const mission::Waypoint> path, TimeNs timeout_ns);
+  /// Holds the current position (or `position`) for `duration_ns`, mapping all the while.
+  void hover(TimeNs duration_ns);
+
+  // ── the robot's view ──
+  [[nodiscard]] map::VoxelMap& map() { return *map_; }
+  [[nodiscard]] const map::VoxelMap& map() const { return *map_; }
+  /// The estimated body pose (the simulator's odometry, with its noise).
+  [[nodiscard]] const Pose& pose() const { return odometry_pose_; }
+  [[nodiscard]] const Eigen::Vector3d& velocity_enu_mps() const { return odometry_velocity_; }
+  [[nodiscard]] TimeNs now_ns() const;
+  /// Sensor models matching the simulated sensors, for the planners' gain queries.
+  [[nodiscard]] const map::LidarRays& lidar_rays() const { return *lidar_rays_; }
+  [[nodiscard]] const map::CameraRays& camera_rays() const { return *camera_rays_; }
+  /// Body → LiDAR and body → camera mounts (sensor pose = body pose ∘ mount).
+  [[nodiscard]] const Pose& body_to_lidar() const;
+  [[nodiscard]] const Pose& body_to_camera() const;
+  [[nodiscard]] const map::RobotBox& robot_box() const { return robot_box_; }
+  [[nodiscard]] const sim::Scenario& scenario() const;
+  [[nodiscard]] sim::Blueprint blueprint() const;
+
+  // ── ground truth and statistics (simulation only) ──
+  [[nodiscard]] const sim::Simulator& simulator() const { return *sim_; }
+  [[nodiscard]] std::size_t collisions() const;
+  [[nodiscard]] std::uint64_t scans_integrated() const { return scans_integrated_; }
+  [[nodiscard]] std::uint64_t scans_dropped() const { return scans_dropped_; }
+  [[nodiscard]] std::uint64_t camera_frames_integrated() const { return camera_frames_; }
+  /// The executive (its task statistics: mapping/guidance run times).
+  [[nodiscard]] const rt::Executive& executive() const { return *executive_; }
+
+ private:
+  struct Tasks;
+  Harness() = default;
+  void run_ticks_until(TimeNs t_ns, bool stop_on_path_end, FlightResult* result);
+
+  std::unique_ptr<sim::Simulator> sim_;
+  std::unique_ptr<map::VoxelMap> map_;
+  std::unique_ptr<map::LidarRays> lidar_rays_;
+  std::unique_ptr<map::CameraRays> camera_rays_;
+  map::RobotBox robot_box_;
+  std::unique_ptr<mission::PathFollower> follower_;
+  std::unique_ptr<Tasks> tasks_;
+  std::unique_ptr<rt::VirtualClock> clock_;
+  std::unique_ptr<rt::Executive> executive_;
+  Pose odometry_pose_;
+  Eigen::Vector3d odometry_velocity_ = Eigen::Vector3d::Zero();
+  std::uint64_t scans_integrated_ = 0;
+  std::uint64_t scans_dropped_ = 0;
+  std::uint64_t camera_frames_ = 0;
+};
+
+}  // namespace ballast::sitl
