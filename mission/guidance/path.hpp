@@ -16,11 +16,11 @@ enum class YawMode : std::uint8_t {
 
 struct Waypoint {
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
-  double yaw_rad = 0.0;                  ///< used with YawMode::kFixed
+  double yaw_rad = 0.0;  ///< used with YawMode::kFixed
   YawMode yaw_mode = YawMode::kAlongPath;
-  double max_speed_mps = 0.0;            ///< speed limit on the segment ending here; 0 = the nominal speed
-  bool stop = false;                     ///< come to rest here (and reach the yaw) before going on
-  double dwell_s = 0.0;                  ///< time to hold at a stop once reached (e.g. a camera viewpoint)
+  double max_speed_mps = 0.0;  ///< speed limit on the segment ending here; 0 = the nominal speed
+  bool stop = false;           ///< come to rest here (and reach the yaw) before going on
+  double dwell_s = 0.0;        ///< time to hold at a stop once reached (e.g. a camera viewpoint)
 };
 
 using Path = std::vector<Waypoint>;

@@ -23,7 +23,7 @@ namespace ballast::mission {
 struct GuidanceConfig {
   double nominal_speed_mps = 1.0;     ///< > 0: cruise speed (the paper: 1.0 m/s sim, 0.85 m/s field)
   double max_accel_mps2 = 1.0;        ///< > 0: along-path acceleration and braking of the reference
-  double corner_speed_mps = 0.25;     ///< > 0: speed through a 90° corner; straighter corners go faster
+  double corner_sharpness = 4.0;      ///< >= 0: k in v_corner = v · cos(turn)^k (0: corners at full speed)
   double max_yaw_rate_radps = 0.8;    ///< > 0: yaw setpoint rate limit
   double max_lead_m = 0.6;            ///< > 0: the reference stops when this far ahead of the vehicle
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
@@ -35,7 +35,8 @@ Status validate(const GuidanceConfig& config);
 
 struct GuidanceSetpoint {
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();  ///< feed-forward
+  Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();       ///< feed-forward
+  Eigen::Vector3d acceleration_enu_mps2 = Eigen::Vector3d::Zero();  ///< feed-forward (along the path)
   double yaw_rad = 0.0;
 };
 
@@ -69,11 +70,11 @@ class PathFollower {
   [[nodiscard]] Eigen::Vector3d point_at(double s_m) const;
 
   GuidanceConfig config_;
-  std::vector<Waypoint> path_;     // capacity max_waypoints
-  std::vector<double> s_at_;       // arc length at each waypoint
-  std::vector<double> v_limit_;    // speed limit at each waypoint after the backward braking pass
+  std::vector<Waypoint> path_;   // capacity max_waypoints
+  std::vector<double> s_at_;     // arc length at each waypoint
+  std::vector<double> v_limit_;  // speed limit at each waypoint after the backward braking pass
   std::size_t count_ = 0;
-  std::size_t segment_ = 0;        // the reference is on [segment_, segment_ + 1]
+  std::size_t segment_ = 0;  // the reference is on [segment_, segment_ + 1]
   double s_m_ = 0.0;
   double v_mps_ = 0.0;
   double yaw_rad_ = 0.0;

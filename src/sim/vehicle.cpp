@@ -63,8 +63,8 @@ void Multirotor::step(double dt_s) {
   const Eigen::Vector3d kp(v.velocity_p_xy, v.velocity_p_xy, v.velocity_p_z);
   const Eigen::Vector3d ki(v.velocity_i_xy, v.velocity_i_xy, v.velocity_i_z);
   const Eigen::Vector3d kd(v.velocity_d_xy, v.velocity_d_xy, v.velocity_d_z);
-  Eigen::Vector3d acc_sp =
-      kp.cwiseProduct(e_v) + ki.cwiseProduct(velocity_integral_) - kd.cwiseProduct(state_.accel_enu_mps2);
+  Eigen::Vector3d acc_sp = setpoint_.acceleration_enu_mps2 + kp.cwiseProduct(e_v) +
+                           ki.cwiseProduct(velocity_integral_) - kd.cwiseProduct(state_.accel_enu_mps2);
   const Eigen::Vector3d acc_unlimited = acc_sp;
   limit_norm_xy(acc_sp, v.max_accel_xy_mps2);
   acc_sp.z() = std::clamp(acc_sp.z(), -v.max_accel_z_mps2, v.max_accel_z_mps2);

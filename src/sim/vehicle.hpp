@@ -26,6 +26,9 @@ struct Setpoint {
   Mode mode = Mode::kPosition;
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();  ///< feed-forward (position mode) or target
+  /// Feed-forward acceleration (SET_POSITION_TARGET_LOCAL_NED afx/afy/afz), added to the velocity loop's
+  /// output as PX4's mc_pos_control does with its trajectory's acceleration.
+  Eigen::Vector3d acceleration_enu_mps2 = Eigen::Vector3d::Zero();
   double yaw_rad = 0;
 };
 

@@ -36,13 +36,13 @@
 namespace ballast::sitl {
 
 struct HarnessOptions {
-  double map_resolution_m = 0.05;        ///< the robot's map voxel edge
-  double map_margin_m = 1.0;             ///< added around the blueprint priors' bounding box
-  sim::SimulatorOptions simulator;       ///< sensors on/off, ground-truth caches
-  mission::GuidanceConfig guidance;      ///< nominal speed etc. (defaults to the scenario's speed)
-  bool use_scenario_speed = true;        ///< take guidance.nominal_speed_mps from the scenario's mission spec
-  double camera_range_m = 0.0;           ///< camera coverage range in the robot's map; 0 = the scenario's δ_max + 1 m
-  TimeNs base_period_ns = 10 * kNsPerMs; ///< executive base tick (the simulator is stepped to every tick)
+  double map_resolution_m = 0.05;         ///< the robot's map voxel edge
+  double map_margin_m = 1.0;              ///< added around the blueprint priors' bounding box
+  sim::SimulatorOptions simulator;        ///< sensors on/off, ground-truth caches
+  mission::GuidanceConfig guidance;       ///< nominal speed etc. (defaults to the scenario's speed)
+  bool use_scenario_speed = true;         ///< take guidance.nominal_speed_mps from the scenario's mission spec
+  double camera_range_m = 0.0;            ///< camera coverage range in the robot's map; 0 = the scenario's δ_max + 1 m
+  TimeNs base_period_ns = 10 * kNsPerMs;  ///< executive base tick (the simulator is stepped to every tick)
 };
 
 enum class FlightOutcome : std::uint8_t {

@@ -1,0 +1,189 @@
+#include "mission/guidance/path_follower.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "support/alloc_counter.hpp"
+
+namespace ballast::mission {
+namespace {
+
+// A point-mass vehicle that tracks the setpoint with a first-order lag: enough to exercise guidance.
+struct Vehicle {
+  Pose pose;
+  void step(const GuidanceSetpoint& sp, double dt_s) {
+    const double k = 4.0;  // 1/s
+    pose.position += dt_s * (sp.velocity_enu_mps + k * (sp.position_enu_m - pose.position));
+    const double yaw = pose.yaw_rad() + std::clamp(wrap_angle_rad(sp.yaw_rad - pose.yaw_rad()), -0.1, 0.1);
+    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+  }
+};
+
+struct Flight {
+  TimeNs duration_ns = 0;
+  double max_speed_mps = 0;
+  double max_error_m = 0;
+  bool finished = false;
+};
+
+Flight fly(PathFollower& f, Vehicle& v, TimeNs limit_ns, double* speed_at_corner = nullptr,
+           const Eigen::Vector3d& corner = Eigen::Vector3d::Constant(1e9)) {
+  Flight out;
+  constexpr TimeNs kStep = 20 * kNsPerMs;
+  Eigen::Vector3d last = v.pose.position;
+  double best_corner_distance = 1e9;
+  for (TimeNs t = 0; t <= limit_ns; t += kStep) {
+    const GuidanceSetpoint sp = f.update(t, v.pose);
+    out.max_speed_mps = std::max(out.max_speed_mps, sp.velocity_enu_mps.norm());
+    out.max_error_m = std::max(out.max_error_m, f.tracking_error_m());
+    if (speed_at_corner != nullptr && (sp.position_enu_m - corner).norm() < best_corner_distance) {
+      best_corner_distance = (sp.position_enu_m - corner).norm();
+      *speed_at_corner = sp.velocity_enu_mps.norm();
+    }
+    v.step(sp, 0.02);
+    last = v.pose.position;
+    if (f.finished()) {
+      out.finished = true;
+      out.duration_ns = t;
+      return out;
+    }
+  }
+  out.duration_ns = limit_ns;
+  return out;
+}
+
+Waypoint at(double x, double y, double z = 1.0) { return Waypoint{{x, y, z}}; }
+
+TEST(PathFollower, FliesAStraightLineAtTheNominalSpeedAndStopsAtTheEnd) {
+  GuidanceConfig config;
+  config.nominal_speed_mps = 1.0;
+  PathFollower f(config);
+  Vehicle v;
+  v.pose.position = {0, 0, 1};
+  const Path path{at(10, 0)};
+  ASSERT_TRUE(f.set_path(path, v.pose).ok());
+  EXPECT_NEAR(f.length_m(), 10.0, 1e-9);
+  const Flight flight = fly(f, v, 60 * kNsPerS);
+  ASSERT_TRUE(flight.finished);
+  EXPECT_NEAR(flight.max_speed_mps, 1.0, 1e-6);
+  // 10 m at 1 m/s plus accelerating and braking at 1 m/s² (1 s extra) and settling.
+  EXPECT_GT(flight.duration_ns, 10 * kNsPerS);
+  EXPECT_LT(flight.duration_ns, 13 * kNsPerS);
+  EXPECT_LT((v.pose.position - Eigen::Vector3d(10, 0, 1)).norm(), config.arrival_tolerance_m);
+}
+
+TEST(PathFollower, StopsAtARightAngleCornerAndSlowsForAShallowOne) {
+  GuidanceConfig config;
+  PathFollower f(config);
+  Vehicle v;
+  v.pose.position = {0, 0, 1};
+  const Path path{at(5, 0), at(5, 5)};
+  ASSERT_TRUE(f.set_path(path, v.pose).ok());
+  double corner_speed = -1;
+  const Flight flight = fly(f, v, 60 * kNsPerS, &corner_speed, {5, 0, 1});
+  ASSERT_TRUE(flight.finished);
+  // The sample nearest the corner is up to one control step away from it, where the braking profile
+  // allows sqrt(2·a·d): a few cm/s. Straight on it would be 1 m/s.
+  EXPECT_LE(corner_speed, 0.05);
+  EXPECT_NEAR(flight.max_speed_mps, config.nominal_speed_mps, 1e-6);
+
+  // 30°: v = cos(30°)^4 = 0.5625 of the nominal speed.
+  PathFollower shallow(config);
+  Vehicle v2;
+  v2.pose.position = {0, 0, 1};
+  const Eigen::Vector3d bend(5, 0, 1);
+  const Path bent{at(5, 0), Waypoint{bend + 5.0 * Eigen::Vector3d(std::cos(0.5236), std::sin(0.5236), 0)}};
+  ASSERT_TRUE(shallow.set_path(bent, v2.pose).ok());
+  double bend_speed = -1;
+  ASSERT_TRUE(fly(shallow, v2, 60 * kNsPerS, &bend_speed, bend).finished);
+  EXPECT_NEAR(bend_speed, 0.5625, 0.06);
+}
+
+TEST(PathFollower, StopsAtAViewpointTurnsToItsYawAndDwells) {
+  GuidanceConfig config;
+  PathFollower f(config);
+  Vehicle v;
+  v.pose.position = {0, 0, 1};
+  Waypoint viewpoint = at(2, 0);
+  viewpoint.yaw_mode = YawMode::kFixed;
+  viewpoint.yaw_rad = std::numbers::pi / 2;
+  viewpoint.stop = true;
+  viewpoint.dwell_s = 1.0;
+  const Path path{viewpoint, at(4, 0)};
+  ASSERT_TRUE(f.set_path(path, v.pose).ok());
+  constexpr TimeNs kStep = 20 * kNsPerMs;
+  TimeNs arrived = -1, left = -1;
+  for (TimeNs t = 0; t < 30 * kNsPerS && !f.finished(); t += kStep) {
+    const GuidanceSetpoint sp = f.update(t, v.pose);
+    v.step(sp, 0.02);
+    const bool near_viewpoint = (v.pose.position - viewpoint.position_enu_m).norm() < config.arrival_tolerance_m;
+    if (arrived < 0 && near_viewpoint && std::abs(wrap_angle_rad(v.pose.yaw_rad() - viewpoint.yaw_rad)) < 0.1) {
+      arrived = t;
+    }
+    if (arrived >= 0 && left < 0 && f.target_index() == 2) left = t;
+  }
+  ASSERT_TRUE(f.finished());
+  ASSERT_GE(arrived, 0);
+  ASSERT_GE(left, 0);
+  EXPECT_GE(left - arrived, 900 * kNsPerMs);  // held for the dwell (minus a control step)
+}
+
+TEST(PathFollower, TheReferenceWaitsForASlowVehicle) {
+  GuidanceConfig config;
+  PathFollower f(config);
+  Pose stuck;
+  stuck.position = {0, 0, 1};
+  const Path path{at(10, 0)};
+  ASSERT_TRUE(f.set_path(path, stuck).ok());
+  GuidanceSetpoint sp;
+  for (TimeNs t = 0; t < 20 * kNsPerS; t += 20 * kNsPerMs) sp = f.update(t, stuck);  // the vehicle never moves
+  EXPECT_LE((sp.position_enu_m - stuck.position).norm(), config.max_lead_m + 0.05);
+  EXPECT_FALSE(f.finished());
+}
+
+TEST(PathFollower, RefusesAPathLongerThanItsStorageOrNotFinite) {
+  GuidanceConfig config;
+  config.max_waypoints = 4;
+  PathFollower f(config);
+  Pose p;
+  const Path long_path(5, at(1, 1));
+  EXPECT_FALSE(f.set_path(long_path, p).ok());
+  Path bad{at(1, 0), at(std::nan(""), 0)};
+  const Status s = f.set_path(bad, p);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("waypoint 1"), std::string::npos);
+}
+
+TEST(PathFollower, EmptyPathHoldsTheCurrentPose) {
+  PathFollower f(GuidanceConfig{});
+  Pose p = Pose::from_position_yaw({1, 2, 3}, 0.5);
+  ASSERT_TRUE(f.set_path({}, p).ok());
+  EXPECT_TRUE(f.finished());
+  const GuidanceSetpoint sp = f.update(0, p);
+  EXPECT_LT((sp.position_enu_m - p.position).norm(), 1e-12);
+  EXPECT_NEAR(sp.yaw_rad, 0.5, 1e-12);
+}
+
+TEST(PathFollower, UpdatesWithoutAllocating) {
+  PathFollower f(GuidanceConfig{});
+  Vehicle v;
+  const Path path{at(3, 0), at(3, 3), at(0, 3)};
+  ASSERT_TRUE(f.set_path(path, v.pose).ok());
+  test::AllocationWindow window;
+  for (TimeNs t = 0; t < 20 * kNsPerS; t += 20 * kNsPerMs) v.step(f.update(t, v.pose), 0.02);
+  EXPECT_EQ(window.allocations(), 0U);
+}
+
+TEST(GuidanceConfig, ValidationNamesTheBadField) {
+  GuidanceConfig c;
+  c.nominal_speed_mps = 0;
+  const Status s = validate(c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("nominal_speed_mps"), std::string::npos);
+  EXPECT_TRUE(validate(GuidanceConfig{}).ok());
+}
+
+}  // namespace
+}  // namespace ballast::mission
