@@ -217,6 +217,24 @@ bool Section::convert<std::vector<double>>(const YAML::Node& node, const std::st
   return ok;
 }
 
+template <>
+bool Section::convert<std::vector<std::string>>(const YAML::Node& node, const std::string& key_path, const Range& range,
+                                                std::vector<std::string>& out) const {
+  if (!node.IsSequence()) {
+    record(node, key_path, "expected a sequence of strings, got " + describe(node));
+    return false;
+  }
+  std::vector<std::string> values;
+  bool ok = true;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    std::string v;
+    ok = convert<std::string>(node[i], key_path + "[" + std::to_string(i) + "]", range, v) && ok;
+    values.push_back(std::move(v));
+  }
+  if (ok) out = std::move(values);
+  return ok;
+}
+
 template <class T>
 T Section::required(std::string_view key, const Range& range) {
   const YAML::Node node = lookup(key);
@@ -244,6 +262,7 @@ template int Section::required<int>(std::string_view, const Range&);
 template bool Section::required<bool>(std::string_view, const Range&);
 template std::string Section::required<std::string>(std::string_view, const Range&);
 template std::vector<double> Section::required<std::vector<double>>(std::string_view, const Range&);
+template std::vector<std::string> Section::required<std::vector<std::string>>(std::string_view, const Range&);
 template double Section::optional<double>(std::string_view, double, const Range&);
 template std::int64_t Section::optional<std::int64_t>(std::string_view, std::int64_t, const Range&);
 template int Section::optional<int>(std::string_view, int, const Range&);
@@ -251,6 +270,8 @@ template bool Section::optional<bool>(std::string_view, bool, const Range&);
 template std::string Section::optional<std::string>(std::string_view, std::string, const Range&);
 template std::vector<double> Section::optional<std::vector<double>>(std::string_view, std::vector<double>,
                                                                     const Range&);
+template std::vector<std::string> Section::optional<std::vector<std::string>>(std::string_view,
+                                                                              std::vector<std::string>, const Range&);
 
 namespace {
 std::string choices_text(const std::vector<std::string>& choices) {
@@ -308,7 +329,8 @@ Section Section::section(std::string_view key) {
   } else if (!node.IsMap()) {
     record(node, child_path(key), "expected a mapping of keys, got " + describe(node));
   }
-  Section child(reader_, node.IsMap() ? node : YAML::Node(YAML::NodeType::Map), child_path(key));
+  // An undefined (zombie) node throws on IsMap(): test IsDefined() first.
+  Section child(reader_, node.IsDefined() && node.IsMap() ? node : YAML::Node(YAML::NodeType::Map), child_path(key));
   children_->push_back(child);
   return child;
 }
@@ -347,8 +369,15 @@ std::vector<Section> Section::sequence(std::string_view key, bool is_required) {
 
 void Section::reject_unknown_keys() {
   if (node_.IsMap()) {
+    std::vector<std::string> seen;
     for (const auto& entry : node_) {
       const std::string key = entry.first.Scalar();
+      // yaml-cpp keeps the first of two equal keys silently; a repeated key is a typo to report.
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+        record(entry.first, child_path(key), "duplicate key (only the first one would be used)");
+        continue;
+      }
+      seen.push_back(key);
       if (std::find(read_keys_->begin(), read_keys_->end(), key) == read_keys_->end()) {
         record(entry.first, child_path(key), "unknown key (check its spelling and docs)");
       }
