@@ -15,7 +15,6 @@ namespace {
 
 constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(timespec));
 
-TimeNs to_ns(const timespec& ts) { return static_cast<TimeNs>(ts.tv_sec) * kNsPerS + ts.tv_nsec; }
 
 int poll_ms(TimeNs timeout_ns) {
   if (timeout_ns <= 0) return 0;
@@ -24,18 +23,6 @@ int poll_ms(TimeNs timeout_ns) {
 }
 
 }  // namespace
-
-TimeNs realtime_now_ns() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_REALTIME, &ts);
-  return to_ns(ts);
-}
-
-TimeNs monotonic_now_ns() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return to_ns(ts);
-}
 
 Result<sockaddr_in> ipv4_address(const std::string& address, std::uint16_t port) {
   sockaddr_in sa{};
@@ -123,7 +110,7 @@ std::span<const Datagram> UdpSocket::receive(TimeNs timeout_ns) {
       if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
         timespec ts{};
         std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-        d.kernel_stamp_ns = to_ns(ts);
+        d.kernel_stamp_ns = timespec_to_ns(ts);
       }
     }
     ++stats_.datagrams;

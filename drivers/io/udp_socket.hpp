@@ -14,6 +14,7 @@
 
 #include "core/result.hpp"
 #include "core/time.hpp"
+#include "drivers/io/clock.hpp"
 #include "drivers/io/unique_fd.hpp"
 
 namespace ballast::drivers::io {
@@ -80,9 +81,5 @@ class UdpSocket {
 /// Parses "a.b.c.d" and a port into a sockaddr_in.
 Result<sockaddr_in> ipv4_address(const std::string& address, std::uint16_t port);
 
-/// CLOCK_REALTIME now, the clock SO_TIMESTAMPNS uses.
-TimeNs realtime_now_ns();
-/// CLOCK_MONOTONIC now.
-TimeNs monotonic_now_ns();
 
 }  // namespace ballast::drivers::io
