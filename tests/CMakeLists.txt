@@ -58,3 +58,6 @@ if(CLANG_FORMAT)
            COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DCLANG_FORMAT=${CLANG_FORMAT}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/format_check.cmake)
 endif()
+
+# Fuzz targets for every parser: libFuzzer binaries in a clang build, replay smoke runs (fuzz.<name>) here.
+add_subdirectory(fuzz)

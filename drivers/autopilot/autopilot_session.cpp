@@ -10,15 +10,30 @@ namespace ballast::drivers::autopilot {
 
 namespace ml = mavlink;
 
+namespace {
+// MAVLink carries float; Ballast computes in double. Explicit, so no silent promotion.
+Eigen::Vector3d vec(float x, float y, float z) {
+  return {static_cast<double>(x), static_cast<double>(y), static_cast<double>(z)};
+}
+double d(float x) { return static_cast<double>(x); }
+}  // namespace
+
 const char* to_string(OffboardPhase phase) {
   switch (phase) {
-    case OffboardPhase::kIdle: return "idle";
-    case OffboardPhase::kWaitingForAutopilot: return "waiting for autopilot";
-    case OffboardPhase::kWarmingUp: return "streaming setpoints";
-    case OffboardPhase::kRequestingOffboard: return "requesting offboard";
-    case OffboardPhase::kArming: return "arming";
-    case OffboardPhase::kActive: return "active";
-    case OffboardPhase::kFailed: return "failed";
+    case OffboardPhase::kIdle:
+      return "idle";
+    case OffboardPhase::kWaitingForAutopilot:
+      return "waiting for autopilot";
+    case OffboardPhase::kWarmingUp:
+      return "streaming setpoints";
+    case OffboardPhase::kRequestingOffboard:
+      return "requesting offboard";
+    case OffboardPhase::kArming:
+      return "arming";
+    case OffboardPhase::kActive:
+      return "active";
+    case OffboardPhase::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -142,7 +157,8 @@ void AutopilotSession::advance(TimeNs now_ns) {
   switch (phase_) {
     case OffboardPhase::kIdle:
     case OffboardPhase::kFailed:
-    case OffboardPhase::kActive: return;
+    case OffboardPhase::kActive:
+      return;
     case OffboardPhase::kWaitingForAutopilot:
       if (!have_setpoint_) return;  // nothing to stream yet
       if (link_alive(now_ns)) {
@@ -231,32 +247,32 @@ void AutopilotSession::on_frame(const ml::Frame& f) {
     case ml::LocalPositionNed::kId: {
       const auto m = f.as<ml::LocalPositionNed>();
       vehicle_.position_ns = now_ns_;
-      vehicle_.position_enu_m = frames::ned_to_enu(Eigen::Vector3d(m.x, m.y, m.z));
-      vehicle_.velocity_enu_mps = frames::ned_to_enu(Eigen::Vector3d(m.vx, m.vy, m.vz));
+      vehicle_.position_enu_m = frames::ned_to_enu(vec(m.x, m.y, m.z));
+      vehicle_.velocity_enu_mps = frames::ned_to_enu(vec(m.vx, m.vy, m.vz));
       return;
     }
     case ml::Attitude::kId: {
       const auto m = f.as<ml::Attitude>();
-      const Eigen::Quaterniond q_ned_frd = Eigen::AngleAxisd(m.yaw, Eigen::Vector3d::UnitZ()) *
-                                           Eigen::AngleAxisd(m.pitch, Eigen::Vector3d::UnitY()) *
-                                           Eigen::AngleAxisd(m.roll, Eigen::Vector3d::UnitX());
+      const Eigen::Quaterniond q_ned_frd = Eigen::AngleAxisd(d(m.yaw), Eigen::Vector3d::UnitZ()) *
+                                           Eigen::AngleAxisd(d(m.pitch), Eigen::Vector3d::UnitY()) *
+                                           Eigen::AngleAxisd(d(m.roll), Eigen::Vector3d::UnitX());
       vehicle_.attitude_ns = now_ns_;
       vehicle_.orientation_enu_flu = frames::ned_frd_to_enu_flu(q_ned_frd);
-      vehicle_.angular_velocity_flu_radps = frames::frd_to_flu(Eigen::Vector3d(m.rollspeed, m.pitchspeed, m.yawspeed));
+      vehicle_.angular_velocity_flu_radps = frames::frd_to_flu(vec(m.rollspeed, m.pitchspeed, m.yawspeed));
       return;
     }
     case ml::Odometry::kId: {
       const auto m = f.as<ml::Odometry>();
       if (m.frame_id != ml::kFrameLocalNed) return;  // only the local NED estimate is understood
-      const Eigen::Quaterniond q_ned_frd = Eigen::Quaterniond(m.q[0], m.q[1], m.q[2], m.q[3]).normalized();
+      const Eigen::Quaterniond q_ned_frd = Eigen::Quaterniond(d(m.q[0]), d(m.q[1]), d(m.q[2]), d(m.q[3])).normalized();
       vehicle_.position_ns = now_ns_;
       vehicle_.attitude_ns = now_ns_;
-      vehicle_.position_enu_m = frames::ned_to_enu(Eigen::Vector3d(m.x, m.y, m.z));
+      vehicle_.position_enu_m = frames::ned_to_enu(vec(m.x, m.y, m.z));
       vehicle_.orientation_enu_flu = frames::ned_frd_to_enu_flu(q_ned_frd);
       if (m.child_frame_id == ml::kFrameBodyFrd) {
-        vehicle_.velocity_enu_mps = frames::ned_to_enu(q_ned_frd * Eigen::Vector3d(m.vx, m.vy, m.vz));
+        vehicle_.velocity_enu_mps = frames::ned_to_enu(q_ned_frd * vec(m.vx, m.vy, m.vz));
       }
-      vehicle_.angular_velocity_flu_radps = frames::frd_to_flu(Eigen::Vector3d(m.rollspeed, m.pitchspeed, m.yawspeed));
+      vehicle_.angular_velocity_flu_radps = frames::frd_to_flu(vec(m.rollspeed, m.pitchspeed, m.yawspeed));
       return;
     }
     case ml::BatteryStatus::kId: {
@@ -285,7 +301,9 @@ void AutopilotSession::on_frame(const ml::Frame& f) {
       vehicle_.battery.remaining_pct = m.battery_remaining;
       return;
     }
-    case ml::ExtendedSysState::kId: vehicle_.landed_state = f.as<ml::ExtendedSysState>().landed_state; return;
+    case ml::ExtendedSysState::kId:
+      vehicle_.landed_state = f.as<ml::ExtendedSysState>().landed_state;
+      return;
     case ml::StatusText::kId: {
       const auto m = f.as<ml::StatusText>();
       ++vehicle_.status_texts;
@@ -294,7 +312,8 @@ void AutopilotSession::on_frame(const ml::Frame& f) {
       vehicle_.last_status_text[50] = '\0';
       return;
     }
-    default: return;
+    default:
+      return;
   }
 }
 

@@ -27,12 +27,12 @@
 namespace ballast::drivers::autopilot {
 
 struct SessionConfig {
-  std::uint8_t system_id = 1;         ///< ours: PX4's default companion computer shares the vehicle's system id
-  std::uint8_t component_id = 191;    ///< MAV_COMP_ID_ONBOARD_COMPUTER
+  std::uint8_t system_id = 1;       ///< ours: PX4's default companion computer shares the vehicle's system id
+  std::uint8_t component_id = 191;  ///< MAV_COMP_ID_ONBOARD_COMPUTER
   std::uint8_t target_system = 1;
   std::uint8_t target_component = 1;  ///< MAV_COMP_ID_AUTOPILOT1
   TimeNs heartbeat_period_ns = kNsPerS;
-  TimeNs setpoint_period_ns = 50 * kNsPerMs;  ///< 20 Hz; must be < 500 ms (PX4 wants > 2 Hz)
+  TimeNs setpoint_period_ns = 50 * kNsPerMs;    ///< 20 Hz; must be < 500 ms (PX4 wants > 2 Hz)
   TimeNs offboard_warmup_ns = 1500 * kNsPerMs;  ///< PX4 wants ≥ 1 s of setpoints before the switch
   TimeNs command_timeout_ns = 500 * kNsPerMs;
   int command_attempts = 5;
@@ -42,13 +42,13 @@ struct SessionConfig {
 };
 
 enum class OffboardPhase : std::uint8_t {
-  kIdle,              ///< streaming heartbeats (and setpoints once set); offboard not requested
+  kIdle,  ///< streaming heartbeats (and setpoints once set); offboard not requested
   kWaitingForAutopilot,
-  kWarmingUp,         ///< setpoints streaming, waiting out offboard_warmup
+  kWarmingUp,  ///< setpoints streaming, waiting out offboard_warmup
   kRequestingOffboard,
   kArming,
   kActive,
-  kFailed,            ///< see failure()
+  kFailed,  ///< see failure()
 };
 const char* to_string(OffboardPhase phase);
 
@@ -61,10 +61,10 @@ struct PositionSetpointEnu {
 
 struct BatteryState {
   TimeNs stamp_ns = 0;
-  double voltage_v = 0.0;         ///< NaN unknown
-  double current_a = 0.0;         ///< NaN unknown
-  int remaining_pct = -1;         ///< −1 unknown
-  double consumed_mah = 0.0;      ///< NaN unknown
+  double voltage_v = 0.0;     ///< NaN unknown
+  double current_a = 0.0;     ///< NaN unknown
+  int remaining_pct = -1;     ///< −1 unknown
+  double consumed_mah = 0.0;  ///< NaN unknown
 };
 
 /// What the autopilot reports, in ENU/FLU.

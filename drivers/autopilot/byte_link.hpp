@@ -1,12 +1,12 @@
 #pragma once
 // The autopilot link as a byte pipe, so the MAVLink session runs the same over the TELEM UART
 // (termios) and over UDP (PX4 SITL, the HIL rig). Both are non-blocking.
-#include <netinet/in.h>
-
 #include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
+
+#include <netinet/in.h>
 
 #include "core/result.hpp"
 #include "drivers/io/serial_port.hpp"

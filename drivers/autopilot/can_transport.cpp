@@ -1,5 +1,8 @@
 #include "drivers/autopilot/can_transport.hpp"
 
+#include <cerrno>
+#include <cstring>
+
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <linux/net_tstamp.h>
@@ -7,9 +10,6 @@
 #include <sys/epoll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
-
-#include <cerrno>
-#include <cstring>
 
 #include "drivers/io/clock.hpp"
 #include "drivers/io/errno_text.hpp"
@@ -117,8 +117,8 @@ Result<SocketCanTransport> SocketCanTransport::open(const std::string& interface
   if (::setsockopt(fd.get(), SOL_CAN_RAW, CAN_RAW_FILTER, &filter, sizeof(filter)) != 0) {
     return Error{what + ": CAN_RAW_FILTER: " + io::errno_text(errno)};
   }
-  const can_err_mask_t errors = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR |
-                                CAN_ERR_RESTARTED;
+  const can_err_mask_t errors =
+      CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
   if (::setsockopt(fd.get(), SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errors, sizeof(errors)) != 0) {
     return Error{what + ": CAN_RAW_ERR_FILTER: " + io::errno_text(errno)};
   }
@@ -146,7 +146,8 @@ Result<LocalCanTransport::Pair> LocalCanTransport::make_pair() {
   if (!ea) return ea.error();
   auto eb = make_epoll(b.get(), "local can");
   if (!eb) return eb.error();
-  return Pair{LocalCanTransport(std::move(a), std::move(ea.value())), LocalCanTransport(std::move(b), std::move(eb.value()))};
+  return Pair{LocalCanTransport(std::move(a), std::move(ea.value())),
+              LocalCanTransport(std::move(b), std::move(eb.value()))};
 }
 
 }  // namespace ballast::drivers::dronecan

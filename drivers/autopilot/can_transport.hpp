@@ -9,10 +9,10 @@
 //   LocalCanTransport — a frame-preserving socketpair(AF_UNIX, SOCK_SEQPACKET): each datagram is one
 //     can_frame. For kernels without CAN (this CI's: socket(PF_CAN) fails with EAFNOSUPPORT) and for the
 //     in-process HIL bus.
-#include <linux/can.h>
-
 #include <cstdint>
 #include <string>
+
+#include <linux/can.h>
 
 #include "core/result.hpp"
 #include "core/time.hpp"
@@ -29,10 +29,10 @@ struct CanTransportStats {
   std::uint64_t send_errors = 0;
   std::uint64_t received = 0;
   std::uint64_t receive_errors = 0;
-  std::uint64_t error_frames = 0;   ///< CAN_ERR_FLAG frames from the controller
-  std::uint64_t bus_off = 0;        ///< CAN_ERR_BUSOFF seen
-  std::uint64_t malformed = 0;      ///< datagram that is not one can_frame
-  bool bus_off_now = false;         ///< set by a bus-off error frame, cleared by CAN_ERR_RESTARTED
+  std::uint64_t error_frames = 0;  ///< CAN_ERR_FLAG frames from the controller
+  std::uint64_t bus_off = 0;       ///< CAN_ERR_BUSOFF seen
+  std::uint64_t malformed = 0;     ///< datagram that is not one can_frame
+  bool bus_off_now = false;        ///< set by a bus-off error frame, cleared by CAN_ERR_RESTARTED
 };
 
 class CanTransport {

@@ -8,7 +8,8 @@ std::uint16_t crc16_ccitt_false(std::span<const std::uint8_t> bytes, std::uint16
   for (std::uint8_t b : bytes) {
     crc = static_cast<std::uint16_t>(crc ^ (static_cast<std::uint16_t>(b) << 8));
     for (int bit = 0; bit < 8; ++bit) {
-      crc = (crc & 0x8000U) != 0 ? static_cast<std::uint16_t>((crc << 1) ^ 0x1021U) : static_cast<std::uint16_t>(crc << 1);
+      crc = (crc & 0x8000U) != 0 ? static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1U) ^ 0x1021U)
+                                 : static_cast<std::uint16_t>(static_cast<unsigned>(crc) << 1U);
     }
   }
   return crc;

@@ -8,17 +8,17 @@
 //   transfer CRC (little-endian) = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF; check value 0x29B1)
 //   seeded with the data type signature (8 bytes, little-endian) and run over the payload; toggle
 //   alternates from 0; every frame but the last carries 7 data bytes.
-#include <linux/can.h>
-
 #include <array>
 #include <cstdint>
 #include <span>
+
+#include <linux/can.h>
 
 #include "core/time.hpp"
 
 namespace ballast::drivers::dronecan {
 
-inline constexpr std::size_t kMaxTransferPayload = 256;  ///< BatteryInfo ≤ 55 B; room for larger types
+inline constexpr std::size_t kMaxTransferPayload = 256;    ///< BatteryInfo ≤ 55 B; room for larger types
 inline constexpr TimeNs kTransferTimeoutNs = 2 * kNsPerS;  ///< libcanard CANARD_TRANSFER_TIMEOUT_USEC
 
 std::uint16_t crc16_ccitt_false(std::span<const std::uint8_t> bytes, std::uint16_t crc = 0xFFFF);
@@ -26,12 +26,12 @@ std::uint16_t crc16_ccitt_false(std::span<const std::uint8_t> bytes, std::uint16
 std::uint16_t crc_add_signature(std::uint16_t crc, std::uint64_t data_type_signature);
 
 struct CanId {
-  std::uint8_t priority = 16;         ///< 0 highest … 31 lowest; 16 = medium
-  std::uint16_t data_type_id = 0;     ///< message: 16 bits; service: 8 bits
+  std::uint8_t priority = 16;      ///< 0 highest … 31 lowest; 16 = medium
+  std::uint16_t data_type_id = 0;  ///< message: 16 bits; service: 8 bits
   bool service = false;
-  bool request = false;               ///< service frames only
-  std::uint8_t destination = 0;       ///< service frames only
-  std::uint8_t source = 0;            ///< 0 = anonymous (message frames only)
+  bool request = false;          ///< service frames only
+  std::uint8_t destination = 0;  ///< service frames only
+  std::uint8_t source = 0;       ///< 0 = anonymous (message frames only)
 };
 
 std::uint32_t encode_id(const CanId& id);  ///< the 29-bit identifier (no CAN_EFF_FLAG)
@@ -61,18 +61,18 @@ using SignatureLookup = bool (*)(std::uint16_t data_type_id, bool service, std::
 struct ReassemblerStats {
   std::uint64_t frames = 0;
   std::uint64_t transfers = 0;
-  std::uint64_t ignored_types = 0;       ///< frames of a type the lookup rejects
-  std::uint64_t not_extended = 0;        ///< standard-id, RTR or error frames
-  std::uint64_t empty_frames = 0;        ///< no tail byte
+  std::uint64_t ignored_types = 0;  ///< frames of a type the lookup rejects
+  std::uint64_t not_extended = 0;   ///< standard-id, RTR or error frames
+  std::uint64_t empty_frames = 0;   ///< no tail byte
   std::uint64_t bad_crc = 0;
   std::uint64_t toggle_errors = 0;
-  std::uint64_t missing_start = 0;       ///< a continuation with no transfer in progress
+  std::uint64_t missing_start = 0;  ///< a continuation with no transfer in progress
   std::uint64_t wrong_transfer_id = 0;
-  std::uint64_t interrupted = 0;         ///< a new start replaced an unfinished transfer
-  std::uint64_t timeouts = 0;            ///< unfinished transfer older than kTransferTimeoutNs, dropped
+  std::uint64_t interrupted = 0;  ///< a new start replaced an unfinished transfer
+  std::uint64_t timeouts = 0;     ///< unfinished transfer older than kTransferTimeoutNs, dropped
   std::uint64_t too_long = 0;
-  std::uint64_t no_slot = 0;             ///< more concurrent transfers than slots
-  std::uint64_t short_first_frame = 0;   ///< a multi-frame start without room for its CRC
+  std::uint64_t no_slot = 0;            ///< more concurrent transfers than slots
+  std::uint64_t short_first_frame = 0;  ///< a multi-frame start without room for its CRC
 };
 
 /// Reassembles transfers from frames, with a fixed number of concurrent transfer slots.

@@ -84,7 +84,7 @@ std::uint16_t float16_from_float(float value) {
   const std::uint32_t abs = f & 0x7FFFFFFFU;
   if (abs >= 0x7F800000U) return static_cast<std::uint16_t>(sign | (abs > 0x7F800000U ? 0x7E00U : 0x7C00U));
   if (abs >= 0x477FF000U) return static_cast<std::uint16_t>(sign | 0x7C00U);  // ≥ 65520 rounds to inf
-  if (abs < 0x38800000U) {  // below the smallest normal half: subnormal or zero
+  if (abs < 0x38800000U) {               // below the smallest normal half: subnormal or zero
     if (abs < 0x33000000U) return sign;  // < 2^-25: rounds to 0
     const std::uint32_t mantissa = (abs & 0x007FFFFFU) | 0x00800000U;
     const int shift = 126 - static_cast<int>(abs >> 23);  // 14 … 24
@@ -116,7 +116,12 @@ float float_from_float16(std::uint16_t h) {
 std::size_t NodeStatus::encode(std::span<std::uint8_t> out) const {
   if (out.size() < kBytes) return 0;
   std::memset(out.data(), 0, kBytes);
-  Bits(out.first(kBytes)).put(32, uptime_sec).put(2, health).put(3, mode).put(3, sub_mode).put(16, vendor_specific_status_code);
+  Bits(out.first(kBytes))
+      .put(32, uptime_sec)
+      .put(2, health)
+      .put(3, mode)
+      .put(3, sub_mode)
+      .put(16, vendor_specific_status_code);
   return kBytes;
 }
 

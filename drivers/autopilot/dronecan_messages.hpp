@@ -28,11 +28,17 @@ struct NodeStatus {
   static constexpr std::uint64_t kSignature = 0x0F0868D0C1A7C6F1ULL;
   static constexpr std::size_t kBytes = 7;
   enum Health : std::uint8_t { kOk = 0, kWarning = 1, kError = 2, kCritical = 3 };
-  enum Mode : std::uint8_t { kOperational = 0, kInitialization = 1, kMaintenance = 2, kSoftwareUpdate = 3, kOffline = 7 };
+  enum Mode : std::uint8_t {
+    kOperational = 0,
+    kInitialization = 1,
+    kMaintenance = 2,
+    kSoftwareUpdate = 3,
+    kOffline = 7
+  };
   std::uint32_t uptime_sec = 0;
-  std::uint8_t health = kOk;   ///< 2 bits
+  std::uint8_t health = kOk;         ///< 2 bits
   std::uint8_t mode = kOperational;  ///< 3 bits
-  std::uint8_t sub_mode = 0;   ///< 3 bits
+  std::uint8_t sub_mode = 0;         ///< 3 bits
   std::uint16_t vendor_specific_status_code = 0;
   std::size_t encode(std::span<std::uint8_t> out) const;  ///< returns 7, or 0 if out is too small
   static bool decode(std::span<const std::uint8_t> in, NodeStatus& out);
@@ -54,7 +60,7 @@ struct BatteryInfo {
   float remaining_capacity_wh = 0;
   float full_charge_capacity_wh = 0;
   float hours_to_full_charge = 0;
-  std::uint16_t status_flags = 0;  ///< 11 bits
+  std::uint16_t status_flags = 0;          ///< 11 bits
   std::uint8_t state_of_health_pct = 127;  ///< 7 bits; 127 = unknown
   std::uint8_t state_of_charge_pct = 0;    ///< 7 bits
   std::uint8_t state_of_charge_pct_stdev = 0;
@@ -76,9 +82,9 @@ struct EscStatus {
   float voltage_v = 0;
   float current_a = 0;
   float temperature_k = 0;
-  std::int32_t rpm = 0;                ///< int18
-  std::uint8_t power_rating_pct = 0;   ///< 7 bits
-  std::uint8_t esc_index = 0;          ///< 5 bits
+  std::int32_t rpm = 0;               ///< int18
+  std::uint8_t power_rating_pct = 0;  ///< 7 bits
+  std::uint8_t esc_index = 0;         ///< 5 bits
   std::size_t encode(std::span<std::uint8_t> out) const;
   static bool decode(std::span<const std::uint8_t> in, EscStatus& out);
 };

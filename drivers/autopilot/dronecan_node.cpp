@@ -5,10 +5,17 @@ namespace ballast::drivers::dronecan {
 bool accepted_signature(std::uint16_t data_type_id, bool service, std::uint64_t& signature) {
   if (service) return false;
   switch (data_type_id) {
-    case NodeStatus::kId: signature = NodeStatus::kSignature; return true;
-    case BatteryInfo::kId: signature = BatteryInfo::kSignature; return true;
-    case EscStatus::kId: signature = EscStatus::kSignature; return true;
-    default: return false;
+    case NodeStatus::kId:
+      signature = NodeStatus::kSignature;
+      return true;
+    case BatteryInfo::kId:
+      signature = BatteryInfo::kSignature;
+      return true;
+    case EscStatus::kId:
+      signature = EscStatus::kSignature;
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -63,8 +70,11 @@ void DroneCanNode::handle(const Transfer& t) {
       escs_[e.esc_index] = {t.stamp_ns, e};
       return;
     }
-    case NodeStatus::kId: ++stats_.node_statuses_heard; return;
-    default: return;
+    case NodeStatus::kId:
+      ++stats_.node_statuses_heard;
+      return;
+    default:
+      return;
   }
 }
 

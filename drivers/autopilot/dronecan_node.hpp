@@ -92,8 +92,8 @@ bool DroneCanNode::publish(const M& message, std::uint8_t& transfer_id) {
   id.priority = config_.priority;
   id.data_type_id = M::kId;
   id.source = config_.node_id;
-  const std::size_t frames = encode_transfer(id, M::kSignature, transfer_id,
-                                             std::span<const std::uint8_t>(tx_payload_.data(), n), tx_frames_);
+  const std::size_t frames =
+      encode_transfer(id, M::kSignature, transfer_id, std::span<const std::uint8_t>(tx_payload_.data(), n), tx_frames_);
   transfer_id = static_cast<std::uint8_t>((transfer_id + 1) & 0x1F);
   for (std::size_t k = 0; k < frames; ++k) {
     const SendResult r = transport_->send(tx_frames_[k]);

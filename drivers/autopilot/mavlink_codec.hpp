@@ -79,7 +79,7 @@ struct ParserStats {
   std::uint64_t signed_frames = 0;     ///< delivered; signature not verified (signing not used)
   std::uint64_t mavlink1_ignored = 0;  ///< valid MAVLink 1 frames skipped
   std::uint64_t garbage_bytes = 0;
-  std::uint64_t sequence_gaps = 0;     ///< frames lost between two from the same sysid/compid (first link only)
+  std::uint64_t sequence_gaps = 0;  ///< frames lost between two from the same sysid/compid (first link only)
 };
 
 /// Incremental MAVLink stream parser with resynchronisation after a false start (same method as the

@@ -119,23 +119,41 @@ CommandAck CommandAck::decode(const std::uint8_t* in) {
 void SetPositionTargetLocalNed::encode(std::uint8_t* out) const {
   Out(out)
       .put(time_boot_ms)
-      .put(x).put(y).put(z)
-      .put(vx).put(vy).put(vz)
-      .put(afx).put(afy).put(afz)
-      .put(yaw).put(yaw_rate)
+      .put(x)
+      .put(y)
+      .put(z)
+      .put(vx)
+      .put(vy)
+      .put(vz)
+      .put(afx)
+      .put(afy)
+      .put(afz)
+      .put(yaw)
+      .put(yaw_rate)
       .put(type_mask)
-      .put(target_system).put(target_component).put(coordinate_frame);
+      .put(target_system)
+      .put(target_component)
+      .put(coordinate_frame);
 }
 SetPositionTargetLocalNed SetPositionTargetLocalNed::decode(const std::uint8_t* in) {
   SetPositionTargetLocalNed m;
   In(in)
       .get(m.time_boot_ms)
-      .get(m.x).get(m.y).get(m.z)
-      .get(m.vx).get(m.vy).get(m.vz)
-      .get(m.afx).get(m.afy).get(m.afz)
-      .get(m.yaw).get(m.yaw_rate)
+      .get(m.x)
+      .get(m.y)
+      .get(m.z)
+      .get(m.vx)
+      .get(m.vy)
+      .get(m.vz)
+      .get(m.afx)
+      .get(m.afy)
+      .get(m.afz)
+      .get(m.yaw)
+      .get(m.yaw_rate)
       .get(m.type_mask)
-      .get(m.target_system).get(m.target_component).get(m.coordinate_frame);
+      .get(m.target_system)
+      .get(m.target_component)
+      .get(m.coordinate_frame);
   return m;
 }
 
@@ -160,44 +178,82 @@ Attitude Attitude::decode(const std::uint8_t* in) {
 void Odometry::encode(std::uint8_t* out) const {
   Out(out)
       .put(time_usec)
-      .put(x).put(y).put(z)
+      .put(x)
+      .put(y)
+      .put(z)
       .put(q)
-      .put(vx).put(vy).put(vz)
-      .put(rollspeed).put(pitchspeed).put(yawspeed)
+      .put(vx)
+      .put(vy)
+      .put(vz)
+      .put(rollspeed)
+      .put(pitchspeed)
+      .put(yawspeed)
       .put(pose_covariance)
       .put(velocity_covariance)
-      .put(frame_id).put(child_frame_id)
-      .put(reset_counter).put(estimator_type).put(quality);
+      .put(frame_id)
+      .put(child_frame_id)
+      .put(reset_counter)
+      .put(estimator_type)
+      .put(quality);
 }
 Odometry Odometry::decode(const std::uint8_t* in) {
   Odometry m;
   In(in)
       .get(m.time_usec)
-      .get(m.x).get(m.y).get(m.z)
+      .get(m.x)
+      .get(m.y)
+      .get(m.z)
       .get(m.q)
-      .get(m.vx).get(m.vy).get(m.vz)
-      .get(m.rollspeed).get(m.pitchspeed).get(m.yawspeed)
+      .get(m.vx)
+      .get(m.vy)
+      .get(m.vz)
+      .get(m.rollspeed)
+      .get(m.pitchspeed)
+      .get(m.yawspeed)
       .get(m.pose_covariance)
       .get(m.velocity_covariance)
-      .get(m.frame_id).get(m.child_frame_id)
-      .get(m.reset_counter).get(m.estimator_type).get(m.quality);
+      .get(m.frame_id)
+      .get(m.child_frame_id)
+      .get(m.reset_counter)
+      .get(m.estimator_type)
+      .get(m.quality);
   return m;
 }
 
 void BatteryStatus::encode(std::uint8_t* out) const {
   Out(out)
-      .put(current_consumed).put(energy_consumed)
-      .put(temperature).put(voltages).put(current_battery)
-      .put(id).put(battery_function).put(type).put(battery_remaining)
-      .put(time_remaining).put(charge_state).put(voltages_ext).put(mode).put(fault_bitmask);
+      .put(current_consumed)
+      .put(energy_consumed)
+      .put(temperature)
+      .put(voltages)
+      .put(current_battery)
+      .put(id)
+      .put(battery_function)
+      .put(type)
+      .put(battery_remaining)
+      .put(time_remaining)
+      .put(charge_state)
+      .put(voltages_ext)
+      .put(mode)
+      .put(fault_bitmask);
 }
 BatteryStatus BatteryStatus::decode(const std::uint8_t* in) {
   BatteryStatus m;
   In(in)
-      .get(m.current_consumed).get(m.energy_consumed)
-      .get(m.temperature).get(m.voltages).get(m.current_battery)
-      .get(m.id).get(m.battery_function).get(m.type).get(m.battery_remaining)
-      .get(m.time_remaining).get(m.charge_state).get(m.voltages_ext).get(m.mode).get(m.fault_bitmask);
+      .get(m.current_consumed)
+      .get(m.energy_consumed)
+      .get(m.temperature)
+      .get(m.voltages)
+      .get(m.current_battery)
+      .get(m.id)
+      .get(m.battery_function)
+      .get(m.type)
+      .get(m.battery_remaining)
+      .get(m.time_remaining)
+      .get(m.charge_state)
+      .get(m.voltages_ext)
+      .get(m.mode)
+      .get(m.fault_bitmask);
   return m;
 }
 
@@ -228,18 +284,30 @@ bool message_info(std::uint32_t msgid, std::uint8_t& crc_extra, std::uint8_t& le
     return true;
   };
   switch (msgid) {
-    case Heartbeat::kId: return set(Heartbeat::kCrcExtra, Heartbeat::kLength);
-    case SysStatus::kId: return set(SysStatus::kCrcExtra, SysStatus::kLength);
-    case CommandLong::kId: return set(CommandLong::kCrcExtra, CommandLong::kLength);
-    case CommandAck::kId: return set(CommandAck::kCrcExtra, CommandAck::kLength);
-    case SetPositionTargetLocalNed::kId: return set(SetPositionTargetLocalNed::kCrcExtra, SetPositionTargetLocalNed::kLength);
-    case LocalPositionNed::kId: return set(LocalPositionNed::kCrcExtra, LocalPositionNed::kLength);
-    case Attitude::kId: return set(Attitude::kCrcExtra, Attitude::kLength);
-    case Odometry::kId: return set(Odometry::kCrcExtra, Odometry::kLength);
-    case BatteryStatus::kId: return set(BatteryStatus::kCrcExtra, BatteryStatus::kLength);
-    case ExtendedSysState::kId: return set(ExtendedSysState::kCrcExtra, ExtendedSysState::kLength);
-    case StatusText::kId: return set(StatusText::kCrcExtra, StatusText::kLength);
-    default: return false;
+    case Heartbeat::kId:
+      return set(Heartbeat::kCrcExtra, Heartbeat::kLength);
+    case SysStatus::kId:
+      return set(SysStatus::kCrcExtra, SysStatus::kLength);
+    case CommandLong::kId:
+      return set(CommandLong::kCrcExtra, CommandLong::kLength);
+    case CommandAck::kId:
+      return set(CommandAck::kCrcExtra, CommandAck::kLength);
+    case SetPositionTargetLocalNed::kId:
+      return set(SetPositionTargetLocalNed::kCrcExtra, SetPositionTargetLocalNed::kLength);
+    case LocalPositionNed::kId:
+      return set(LocalPositionNed::kCrcExtra, LocalPositionNed::kLength);
+    case Attitude::kId:
+      return set(Attitude::kCrcExtra, Attitude::kLength);
+    case Odometry::kId:
+      return set(Odometry::kCrcExtra, Odometry::kLength);
+    case BatteryStatus::kId:
+      return set(BatteryStatus::kCrcExtra, BatteryStatus::kLength);
+    case ExtendedSysState::kId:
+      return set(ExtendedSysState::kCrcExtra, ExtendedSysState::kLength);
+    case StatusText::kId:
+      return set(StatusText::kCrcExtra, StatusText::kLength);
+    default:
+      return false;
   }
 }
 

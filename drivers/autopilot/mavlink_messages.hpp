@@ -34,17 +34,17 @@ enum MavResult : std::uint8_t {
 };
 
 /// Flags and enums that appear in HEARTBEAT and the setpoint message.
-inline constexpr std::uint8_t kModeFlagCustomModeEnabled = 1;   ///< MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-inline constexpr std::uint8_t kModeFlagSafetyArmed = 128;       ///< MAV_MODE_FLAG_SAFETY_ARMED
-inline constexpr std::uint8_t kMavTypeQuadrotor = 2;            ///< MAV_TYPE_QUADROTOR
-inline constexpr std::uint8_t kMavTypeOnboardController = 18;   ///< MAV_TYPE_ONBOARD_CONTROLLER
-inline constexpr std::uint8_t kMavAutopilotPx4 = 12;            ///< MAV_AUTOPILOT_PX4
-inline constexpr std::uint8_t kMavAutopilotInvalid = 8;         ///< MAV_AUTOPILOT_INVALID (not a flight controller)
-inline constexpr std::uint8_t kMavStateActive = 4;              ///< MAV_STATE_ACTIVE
-inline constexpr std::uint8_t kMavStateStandby = 3;             ///< MAV_STATE_STANDBY
-inline constexpr std::uint8_t kFrameLocalNed = 1;               ///< MAV_FRAME_LOCAL_NED
-inline constexpr std::uint8_t kFrameBodyFrd = 12;               ///< MAV_FRAME_BODY_FRD
-inline constexpr std::uint8_t kEstimatorTypeLidar = 8;          ///< MAV_ESTIMATOR_TYPE_LIDAR
+inline constexpr std::uint8_t kModeFlagCustomModeEnabled = 1;  ///< MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+inline constexpr std::uint8_t kModeFlagSafetyArmed = 128;      ///< MAV_MODE_FLAG_SAFETY_ARMED
+inline constexpr std::uint8_t kMavTypeQuadrotor = 2;           ///< MAV_TYPE_QUADROTOR
+inline constexpr std::uint8_t kMavTypeOnboardController = 18;  ///< MAV_TYPE_ONBOARD_CONTROLLER
+inline constexpr std::uint8_t kMavAutopilotPx4 = 12;           ///< MAV_AUTOPILOT_PX4
+inline constexpr std::uint8_t kMavAutopilotInvalid = 8;        ///< MAV_AUTOPILOT_INVALID (not a flight controller)
+inline constexpr std::uint8_t kMavStateActive = 4;             ///< MAV_STATE_ACTIVE
+inline constexpr std::uint8_t kMavStateStandby = 3;            ///< MAV_STATE_STANDBY
+inline constexpr std::uint8_t kFrameLocalNed = 1;              ///< MAV_FRAME_LOCAL_NED
+inline constexpr std::uint8_t kFrameBodyFrd = 12;              ///< MAV_FRAME_BODY_FRD
+inline constexpr std::uint8_t kEstimatorTypeLidar = 8;         ///< MAV_ESTIMATOR_TYPE_LIDAR
 /// PX4 custom mode: main mode in bits 16–23 of custom_mode (px4_custom_mode.h).
 inline constexpr std::uint8_t kPx4MainModeOffboard = 6;
 inline constexpr std::uint8_t kPx4MainModeAuto = 4;
@@ -89,7 +89,7 @@ struct SysStatus {
   std::uint16_t errors_count2 = 0;
   std::uint16_t errors_count3 = 0;
   std::uint16_t errors_count4 = 0;
-  std::int8_t battery_remaining = -1;  ///< %; −1 unknown
+  std::int8_t battery_remaining = -1;                          ///< %; −1 unknown
   std::uint32_t onboard_control_sensors_present_extended = 0;  // extensions
   std::uint32_t onboard_control_sensors_enabled_extended = 0;
   std::uint32_t onboard_control_sensors_health_extended = 0;
@@ -157,7 +157,7 @@ struct Attitude {
   static constexpr std::uint8_t kCrcExtra = 39;
   static constexpr std::uint8_t kLength = 28;
   std::uint32_t time_boot_ms = 0;
-  float roll = 0, pitch = 0, yaw = 0;  ///< rad, NED/FRD Euler 3-2-1
+  float roll = 0, pitch = 0, yaw = 0;                 ///< rad, NED/FRD Euler 3-2-1
   float rollspeed = 0, pitchspeed = 0, yawspeed = 0;  ///< rad/s, FRD body
   void encode(std::uint8_t* out) const;
   static Attitude decode(const std::uint8_t* in);
@@ -172,7 +172,7 @@ struct Odometry {
   std::array<float, 4> q{1, 0, 0, 0};  ///< w, x, y, z: child frame → frame_id frame
   float vx = 0, vy = 0, vz = 0;        ///< in child_frame_id
   float rollspeed = 0, pitchspeed = 0, yawspeed = 0;
-  std::array<float, 21> pose_covariance{};      ///< first element NaN = unknown
+  std::array<float, 21> pose_covariance{};  ///< first element NaN = unknown
   std::array<float, 21> velocity_covariance{};
   std::uint8_t frame_id = kFrameLocalNed;
   std::uint8_t child_frame_id = kFrameBodyFrd;
@@ -188,8 +188,8 @@ struct BatteryStatus {
   static constexpr std::uint8_t kCrcExtra = 154;
   static constexpr std::uint8_t kLength = 54;
   static constexpr std::uint16_t kCellUnused = std::numeric_limits<std::uint16_t>::max();
-  std::int32_t current_consumed = -1;  ///< mAh
-  std::int32_t energy_consumed = -1;   ///< hJ
+  std::int32_t current_consumed = -1;                                   ///< mAh
+  std::int32_t energy_consumed = -1;                                    ///< hJ
   std::int16_t temperature = std::numeric_limits<std::int16_t>::max();  ///< c°C
   std::array<std::uint16_t, 10> voltages{};  ///< mV per cell (PX4: total in [0]); UINT16_MAX unused
   std::int16_t current_battery = -1;         ///< cA
@@ -220,9 +220,9 @@ struct StatusText {
   static constexpr std::uint32_t kId = 253;
   static constexpr std::uint8_t kCrcExtra = 83;
   static constexpr std::uint8_t kLength = 54;
-  std::uint8_t severity = 6;       ///< MAV_SEVERITY (0 emergency … 7 debug)
-  std::array<char, 50> text{};     ///< not NUL-terminated when 50 characters long
-  std::uint16_t id = 0;            // extensions
+  std::uint8_t severity = 6;    ///< MAV_SEVERITY (0 emergency … 7 debug)
+  std::array<char, 50> text{};  ///< not NUL-terminated when 50 characters long
+  std::uint16_t id = 0;         // extensions
   std::uint8_t chunk_seq = 0;
   void encode(std::uint8_t* out) const;
   static StatusText decode(const std::uint8_t* in);

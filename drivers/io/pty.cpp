@@ -1,11 +1,11 @@
 #include "drivers/io/pty.hpp"
 
+#include <array>
+#include <cerrno>
+
 #include <fcntl.h>
 #include <pty.h>
 #include <termios.h>
-
-#include <array>
-#include <cerrno>
 
 #include "drivers/io/errno_text.hpp"
 

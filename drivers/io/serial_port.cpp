@@ -1,11 +1,11 @@
 #include "drivers/io/serial_port.hpp"
 
+#include <cerrno>
+
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
 #include <unistd.h>
-
-#include <cerrno>
 
 #include "drivers/io/errno_text.hpp"
 
@@ -14,15 +14,24 @@ namespace {
 
 speed_t speed_constant(std::uint32_t baud) {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 921600: return B921600;
-    default: return B0;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 921600:
+      return B921600;
+    default:
+      return B0;
   }
 }
 
@@ -90,8 +99,8 @@ Status SerialPort::write_all(std::span<const std::uint8_t> bytes, TimeNs timeout
     }
     if (n < 0 && errno != EAGAIN && errno != EINTR) return Error{"serial " + name_ + ": write: " + errno_text(errno)};
     if (waited_ns >= timeout_ns) {
-      return Error{"serial " + name_ + ": write timed out with " + std::to_string(bytes.size() - written) +
-                   " of " + std::to_string(bytes.size()) + " bytes unsent"};
+      return Error{"serial " + name_ + ": write timed out with " + std::to_string(bytes.size() - written) + " of " +
+                   std::to_string(bytes.size()) + " bytes unsent"};
     }
     pollfd p{fd_.get(), POLLOUT, 0};
     (void)::poll(&p, 1, 1);

@@ -1,12 +1,12 @@
 #include "drivers/io/udp_socket.hpp"
 
-#include <arpa/inet.h>
-#include <poll.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+
+#include <arpa/inet.h>
+#include <poll.h>
+#include <unistd.h>
 
 #include "drivers/io/errno_text.hpp"
 
@@ -14,7 +14,6 @@ namespace ballast::drivers::io {
 namespace {
 
 constexpr std::size_t kControlBytes = CMSG_SPACE(sizeof(timespec));
-
 
 int poll_ms(TimeNs timeout_ns) {
   if (timeout_ns <= 0) return 0;
@@ -36,7 +35,8 @@ Result<sockaddr_in> ipv4_address(const std::string& address, std::uint16_t port)
 
 Result<UdpSocket> UdpSocket::open(const UdpConfig& config) {
   const std::string where = "udp " + config.bind_address + ":" + std::to_string(config.port);
-  if (config.batch == 0 || config.max_datagram_bytes == 0) return Error{where + ": batch and datagram size must be > 0"};
+  if (config.batch == 0 || config.max_datagram_bytes == 0)
+    return Error{where + ": batch and datagram size must be > 0"};
   auto addr = ipv4_address(config.bind_address, config.port);
   if (!addr) return Error{where + ": " + addr.error().message};
 
@@ -103,7 +103,8 @@ std::span<const Datagram> UdpSocket::receive(TimeNs timeout_ns) {
     Datagram& d = datagrams_[k];
     const std::size_t received = headers_[k].msg_len;
     d.truncated = (h.msg_flags & MSG_TRUNC) != 0;
-    d.bytes = {storage_.data() + k * max_datagram_bytes_, received < max_datagram_bytes_ ? received : max_datagram_bytes_};
+    d.bytes = {storage_.data() + k * max_datagram_bytes_,
+               received < max_datagram_bytes_ ? received : max_datagram_bytes_};
     d.source = sources_[k];
     d.kernel_stamp_ns = fallback_ns;
     for (cmsghdr* c = CMSG_FIRSTHDR(&h); c != nullptr; c = CMSG_NXTHDR(&h, c)) {

@@ -3,14 +3,14 @@
 // OS0-64 sends 640–2560 datagrams per second and a scheduling hiccup must not overflow the default
 // 208 KiB buffer), kernel receive timestamps (SO_TIMESTAMPNS) and batched reception with recvmmsg
 // into buffers allocated once at open.
-#include <netinet/in.h>
-#include <sys/socket.h>
-
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
+
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include "core/result.hpp"
 #include "core/time.hpp"
@@ -80,6 +80,5 @@ class UdpSocket {
 
 /// Parses "a.b.c.d" and a port into a sockaddr_in.
 Result<sockaddr_in> ipv4_address(const std::string& address, std::uint16_t port);
-
 
 }  // namespace ballast::drivers::io

@@ -1,8 +1,8 @@
 #pragma once
 // Owns one file descriptor; closes it on destruction. Move-only.
-#include <unistd.h>
-
 #include <utility>
+
+#include <unistd.h>
 
 namespace ballast::drivers::io {
 

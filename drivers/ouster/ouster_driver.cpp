@@ -20,8 +20,8 @@ Result<std::unique_ptr<OusterDriver>> OusterDriver::open(const SensorInfo& info,
     if (!s) return Error{"ouster imu: " + s.error().message};
     imu_socket.emplace(std::move(s.value()));
   }
-  return std::unique_ptr<OusterDriver>(new OusterDriver(info, scans, imu, std::move(lidar.value()),
-                                                        std::move(imu_socket), config.silence_flush_ns));
+  return std::unique_ptr<OusterDriver>(
+      new OusterDriver(info, scans, imu, std::move(lidar.value()), std::move(imu_socket), config.silence_flush_ns));
 }
 
 OusterDriver::OusterDriver(const SensorInfo& info, ScanSink& scans, ImuPacketSink* imu, io::UdpSocket lidar,

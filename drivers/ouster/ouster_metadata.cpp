@@ -46,8 +46,8 @@ class Reader {
     const double v = number(value, path);
     if (failed()) return 0;
     if (v != std::floor(v) || v < static_cast<double>(lo) || v > static_cast<double>(hi)) {
-      fail(path, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " +
-                     json(v).dump());
+      fail(path,
+           "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], found " + json(v).dump());
       return 0;
     }
     return static_cast<long>(v);
@@ -103,8 +103,10 @@ class Reader {
 
 const char* to_string(LidarProfile profile) {
   switch (profile) {
-    case LidarProfile::kLegacy: return "LEGACY";
-    case LidarProfile::kRng19Rfl8Sig16Nir16: return "RNG19_RFL8_SIG16_NIR16";
+    case LidarProfile::kLegacy:
+      return "LEGACY";
+    case LidarProfile::kRng19Rfl8Sig16Nir16:
+      return "RNG19_RFL8_SIG16_NIR16";
   }
   return "?";
 }
@@ -151,7 +153,8 @@ Result<SensorInfo> parse_metadata(std::string_view json_text, const std::string&
   }
 
   if (fmt == nullptr || !fmt->is_object()) return Error{source + ": " + fmt_path + ": missing or not an object"};
-  info.beams = static_cast<std::uint16_t>(r.integer(r.find(*fmt, "pixels_per_column"), fmt_path + ".pixels_per_column", 16, 128));
+  info.beams = static_cast<std::uint16_t>(
+      r.integer(r.find(*fmt, "pixels_per_column"), fmt_path + ".pixels_per_column", 16, 128));
   info.columns_per_frame = static_cast<std::uint16_t>(
       r.integer(r.find(*fmt, "columns_per_frame"), fmt_path + ".columns_per_frame", 16, 4096));
   info.columns_per_packet = static_cast<std::uint16_t>(
@@ -164,7 +167,8 @@ Result<SensorInfo> parse_metadata(std::string_view json_text, const std::string&
   const std::vector<double> window = r.numbers(r.find(*fmt, "column_window"), fmt_path + ".column_window");
   if (!r.failed()) {
     if (window.size() != 2) {
-      r.fail(fmt_path + ".column_window", "expected [first, last], found " + std::to_string(window.size()) + " entries");
+      r.fail(fmt_path + ".column_window",
+             "expected [first, last], found " + std::to_string(window.size()) + " entries");
     } else if (window[0] < 0 || window[1] < 0 || window[0] >= info.columns_per_frame ||
                window[1] >= info.columns_per_frame || window[0] != std::floor(window[0]) ||
                window[1] != std::floor(window[1])) {
@@ -176,8 +180,8 @@ Result<SensorInfo> parse_metadata(std::string_view json_text, const std::string&
   }
   const std::vector<double> shifts = r.numbers(r.find(*fmt, "pixel_shift_by_row"), fmt_path + ".pixel_shift_by_row");
   if (!r.failed() && shifts.size() != info.beams) {
-    r.fail(fmt_path + ".pixel_shift_by_row", std::to_string(shifts.size()) + " entries but pixels_per_column is " +
-                                                 std::to_string(info.beams));
+    r.fail(fmt_path + ".pixel_shift_by_row",
+           std::to_string(shifts.size()) + " entries but pixels_per_column is " + std::to_string(info.beams));
   }
   for (double s : shifts) {
     if (r.failed()) break;
@@ -189,14 +193,15 @@ Result<SensorInfo> parse_metadata(std::string_view json_text, const std::string&
 
   // The profile sits in data_format (fw ≥ 2.2) or config_params; absent on older firmware = LEGACY.
   std::string profile = r.text(r.find(*fmt, "udp_profile_lidar"), fmt_path + ".udp_profile_lidar", false);
-  if (profile.empty()) profile = r.text(r.find(config_obj, "udp_profile_lidar"), config_path + "udp_profile_lidar", false);
+  if (profile.empty())
+    profile = r.text(r.find(config_obj, "udp_profile_lidar"), config_path + "udp_profile_lidar", false);
   if (profile.empty() || profile == "LEGACY") {
     info.profile = LidarProfile::kLegacy;
   } else if (profile == "RNG19_RFL8_SIG16_NIR16") {
     info.profile = LidarProfile::kRng19Rfl8Sig16Nir16;
   } else if (!r.failed()) {
-    r.fail(fmt_path + ".udp_profile_lidar", "profile '" + profile +
-                                                "' is not supported (LEGACY or RNG19_RFL8_SIG16_NIR16)");
+    r.fail(fmt_path + ".udp_profile_lidar",
+           "profile '" + profile + "' is not supported (LEGACY or RNG19_RFL8_SIG16_NIR16)");
   }
 
   info.beam_altitude_deg = r.numbers(r.find(beams_obj, "beam_altitude_angles"), beams_path + "beam_altitude_angles");

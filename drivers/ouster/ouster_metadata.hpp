@@ -34,12 +34,12 @@ struct SensorInfo {
   std::string firmware;
   std::uint32_t initialization_id = 0;  ///< 0 when the metadata does not say
 
-  std::uint16_t beams = 0;                   ///< pixels per column (16 … 128); ring 0 is the top beam
-  std::uint16_t columns_per_frame = 0;       ///< 512, 1024 or 2048
-  std::uint16_t columns_per_packet = 16;     ///< 16 on every current firmware
-  std::uint16_t column_window_first = 0;     ///< first measurement id the sensor sends
-  std::uint16_t column_window_last = 0;      ///< last one (inclusive); may wrap past columns_per_frame
-  std::uint16_t frequency_hz = 10;           ///< from lidar_mode "512x10" → 10
+  std::uint16_t beams = 0;                ///< pixels per column (16 … 128); ring 0 is the top beam
+  std::uint16_t columns_per_frame = 0;    ///< 512, 1024 or 2048
+  std::uint16_t columns_per_packet = 16;  ///< 16 on every current firmware
+  std::uint16_t column_window_first = 0;  ///< first measurement id the sensor sends
+  std::uint16_t column_window_last = 0;   ///< last one (inclusive); may wrap past columns_per_frame
+  std::uint16_t frequency_hz = 10;        ///< from lidar_mode "512x10" → 10
   LidarProfile profile = LidarProfile::kLegacy;
 
   std::vector<double> beam_altitude_deg;  ///< per beam, positive up

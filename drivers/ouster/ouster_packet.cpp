@@ -35,9 +35,12 @@ PacketLayout PacketLayout::for_sensor(const SensorInfo& info) {
 
 const char* to_string(PacketError error) {
   switch (error) {
-    case PacketError::kNone: return "ok";
-    case PacketError::kWrongSize: return "wrong packet size for the metadata's profile and beam count";
-    case PacketError::kBadPacketType: return "packet_type is not 1 (lidar data)";
+    case PacketError::kNone:
+      return "ok";
+    case PacketError::kWrongSize:
+      return "wrong packet size for the metadata's profile and beam count";
+    case PacketError::kBadPacketType:
+      return "packet_type is not 1 (lidar data)";
   }
   return "?";
 }

@@ -37,22 +37,23 @@ class ScanSink {
 };
 
 struct ScanAssemblerStats {
-  std::uint64_t packets = 0;                ///< lidar packets offered
-  std::uint64_t packets_wrong_size = 0;     ///< size does not match profile × beams
-  std::uint64_t packets_bad_type = 0;       ///< RNG19 packet_type ≠ 1
-  std::uint64_t packets_init_id_mismatch = 0;  ///< RNG19 init_id differs from the metadata (kept; metadata may be stale)
-  std::uint64_t packets_late = 0;           ///< belong to a frame already delivered
-  std::uint64_t columns = 0;                ///< columns stored
+  std::uint64_t packets = 0;             ///< lidar packets offered
+  std::uint64_t packets_wrong_size = 0;  ///< size does not match profile × beams
+  std::uint64_t packets_bad_type = 0;    ///< RNG19 packet_type ≠ 1
+  std::uint64_t packets_init_id_mismatch =
+      0;                           ///< RNG19 init_id differs from the metadata (kept; metadata may be stale)
+  std::uint64_t packets_late = 0;  ///< belong to a frame already delivered
+  std::uint64_t columns = 0;       ///< columns stored
   std::uint64_t columns_invalid_status = 0;
   std::uint64_t columns_bad_measurement_id = 0;  ///< ≥ columns_per_frame or outside the column window
   std::uint64_t columns_duplicate = 0;
   std::uint64_t columns_out_of_order = 0;
   std::uint64_t scans_delivered = 0;
-  std::uint64_t scans_incomplete = 0;       ///< delivered with missing columns
-  std::uint64_t missing_columns = 0;        ///< summed over delivered scans
-  std::uint64_t frames_skipped = 0;         ///< frame ids never seen between two scans
+  std::uint64_t scans_incomplete = 0;          ///< delivered with missing columns
+  std::uint64_t missing_columns = 0;           ///< summed over delivered scans
+  std::uint64_t frames_skipped = 0;            ///< frame ids never seen between two scans
   std::uint64_t frames_dropped_no_buffer = 0;  ///< the sink had no free scan
-  std::uint64_t scans_wrong_shape = 0;      ///< the sink lent a scan not sized beams × columns
+  std::uint64_t scans_wrong_shape = 0;         ///< the sink lent a scan not sized beams × columns
 };
 
 class ScanAssembler {
@@ -89,11 +90,11 @@ class ScanAssembler {
 
   LidarScan* current_ = nullptr;  // scan being filled, or null
   std::uint16_t current_frame_ = 0;
-  bool have_current_ = false;      // a frame is in progress (current_ may still be null: no buffer)
+  bool have_current_ = false;  // a frame is in progress (current_ may still be null: no buffer)
   std::uint16_t filled_ = 0;
   int last_position_ = -1;
-  bool have_last_frame_ = false;   // some frame was started before
-  std::uint16_t last_frame_ = 0;   // the last frame started (delivered or in progress)
+  bool have_last_frame_ = false;  // some frame was started before
+  std::uint16_t last_frame_ = 0;  // the last frame started (delivered or in progress)
   TimeNs first_stamp_ns_ = 0;
 };
 

@@ -13,7 +13,8 @@ XyzLut::XyzLut(const SensorInfo& info) : rings_(info.beams), columns_(info.colum
   Eigen::Matrix3d rotation;
   Eigen::Vector3d translation_mm;
   for (int row = 0; row < 3; ++row) {
-    for (int col = 0; col < 3; ++col) rotation(row, col) = info.lidar_to_sensor[static_cast<std::size_t>(row * 4 + col)];
+    for (int col = 0; col < 3; ++col)
+      rotation(row, col) = info.lidar_to_sensor[static_cast<std::size_t>(row * 4 + col)];
     translation_mm(row) = info.lidar_to_sensor[static_cast<std::size_t>(row * 4 + 3)];
   }
   const double n_mm = info.lidar_origin_to_beam_origin_mm;

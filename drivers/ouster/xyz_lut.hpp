@@ -53,7 +53,8 @@ void destagger(const T* staggered, T* out, std::size_t rings, std::size_t column
   for (std::size_t r = 0; r < rings; ++r) {
     const long shift = ((static_cast<long>(shifts[r]) % w) + w) % w;
     for (long c = 0; c < w; ++c) {
-      out[r * columns + static_cast<std::size_t>((c + shift) % w)] = staggered[r * columns + static_cast<std::size_t>(c)];
+      out[r * columns + static_cast<std::size_t>((c + shift) % w)] =
+          staggered[r * columns + static_cast<std::size_t>(c)];
     }
   }
 }

@@ -23,10 +23,10 @@ class ImuSampleSink {
 
 struct Vn100DriverStats {
   std::uint64_t bytes = 0;
-  std::uint64_t samples = 0;           ///< pushed to the sink
+  std::uint64_t samples = 0;              ///< pushed to the sink
   std::uint64_t packets_without_imu = 0;  ///< good packets with neither gyro nor accel fields
   std::uint64_t read_errors = 0;
-  std::uint64_t sensor_errors = 0;     ///< VNERR lines received
+  std::uint64_t sensor_errors = 0;  ///< VNERR lines received
   int last_sensor_error = 0;
 };
 

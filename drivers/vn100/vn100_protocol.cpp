@@ -309,9 +309,9 @@ Vn100Parser::Step Vn100Parser::try_ascii(TimeNs receive_ns) {
         digits = digits && h >= 0;
         v = v * 16 + (h < 0 ? 0 : h);
       }
-      ok = digits && static_cast<std::uint16_t>(v) ==
-                         crc16_xmodem(std::span<const std::uint8_t>(
-                             reinterpret_cast<const std::uint8_t*>(body.data()), body.size()));
+      ok = digits &&
+           static_cast<std::uint16_t>(v) == crc16_xmodem(std::span<const std::uint8_t>(
+                                                reinterpret_cast<const std::uint8_t*>(body.data()), body.size()));
     }
     if (!ok) {
       ++stats_.ascii_bad_checksum;
@@ -411,20 +411,34 @@ AsciiResponse parse_response(std::string_view body) {
 
 const char* error_text(int code) {
   switch (code) {
-    case 1: return "hard fault";
-    case 2: return "serial buffer overflow";
-    case 3: return "invalid checksum";
-    case 4: return "invalid command";
-    case 5: return "not enough parameters";
-    case 6: return "too many parameters";
-    case 7: return "invalid parameter";
-    case 8: return "invalid register";
-    case 9: return "unauthorized access";
-    case 10: return "watchdog reset";
-    case 11: return "output buffer overflow";
-    case 12: return "insufficient baud rate";
-    case 255: return "error buffer overflow";
-    default: return "unknown error";
+    case 1:
+      return "hard fault";
+    case 2:
+      return "serial buffer overflow";
+    case 3:
+      return "invalid checksum";
+    case 4:
+      return "invalid command";
+    case 5:
+      return "not enough parameters";
+    case 6:
+      return "too many parameters";
+    case 7:
+      return "invalid parameter";
+    case 8:
+      return "invalid register";
+    case 9:
+      return "unauthorized access";
+    case 10:
+      return "watchdog reset";
+    case 11:
+      return "output buffer overflow";
+    case 12:
+      return "insufficient baud rate";
+    case 255:
+      return "error buffer overflow";
+    default:
+      return "unknown error";
   }
 }
 

@@ -107,14 +107,14 @@ class Vn100Handler {
 };
 
 struct Vn100ParserStats {
-  std::uint64_t packets = 0;            ///< good binary packets
+  std::uint64_t packets = 0;  ///< good binary packets
   std::uint64_t bad_crc = 0;
-  std::uint64_t unsupported = 0;        ///< a group other than Common, or an extension mask
-  std::uint64_t bad_header = 0;         ///< group 0 or empty field mask
-  std::uint64_t garbage_bytes = 0;      ///< skipped while hunting for a sync byte
+  std::uint64_t unsupported = 0;    ///< a group other than Common, or an extension mask
+  std::uint64_t bad_header = 0;     ///< group 0 or empty field mask
+  std::uint64_t garbage_bytes = 0;  ///< skipped while hunting for a sync byte
   std::uint64_t ascii_lines = 0;
   std::uint64_t ascii_bad_checksum = 0;
-  std::uint64_t ascii_malformed = 0;    ///< no '*', non-printable character, or longer than kMaxAscii
+  std::uint64_t ascii_malformed = 0;  ///< no '*', non-printable character, or longer than kMaxAscii
 };
 
 /// Incremental stream parser: feed it whatever read() returned. Survives garbage, packets split at
@@ -148,9 +148,9 @@ class Vn100Parser {
 
 /// What goes into a binary output register (75, 76 or 77): UM001 "Binary Output Register 1".
 struct BinaryOutputConfig {
-  std::uint8_t output_index = 1;       ///< 1 … 3 → register 74 + index
-  std::uint8_t async_mode = 1;         ///< 0 off, 1 serial port 1, 2 port 2, 3 both
-  std::uint16_t rate_divisor = 4;      ///< output rate = 800 Hz / divisor (4 → 200 Hz)
+  std::uint8_t output_index = 1;   ///< 1 … 3 → register 74 + index
+  std::uint8_t async_mode = 1;     ///< 0 off, 1 serial port 1, 2 port 2, 3 both
+  std::uint16_t rate_divisor = 4;  ///< output rate = 800 Hz / divisor (4 → 200 Hz)
   std::uint16_t common_fields = kTimeStartup | kQuaternion | kAngularRate | kAccel;
 
   [[nodiscard]] std::uint8_t register_id() const { return static_cast<std::uint8_t>(74 + output_index); }

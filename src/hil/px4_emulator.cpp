@@ -146,8 +146,11 @@ void Px4Emulator::on_frame(const ml::Frame& f) {
       handle_command(c);
       return;
     }
-    case ml::Odometry::kId: last_odometry_ = f.as<ml::Odometry>(); return;
-    default: return;
+    case ml::Odometry::kId:
+      last_odometry_ = f.as<ml::Odometry>();
+      return;
+    default:
+      return;
   }
 }
 
@@ -173,7 +176,9 @@ void Px4Emulator::handle_command(const ml::CommandLong& c) {
       armed_ = c.param[0] > 0.5F;
       ack(c.command, ml::kResultAccepted);
       return;
-    default: ack(c.command, ml::kResultUnsupported); return;
+    default:
+      ack(c.command, ml::kResultUnsupported);
+      return;
   }
 }
 

@@ -1,8 +1,8 @@
 // The DroneCAN node against a power-module / ESC emulator over the frame-preserving local transport
 // (socketpair SOCK_SEQPACKET carrying struct can_frame), and over real SocketCAN where the kernel has it.
-#include <linux/can/error.h>
-
 #include <cstring>
+
+#include <linux/can/error.h>
 
 #include <gtest/gtest.h>
 
@@ -40,7 +40,8 @@ void exercise_bus(CanTransport& fc_side, CanTransport& bus_side) {
   TimeNs now = 0;
   // 3.5 s of bus traffic: BatteryInfo at 10 Hz (multi-frame), ESC status at 10 Hz, NodeStatus at 1 Hz each.
   for (int i = 0; i < 35; ++i, now += 100 * kNsPerMs) {
-    ASSERT_TRUE(pm.publish(battery(16.0F - 0.01F * static_cast<float>(i), static_cast<std::uint8_t>(90 - i)), battery_tid));
+    ASSERT_TRUE(
+        pm.publish(battery(16.0F - 0.01F * static_cast<float>(i), static_cast<std::uint8_t>(90 - i)), battery_tid));
     EscStatus e;
     e.esc_index = static_cast<std::uint8_t>(i % 4);
     e.rpm = 9000 + i;

@@ -85,8 +85,8 @@ TEST(DroneCanTransfer, ZeroBatteryInfoSplitsIntoTheCapturedFrames) {
   }
 }
 
-std::vector<can_frame> transfer_frames(std::span<const std::uint8_t> payload, std::uint8_t tid, std::uint8_t source = 10,
-                                       std::uint16_t type = BatteryInfo::kId,
+std::vector<can_frame> transfer_frames(std::span<const std::uint8_t> payload, std::uint8_t tid,
+                                       std::uint8_t source = 10, std::uint16_t type = BatteryInfo::kId,
                                        std::uint64_t signature = BatteryInfo::kSignature) {
   std::vector<can_frame> frames(40);
   CanId id;

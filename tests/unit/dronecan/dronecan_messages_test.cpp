@@ -11,9 +11,9 @@ namespace {
 
 TEST(DsdlBits, ScalarsPackMostSignificantBitFirst) {
   std::array<std::uint8_t, 4> buf{};
-  encode_scalar(buf, 0, 2, 0b11);    // bits 0–1
-  encode_scalar(buf, 2, 3, 0b010);   // bits 2–4
-  encode_scalar(buf, 5, 3, 0b101);   // bits 5–7
+  encode_scalar(buf, 0, 2, 0b11);   // bits 0–1
+  encode_scalar(buf, 2, 3, 0b010);  // bits 2–4
+  encode_scalar(buf, 5, 3, 0b101);  // bits 5–7
   EXPECT_EQ(buf[0], 0b11010101);
   // An 11-bit value: low byte first, then the top 3 bits left-aligned in the next byte.
   buf.fill(0);
@@ -51,9 +51,9 @@ TEST(DsdlFloat16, ConvertsExactValuesRoundsAndSaturates) {
 TEST(DroneCanNodeStatus, LayoutIsUptimeThenHealthModeSubModeThenVendorCode) {
   NodeStatus s;
   s.uptime_sec = 0x01020304;
-  s.health = NodeStatus::kWarning;  // 01
+  s.health = NodeStatus::kWarning;    // 01
   s.mode = NodeStatus::kMaintenance;  // 010
-  s.sub_mode = 5;  // 101
+  s.sub_mode = 5;                     // 101
   s.vendor_specific_status_code = 0xBEEF;
   std::array<std::uint8_t, 7> b{};
   ASSERT_EQ(s.encode(b), 7U);

@@ -13,7 +13,8 @@ namespace {
 
 std::vector<std::uint8_t> from_hex(const std::string& hex) {
   std::vector<std::uint8_t> out;
-  for (std::size_t i = 0; i + 1 < hex.size(); i += 2) out.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  for (std::size_t i = 0; i + 1 < hex.size(); i += 2)
+    out.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
   return out;
 }
 
@@ -42,7 +43,7 @@ TEST(MavlinkMessages, IdsCrcExtrasAndLengthsAreTheStandardOnes) {
     std::uint8_t length;
   };
   // common.xml / minimal.xml: id, CRC_EXTRA, payload length with extensions.
-  const Row rows[] = {{0, 50, 9},    {1, 124, 43},  {30, 39, 28},  {32, 185, 28},  {76, 152, 33},  {77, 143, 10},
+  const Row rows[] = {{0, 50, 9},    {1, 124, 43},   {30, 39, 28},  {32, 185, 28}, {76, 152, 33}, {77, 143, 10},
                       {84, 143, 53}, {147, 154, 54}, {245, 130, 2}, {253, 83, 54}, {331, 91, 233}};
   for (const Row& r : rows) {
     std::uint8_t extra = 0;

@@ -2,16 +2,17 @@
 // toolchain/setup into tests/tools/mavlink-js) serialises the same messages from its own definitions;
 // the frames must be byte-identical to ours, and ours must parse node's.
 #include <cstdio>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
 
 #include "drivers/autopilot/mavlink_codec.hpp"
 #include "support/paths.hpp"
@@ -62,8 +63,12 @@ std::vector<Case> cases() {
   hb.base_mode = 0x81;
   hb.system_status = kMavStateActive;
   out.push_back(make("Heartbeat", hb, 1,
-                     {{"customMode", hb.custom_mode}, {"type", 18}, {"autopilot", 8}, {"baseMode", 0x81},
-                      {"systemStatus", 4}, {"mavlinkVersion", 3}}));
+                     {{"customMode", hb.custom_mode},
+                      {"type", 18},
+                      {"autopilot", 8},
+                      {"baseMode", 0x81},
+                      {"systemStatus", 4},
+                      {"mavlinkVersion", 3}}));
   SysStatus ss;
   ss.onboard_control_sensors_present = 0x0123ABCD;
   ss.onboard_control_sensors_enabled = 0x00FF00FF;
@@ -78,11 +83,21 @@ std::vector<Case> cases() {
   ss.battery_remaining = 87;
   ss.onboard_control_sensors_health_extended = 1;
   out.push_back(make("SysStatus", ss, 2,
-                     {{"onboardControlSensorsPresent", 0x0123ABCD}, {"onboardControlSensorsEnabled", 0x00FF00FF},
-                      {"onboardControlSensorsHealth", 7}, {"load", 500}, {"voltageBattery", 16200},
-                      {"currentBattery", -1}, {"dropRateComm", 3}, {"errorsComm", 4}, {"errorsCount1", 5},
-                      {"errorsCount2", 0}, {"errorsCount3", 0}, {"errorsCount4", 8}, {"batteryRemaining", 87},
-                      {"onboardControlSensorsPresentExtended", 0}, {"onboardControlSensorsEnabledExtended", 0},
+                     {{"onboardControlSensorsPresent", 0x0123ABCD},
+                      {"onboardControlSensorsEnabled", 0x00FF00FF},
+                      {"onboardControlSensorsHealth", 7},
+                      {"load", 500},
+                      {"voltageBattery", 16200},
+                      {"currentBattery", -1},
+                      {"dropRateComm", 3},
+                      {"errorsComm", 4},
+                      {"errorsCount1", 5},
+                      {"errorsCount2", 0},
+                      {"errorsCount3", 0},
+                      {"errorsCount4", 8},
+                      {"batteryRemaining", 87},
+                      {"onboardControlSensorsPresentExtended", 0},
+                      {"onboardControlSensorsEnabledExtended", 0},
                       {"onboardControlSensorsHealthExtended", 1}}));
   CommandLong cl;
   cl.param = {1.0F, 6.0F, 0.5F, -2.0F, 1024.0F, -0.125F, 3.0F};
@@ -91,9 +106,17 @@ std::vector<Case> cases() {
   cl.target_component = 1;
   cl.confirmation = 2;
   out.push_back(make("CommandLong", cl, 3,
-                     {{"_param1", 1.0}, {"_param2", 6.0}, {"_param3", 0.5}, {"_param4", -2.0}, {"_param5", 1024.0},
-                      {"_param6", -0.125}, {"_param7", 3.0}, {"command", 176}, {"targetSystem", 1},
-                      {"targetComponent", 1}, {"confirmation", 2}}));
+                     {{"_param1", 1.0},
+                      {"_param2", 6.0},
+                      {"_param3", 0.5},
+                      {"_param4", -2.0},
+                      {"_param5", 1024.0},
+                      {"_param6", -0.125},
+                      {"_param7", 3.0},
+                      {"command", 176},
+                      {"targetSystem", 1},
+                      {"targetComponent", 1},
+                      {"confirmation", 2}}));
   CommandAck ca;
   ca.command = kCmdComponentArmDisarm;
   ca.result = kResultTemporarilyRejected;
@@ -102,7 +125,11 @@ std::vector<Case> cases() {
   ca.target_system = 1;
   ca.target_component = 191;
   out.push_back(make("CommandAck", ca, 4,
-                     {{"command", 400}, {"result", 1}, {"progress", 50}, {"resultParam2", -7}, {"targetSystem", 1},
+                     {{"command", 400},
+                      {"result", 1},
+                      {"progress", 50},
+                      {"resultParam2", -7},
+                      {"targetSystem", 1},
                       {"targetComponent", 191}}));
   SetPositionTargetLocalNed sp;
   sp.time_boot_ms = 654321;
@@ -120,9 +147,22 @@ std::vector<Case> cases() {
   sp.target_component = 1;
   sp.coordinate_frame = kFrameLocalNed;
   out.push_back(make("SetPositionTargetLocalNed", sp, 5,
-                     {{"timeBootMs", 654321}, {"x", 2.5}, {"y", -1.25}, {"z", -1.5}, {"vx", 0.5}, {"vy", -0.25},
-                      {"vz", 0.125}, {"afx", 0.0}, {"afy", 0.0}, {"afz", 0.0}, {"yaw", 1.5}, {"yawRate", 0.0},
-                      {"typeMask", 0x09C0}, {"targetSystem", 1}, {"targetComponent", 1}, {"coordinateFrame", 1}}));
+                     {{"timeBootMs", 654321},
+                      {"x", 2.5},
+                      {"y", -1.25},
+                      {"z", -1.5},
+                      {"vx", 0.5},
+                      {"vy", -0.25},
+                      {"vz", 0.125},
+                      {"afx", 0.0},
+                      {"afy", 0.0},
+                      {"afz", 0.0},
+                      {"yaw", 1.5},
+                      {"yawRate", 0.0},
+                      {"typeMask", 0x09C0},
+                      {"targetSystem", 1},
+                      {"targetComponent", 1},
+                      {"coordinateFrame", 1}}));
   LocalPositionNed lp;
   lp.time_boot_ms = 1000;
   lp.x = 1;
@@ -131,9 +171,9 @@ std::vector<Case> cases() {
   lp.vx = 0.25F;
   lp.vy = -0.5F;
   lp.vz = 0.75F;
-  out.push_back(make("LocalPositionNed", lp, 6,
-                     {{"timeBootMs", 1000}, {"x", 1.0}, {"y", 2.0}, {"z", -3.0}, {"vx", 0.25}, {"vy", -0.5},
-                      {"vz", 0.75}}));
+  out.push_back(
+      make("LocalPositionNed", lp, 6,
+           {{"timeBootMs", 1000}, {"x", 1.0}, {"y", 2.0}, {"z", -3.0}, {"vx", 0.25}, {"vy", -0.5}, {"vz", 0.75}}));
   Attitude at;
   at.time_boot_ms = 2000;
   at.roll = 0.0625F;
@@ -143,8 +183,13 @@ std::vector<Case> cases() {
   at.pitchspeed = -0.5F;
   at.yawspeed = 0.25F;
   out.push_back(make("Attitude", at, 7,
-                     {{"timeBootMs", 2000}, {"roll", 0.0625}, {"pitch", -0.125}, {"yaw", 3.0}, {"rollspeed", 0.5},
-                      {"pitchspeed", -0.5}, {"yawspeed", 0.25}}));
+                     {{"timeBootMs", 2000},
+                      {"roll", 0.0625},
+                      {"pitch", -0.125},
+                      {"yaw", 3.0},
+                      {"rollspeed", 0.5},
+                      {"pitchspeed", -0.5},
+                      {"yawspeed", 0.25}}));
   Odometry od;
   od.time_usec = 12'345'678'901ULL;
   od.x = 1.5F;
@@ -171,11 +216,24 @@ std::vector<Case> cases() {
   od.estimator_type = kEstimatorTypeLidar;
   od.quality = -1;
   out.push_back(make("Odometry", od, 8,
-                     {{"timeUsec", "12345678901"}, {"x", 1.5}, {"y", -2.5}, {"z", -0.75},
-                      {"q", {0.5, -0.5, 0.5, 0.5}}, {"vx", 0.125}, {"vy", 0.25}, {"vz", -0.0625},
-                      {"rollspeed", 0.01171875}, {"pitchspeed", -0.5}, {"yawspeed", 2.0}, {"poseCovariance", pose_cov},
-                      {"velocityCovariance", vel_cov}, {"frameId", 1}, {"childFrameId", 12}, {"resetCounter", 3},
-                      {"estimatorType", 8}, {"quality", -1}}));
+                     {{"timeUsec", "12345678901"},
+                      {"x", 1.5},
+                      {"y", -2.5},
+                      {"z", -0.75},
+                      {"q", {0.5, -0.5, 0.5, 0.5}},
+                      {"vx", 0.125},
+                      {"vy", 0.25},
+                      {"vz", -0.0625},
+                      {"rollspeed", 0.01171875},
+                      {"pitchspeed", -0.5},
+                      {"yawspeed", 2.0},
+                      {"poseCovariance", pose_cov},
+                      {"velocityCovariance", vel_cov},
+                      {"frameId", 1},
+                      {"childFrameId", 12},
+                      {"resetCounter", 3},
+                      {"estimatorType", 8},
+                      {"quality", -1}}));
   BatteryStatus b;
   b.current_consumed = 640;
   b.energy_consumed = 3600;
@@ -192,11 +250,20 @@ std::vector<Case> cases() {
   b.mode = 0;
   b.fault_bitmask = 0x10;
   out.push_back(make("BatteryStatus", b, 9,
-                     {{"currentConsumed", 640}, {"energyConsumed", 3600}, {"temperature", 2512},
+                     {{"currentConsumed", 640},
+                      {"energyConsumed", 3600},
+                      {"temperature", 2512},
                       {"voltages", {4050, 4040, 4030, 4020, 65535, 65535, 65535, 65535, 65535, 65535}},
-                      {"currentBattery", 1250}, {"id", 0}, {"batteryFunction", 1}, {"type", 1},
-                      {"batteryRemaining", 87}, {"timeRemaining", 420}, {"chargeState", 1},
-                      {"voltagesExt", {0, 0, 0, 3900}}, {"mode", 0}, {"faultBitmask", 0x10}}));
+                      {"currentBattery", 1250},
+                      {"id", 0},
+                      {"batteryFunction", 1},
+                      {"type", 1},
+                      {"batteryRemaining", 87},
+                      {"timeRemaining", 420},
+                      {"chargeState", 1},
+                      {"voltagesExt", {0, 0, 0, 3900}},
+                      {"mode", 0},
+                      {"faultBitmask", 0x10}}));
   ExtendedSysState es;
   es.vtol_state = 0;
   es.landed_state = 2;
@@ -231,8 +298,8 @@ TEST(MavlinkNpmCrossCheck, EveryMessageIsByteIdenticalToNodeMavlink) {
   const test::TempDir dir("mavlink-js");
   const auto input = dir.write("requests.json", requests.dump());
   const auto output = dir.path() / "frames.txt";
-  const std::string cmd = "cd '" + tool.string() + "' && node encode.cjs < '" + input.string() + "' > '" +
-                          output.string() + "' 2>&1";
+  const std::string cmd =
+      "cd '" + tool.string() + "' && node encode.cjs < '" + input.string() + "' > '" + output.string() + "' 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "node encode.cjs failed; output in " << output;
   std::ifstream in(output);
   std::vector<std::string> lines;

@@ -157,8 +157,9 @@ TEST(AutopilotOffboard, ExternalPoseIsSentAsNedOdometry) {
   EXPECT_NEAR(od.vx, 1.0F, 1e-6F) << "body-frame velocity: forward";
   EXPECT_NEAR(od.vy, 0.0F, 1e-6F);
   const Eigen::Quaterniond q(od.q[0], od.q[1], od.q[2], od.q[3]);
-  EXPECT_NEAR(frames::yaw_ned_to_enu(std::atan2((q * Eigen::Vector3d::UnitX()).y(), (q * Eigen::Vector3d::UnitX()).x())),
-              0.0, 1e-6);
+  EXPECT_NEAR(
+      frames::yaw_ned_to_enu(std::atan2((q * Eigen::Vector3d::UnitX()).y(), (q * Eigen::Vector3d::UnitX()).x())), 0.0,
+      1e-6);
   EXPECT_TRUE(std::isnan(od.pose_covariance[0])) << "covariance unknown";
 }
 

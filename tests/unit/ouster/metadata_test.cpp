@@ -1,11 +1,11 @@
-#include "drivers/ouster/ouster_metadata.hpp"
-
 #include <fstream>
 #include <sstream>
 
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <gtest/gtest.h>
+
+#include "drivers/ouster/ouster_metadata.hpp"
 #include "support/paths.hpp"
 
 namespace ballast::drivers::ouster {

@@ -27,8 +27,8 @@ class ScanAssemblerTest : public ::testing::TestWithParam<LidarProfile> {
   void make_frame(std::uint32_t frame_id) {
     source.frame_id = frame_id;
     for (std::size_t c = 0; c < source.columns; ++c) {
-      source.column_stamp_ns[c] = 1'000'000'000 + static_cast<TimeNs>(frame_id) * 100'000'000 +
-                                  static_cast<TimeNs>(c) * 195'312;
+      source.column_stamp_ns[c] =
+          1'000'000'000 + static_cast<TimeNs>(frame_id) * 100'000'000 + static_cast<TimeNs>(c) * 195'312;
       source.column_valid[c] = 1;
       for (std::size_t r = 0; r < source.rings; ++r) {
         const std::size_t i = source.index(r, c);
@@ -247,7 +247,9 @@ TEST_P(ScanAssemblerTest, AssemblingManyFramesDoesNotAllocate) {
 
 INSTANTIATE_TEST_SUITE_P(Profiles, ScanAssemblerTest,
                          ::testing::Values(LidarProfile::kLegacy, LidarProfile::kRng19Rfl8Sig16Nir16),
-                         [](const auto& p) { return std::string(p.param == LidarProfile::kLegacy ? "Legacy" : "Rng19"); });
+                         [](const auto& p) {
+                           return std::string(p.param == LidarProfile::kLegacy ? "Legacy" : "Rng19");
+                         });
 
 TEST(OusterPacketLayout, SizesMatchDesignForSixtyFourBeams) {
   SensorInfo info;

@@ -71,7 +71,8 @@ TEST(XyzLut, EveryPointOfTheTrialUnitLiesAtItsRangeFromTheBeamOrigin) {
   for (std::size_t ring = 0; ring < 64; ++ring) {
     for (std::size_t m = 0; m < 512; m += 7) {
       const double theta_e = 2.0 * 3.14159265358979323846 * (1.0 - static_cast<double>(m) / 512.0);
-      const Eigen::Vector3d p_lidar_m = Eigen::Vector3d(-1, -1, 1).cwiseProduct(lut.point(ring, m, 5000).cast<double>() - t);
+      const Eigen::Vector3d p_lidar_m =
+          Eigen::Vector3d(-1, -1, 1).cwiseProduct(lut.point(ring, m, 5000).cast<double>() - t);
       const Eigen::Vector3d b(std::cos(theta_e), std::sin(theta_e), 0.0);
       worst = std::max(worst, std::abs((p_lidar_m - n_m * b).norm() - (5.0 - n_m)));
     }

@@ -60,21 +60,49 @@ struct Bytes {
 
 TEST(Vn100Fields, DecodesEveryCommonFieldFromHandBuiltBytes) {
   Bytes b;
-  b.put<std::uint64_t>(1'000'000'001ULL)                          // TimeStartup
-      .put<std::uint64_t>(2'000'000'002ULL)                       // TimeGps
-      .put<std::uint64_t>(3'000'000'003ULL)                       // TimeSyncIn
-      .put(10.5F).put(-2.25F).put(1.0F)                           // YawPitchRoll
-      .put(0.1F).put(0.2F).put(0.3F).put(0.9F)                    // Quaternion
-      .put(0.01F).put(-0.02F).put(0.03F)                          // AngularRate
-      .put(63.4).put(10.4).put(50.0)                              // Position (f64)
-      .put(1.5F).put(-0.5F).put(0.25F)                            // Velocity
-      .put(0.1F).put(0.2F).put(-9.8F)                             // Accel
-      .put(0.11F).put(0.21F).put(-9.81F).put(0.011F).put(-0.021F).put(0.031F)  // Imu
-      .put(0.2F).put(0.0F).put(0.45F).put(31.5F).put(101.3F)      // MagPres
-      .put(0.005F).put(0.1F).put(0.2F).put(0.3F).put(0.01F).put(0.02F).put(-0.049F)  // DeltaTheta
-      .put<std::uint16_t>(0x0102)                                 // InsStatus
-      .put<std::uint32_t>(77)                                     // SyncInCnt
-      .put<std::uint64_t>(4'000'000'004ULL);                      // TimeGpsPps
+  b.put<std::uint64_t>(1'000'000'001ULL)     // TimeStartup
+      .put<std::uint64_t>(2'000'000'002ULL)  // TimeGps
+      .put<std::uint64_t>(3'000'000'003ULL)  // TimeSyncIn
+      .put(10.5F)
+      .put(-2.25F)
+      .put(1.0F)  // YawPitchRoll
+      .put(0.1F)
+      .put(0.2F)
+      .put(0.3F)
+      .put(0.9F)  // Quaternion
+      .put(0.01F)
+      .put(-0.02F)
+      .put(0.03F)  // AngularRate
+      .put(63.4)
+      .put(10.4)
+      .put(50.0)  // Position (f64)
+      .put(1.5F)
+      .put(-0.5F)
+      .put(0.25F)  // Velocity
+      .put(0.1F)
+      .put(0.2F)
+      .put(-9.8F)  // Accel
+      .put(0.11F)
+      .put(0.21F)
+      .put(-9.81F)
+      .put(0.011F)
+      .put(-0.021F)
+      .put(0.031F)  // Imu
+      .put(0.2F)
+      .put(0.0F)
+      .put(0.45F)
+      .put(31.5F)
+      .put(101.3F)  // MagPres
+      .put(0.005F)
+      .put(0.1F)
+      .put(0.2F)
+      .put(0.3F)
+      .put(0.01F)
+      .put(0.02F)
+      .put(-0.049F)                           // DeltaTheta
+      .put<std::uint16_t>(0x0102)             // InsStatus
+      .put<std::uint32_t>(77)                 // SyncInCnt
+      .put<std::uint64_t>(4'000'000'004ULL);  // TimeGpsPps
   Vn100Measurement m;
   ASSERT_TRUE(decode_common_payload(0x7FFF, b.v, m));
   EXPECT_EQ(m.fields, 0x7FFF);
@@ -353,8 +381,8 @@ TEST(Vn100Command, ParsesEchoAndError) {
 
 TEST(Vn100Command, RefusesConfigurationThatOverrunsTheBaudRate) {
   BinaryOutputConfig c;
-  c.rate_divisor = 1;          // 800 Hz
-  c.common_fields = 0x0FFF;    // 188-byte packets → 1.5 Mbit/s
+  c.rate_divisor = 1;        // 800 Hz
+  c.common_fields = 0x0FFF;  // 188-byte packets → 1.5 Mbit/s
   const Status s = check_output_config(c, 115200);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("more than 115200 baud carries"), std::string::npos) << s.error().message;
