@@ -58,7 +58,7 @@ std::size_t encode_transfer(const CanId& id, std::uint64_t signature, std::uint8
     can_frame& f = out[0];
     f = can_frame{};
     f.can_id = can_id;
-    std::memcpy(f.data, payload.data(), payload.size());
+    if (!payload.empty()) std::memcpy(f.data, payload.data(), payload.size());
     f.data[payload.size()] = tail_byte(true, true, false, transfer_id);
     f.can_dlc = static_cast<std::uint8_t>(payload.size() + 1);
     return 1;

@@ -132,4 +132,14 @@ void ScanAssembler::deliver() {
 
 void ScanAssembler::flush() { deliver(); }
 
+void ScanAssembler::reset_state() {
+  deliver();
+  current_ = nullptr;
+  have_current_ = false;
+  have_last_frame_ = false;
+  filled_ = 0;
+  last_position_ = -1;
+  stats_ = ScanAssemblerStats{};
+}
+
 }  // namespace ballast::drivers::ouster

@@ -70,6 +70,9 @@ class ScanAssembler {
 
   /// Delivers the scan in progress, if any, as it is (e.g. when the sensor went silent).
   void flush();
+  /// Delivers the scan in progress, then forgets every frame seen and zeroes the statistics (the sensor
+  /// was restarted or reconfigured with the same intrinsics). Keeps the tables: no allocation.
+  void reset_state();
 
   [[nodiscard]] const ScanAssemblerStats& stats() const { return stats_; }
   [[nodiscard]] const PacketLayout& layout() const { return layout_; }

@@ -4,7 +4,13 @@
 #     -fsanitize=fuzzer (configure with -DBALLAST_SANITIZE=address,undefined,fuzzer-no-link so the
 #     drivers library carries the coverage instrumentation).
 option(BALLAST_LIBFUZZER "Build libFuzzer binaries (needs clang)" OFF)
-set(BALLAST_FUZZ_SMOKE_ITERATIONS 20000 CACHE STRING "Mutations per fuzz target in the ctest smoke run")
+# Sanitizer builds run unoptimised and instrumented: fewer mutations keep the smoke run within seconds.
+if(BALLAST_SANITIZE OR CMAKE_BUILD_TYPE STREQUAL "Debug")
+  set(default_iterations 300)
+else()
+  set(default_iterations 20000)
+endif()
+set(BALLAST_FUZZ_SMOKE_ITERATIONS ${default_iterations} CACHE STRING "Mutations per fuzz target in the ctest smoke run")
 
 file(GLOB fuzz_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cpp")
 set(fuzz_targets "")

@@ -53,9 +53,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   static const SensorInfo legacy = sensor(LidarProfile::kLegacy);
   static const SensorInfo rng19 = sensor(LidarProfile::kRng19Rfl8Sig16Nir16);
-  const SensorInfo& info = (data[0] & 1) != 0 ? rng19 : legacy;
-  Sink sink(info);
-  ScanAssembler assembler(info, sink);
+  // Built once per profile (the tables are start-up work); reset_state() gives every input a fresh start.
+  static Sink legacy_sink(legacy);
+  static Sink rng19_sink(rng19);
+  static ScanAssembler legacy_assembler(legacy, legacy_sink);
+  static ScanAssembler rng19_assembler(rng19, rng19_sink);
+  ScanAssembler& assembler = (data[0] & 1) != 0 ? rng19_assembler : legacy_assembler;
+  assembler.reset_state();
   const std::size_t packet = assembler.layout().packet_bytes;
   std::size_t offset = 1;
   // Whole packets, then whatever is left as one (usually wrong-size) packet.

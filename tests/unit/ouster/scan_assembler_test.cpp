@@ -230,6 +230,25 @@ TEST_P(ScanAssemblerTest, WrongShapeScanIsReturnedNotResized) {
   EXPECT_EQ(sink.last()->rings, 32) << "handed back untouched";
 }
 
+TEST_P(ScanAssemblerTest, ResetStateDeliversThePartialScanAndForgetsFrames) {
+  test::FixedScanSink<2> sink(info.beams, info.columns_per_frame);
+  ScanAssembler a(info, sink);
+  make_frame(10);
+  for (std::uint16_t k = 0; k < 32; ++k) (void)a.add_packet(packet(k));
+  (void)a.add_packet(packet(0));  // late
+  EXPECT_EQ(a.stats().packets_late, 1U);
+  make_frame(11);
+  (void)a.add_packet(packet(0));
+  a.reset_state();
+  EXPECT_EQ(sink.published(), 2U) << "the frame-11 scan in progress is handed back";
+  EXPECT_EQ(a.stats().packets, 0U);
+  make_frame(10);  // after a reset, frame 10 is new again, not late
+  for (std::uint16_t k = 0; k < 32; ++k) (void)a.add_packet(packet(k));
+  EXPECT_EQ(a.stats().packets_late, 0U);
+  EXPECT_EQ(sink.published(), 3U);
+  EXPECT_TRUE(sink.last()->complete());
+}
+
 TEST_P(ScanAssemblerTest, AssemblingManyFramesDoesNotAllocate) {
   test::FixedScanSink<3> sink(info.beams, info.columns_per_frame);
   ScanAssembler a(info, sink);
