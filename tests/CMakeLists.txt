@@ -83,3 +83,6 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
                    -DREADELF=${BALLAST_READELF} -P ${CMAKE_CURRENT_SOURCE_DIR}/elf_check.cmake)
   set_tests_properties(cross.elf_is_aarch64 PROPERTIES LABELS "unit;cross")
 endif()
+
+# Fuzz targets for every parser: libFuzzer binaries in a clang build, replay smoke runs (fuzz.<name>) here.
+add_subdirectory(fuzz)
