@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <random>
 #include <string>
@@ -82,6 +83,23 @@ void configure(octomap::OcTree& tree) {
 
 // ---- map_insert ------------------------------------------------------------------------------------------------
 
+/// Wall-clock and this thread's CPU time of one call (the CPU time is less disturbed by other processes on a
+/// shared machine; both are reported).
+struct Timed {
+  double wall_ms = 0.0;
+  double cpu_ms = 0.0;
+};
+template <class Fn>
+Timed time_call(Fn&& fn) {
+  timespec c0{}, c1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+  const auto t0 = Clock::now();
+  fn();
+  const double wall = ms_since(t0);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+  return {wall, static_cast<double>(c1.tv_sec - c0.tv_sec) * 1e3 + static_cast<double>(c1.tv_nsec - c0.tv_nsec) * 1e-6};
+}
+
 void bench_insert(const std::string& beams_name, const std::vector<Eigen::Vector3f>& dirs, int repeat) {
   const scene::BoxWorld world = scene::compartment();
   const Pose pose = scene::compartment_sensor_pose();
@@ -94,36 +112,37 @@ void bench_insert(const std::string& beams_name, const std::vector<Eigen::Vector
 
   for (double res : {0.05, 0.1}) {
     map::VoxelMap ours = make_map(compartment_config(res));
-    std::vector<double> t_octo;
-    double agreement = 0.0;
+    std::vector<double> octo_wall, octo_cpu, st_wall, st_cpu, mt_wall;
+    map::OctreeComparison cmp;
+    // Interleaved, so that baseline and ours see the same machine load.
     for (int r = 0; r < repeat; ++r) {
       octomap::OcTree tree(res);
       configure(tree);
-      const auto t0 = Clock::now();
-      tree.insertPointCloud(cloud, origin, 20.0);
-      t_octo.push_back(ms_since(t0));
-      if (r == 0) {
-        ours.clear();
-        ours.integrate_points(pts, pose, 0);
-        agreement = map::compare_with_octree(ours, tree).agreement();
-      }
+      const Timed o = time_call([&] { tree.insertPointCloud(cloud, origin, 20.0); });
+      octo_wall.push_back(o.wall_ms);
+      octo_cpu.push_back(o.cpu_ms);
+      ours.clear();
+      const Timed s = time_call([&] { ours.integrate_points(pts, pose, 0); });
+      st_wall.push_back(s.wall_ms);
+      st_cpu.push_back(s.cpu_ms);
+      if (r == 0) cmp = map::compare_with_octree(ours, tree);
+      ours.clear();
+      mt_wall.push_back(time_call([&] { ours.integrate_points(pts, pose, 0, &pool); }).wall_ms);
     }
-    for (std::size_t threads : {std::size_t{1}, std::size_t{2}}) {
-      std::vector<double> t_ours;
-      for (int r = 0; r < repeat; ++r) {
-        ours.clear();
-        const auto t0 = Clock::now();
-        const map::ScanStats st = ours.integrate_points(pts, pose, 0, threads > 1 ? &pool : nullptr);
-        t_ours.push_back(ms_since(t0));
-        if (!st.ok()) std::cerr << st.describe() << "\n";
-      }
-      const double o = median(t_ours);
-      const double b = median(t_octo);
+    const double b = median(octo_wall);
+    const double bc = median(octo_cpu);
+    const double o1 = median(st_wall);
+    const double o1c = median(st_cpu);
+    const double o2 = median(mt_wall);
+    auto line = [&](std::size_t threads, double ours_ms, const std::string& cpu_part) {
       std::cout << "{\"bench\":\"map_insert\",\"beams\":\"" << beams_name << "\",\"res_m\":" << res
-                << ",\"points\":" << pts.size() << ",\"ours_ms\":" << num(o) << ",\"octomap_ms\":" << num(b)
-                << ",\"speedup\":" << num(b / o, 1) << ",\"agreement\":" << num(agreement, 5)
-                << ",\"threads\":" << threads << "}" << std::endl;
-    }
+                << ",\"points\":" << pts.size() << ",\"ours_ms\":" << num(ours_ms) << ",\"octomap_ms\":" << num(b)
+                << ",\"speedup\":" << num(b / ours_ms, 1) << cpu_part << ",\"agreement\":" << num(cmp.agreement(), 6)
+                << ",\"both_known\":" << cmp.both_known << ",\"threads\":" << threads << "}" << std::endl;
+    };
+    line(1, o1,
+         ",\"ours_cpu_ms\":" + num(o1c) + ",\"octomap_cpu_ms\":" + num(bc) + ",\"speedup_cpu\":" + num(bc / o1c, 1));
+    line(2, o2, "");
   }
 }
 
