@@ -4,6 +4,7 @@
 #include <istream>
 #include <ostream>
 #include <sstream>
+#include <string>
 
 #include <octomap/ColorOcTree.h>
 
@@ -102,10 +103,112 @@ Status write_coverage_octomap(const VoxelMap& map, double delta_max_m, std::ostr
   return {};
 }
 
+namespace {
+
+// OcTree binary (.bt) layout (AbstractOccupancyOcTree::writeBinary, OccupancyOcTreeBase::writeBinaryNode):
+// text header lines "# Octomap OcTree binary file", optional "# ..." comments, "id OcTree", "size <nodes>",
+// "res <m>", "data", then the nodes depth first, two bytes each, two bits per child (01 free leaf, 10 occupied
+// leaf, 11 inner node whose bytes follow, 00 none). OctoMap's reader recurses on those bits without a depth
+// limit or a read check, so a truncated or corrupt stream overflows its stack; the structure is checked here,
+// without recursion, before OctoMap sees it.
+constexpr int kTreeDepth = 16;
+
+Status check_octree_binary(const std::string& bytes, std::size_t* data_offset) {
+  std::size_t pos = 0;
+  auto next_line = [&](std::string* line) {
+    const std::size_t eol = bytes.find('\n', pos);
+    if (eol == std::string::npos) return false;
+    *line = bytes.substr(pos, eol - pos);
+    if (!line->empty() && line->back() == '\r') line->pop_back();
+    pos = eol + 1;
+    return true;
+  };
+  std::string line;
+  if (!next_line(&line) || line.rfind("# Octomap OcTree binary file", 0) != 0) {
+    return Error{
+        "octomap import: the stream is not a binary OcTree (.bt) file (first line is not "
+        "\"# Octomap OcTree binary file\")"};
+  }
+  std::string id;
+  long long size = -1;
+  double res = 0.0;
+  bool data = false;
+  while (!data && next_line(&line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "id") {
+      words >> id;
+    } else if (key == "size") {
+      words >> size;
+    } else if (key == "res") {
+      words >> res;
+    } else if (key == "data") {
+      data = true;
+    } else {
+      return Error{"octomap import: unknown header line \"" + line.substr(0, 40) + "\" in the .bt stream"};
+    }
+  }
+  if (!data) return Error{"octomap import: the .bt header ends without a \"data\" line (truncated?)"};
+  if (id != "OcTree") return Error{"octomap import: the .bt stream holds a \"" + id + "\", not an OcTree"};
+  if (!(std::isfinite(res) && res > 0.0)) return Error{"octomap import: the .bt header has no positive resolution"};
+  if (size < 0) return Error{"octomap import: the .bt header has no node count"};
+  *data_offset = pos;
+  if (size == 0) return {};
+  // Depth-first walk with an explicit stack: inner children still to read, per depth.
+  int pending[kTreeDepth + 1] = {};
+  long long nodes = 0;
+  auto read_node = [&](int depth) -> Status {
+    if (pos + 2 > bytes.size()) return Error{"octomap import: the .bt node data is truncated"};
+    int inner = 0;
+    for (int b = 0; b < 2; ++b) {
+      const auto c = static_cast<unsigned char>(bytes[pos + static_cast<std::size_t>(b)]);
+      for (int i = 0; i < 4; ++i) {
+        const unsigned code = (c >> (2 * i)) & 3U;
+        inner += code == 3U;
+        nodes += code != 0U;  // "size" counts every node, leaves included
+      }
+    }
+    pos += 2;
+    if (inner > 0 && depth + 1 >= kTreeDepth) {
+      return Error{"octomap import: the .bt node data is corrupt (inner node below the leaf level)"};
+    }
+    pending[depth] = inner;
+    return {};
+  };
+  nodes = 1;  // the root
+  if (Status st = read_node(0); !st.ok()) return st;
+  int depth = 0;
+  while (depth >= 0) {
+    if (pending[depth] == 0) {
+      --depth;
+      continue;
+    }
+    --pending[depth];
+    if (Status st = read_node(depth + 1); !st.ok()) return st;
+    ++depth;
+  }
+  if (nodes != size) {
+    std::ostringstream msg;
+    msg << "octomap import: the .bt header announces " << size << " nodes but the data holds " << nodes;
+    return Error{msg.str()};
+  }
+  return {};
+}
+
+}  // namespace
+
 Result<PriorImportStats> read_octomap_binary(std::istream& in, VoxelMap& map) {
+  std::string bytes;
+  char chunk[4096];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) bytes.append(chunk, static_cast<std::size_t>(in.gcount()));
+  std::size_t data_offset = 0;
+  if (Status st = check_octree_binary(bytes, &data_offset); !st.ok()) return st.error();
+  std::istringstream checked(bytes);
   octomap::OcTree tree(0.1);
-  if (!in || !tree.readBinary(in)) {
-    return Error{"octomap import: the stream is not a binary OcTree (.bt) file or is truncated"};
+  if (!tree.readBinary(checked)) {
+    return Error{"octomap import: OctoMap could not read the binary OcTree (.bt) stream"};
   }
   PriorImportStats stats;
   stats.file_resolution_m = tree.getResolution();

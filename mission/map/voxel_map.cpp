@@ -183,6 +183,53 @@ void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t en
                            std::max(c.box.max_exclusive.z, i.z + 1)};
   };
 
+  // Every voxel before a ray's end voxel is a miss; the end voxel is a hit (phase 2), a miss (the ray leaves the
+  // map there) or untouched (a carving ray's last voxel, as in OctoMap).
+  struct PendingRay {
+    GridRay ray;
+    std::size_t point = 0;
+    bool is_hit = false;
+    bool mark_last_free = false;
+  };
+  auto finish = [&](const PendingRay& r, std::int64_t last) {
+    if (r.is_hit) {
+      ends[r.point] = static_cast<VoxelIndex>(last);
+    } else if (r.mark_last_free) {
+      mark_miss(last);
+    }
+  };
+  auto walk_one = [&](const PendingRay& r) {
+    LinearWalk w(r.ray, stride_y, stride_z);
+    for (std::int32_t n = r.ray.steps; n > 0; --n) {
+      mark_miss(w.idx);
+      w.step();
+    }
+    finish(r, w.idx);
+  };
+  auto walk_two = [&](const PendingRay& a, const PendingRay& b) {
+    LinearWalk wa(a.ray, stride_y, stride_z);
+    LinearWalk wb(b.ray, stride_y, stride_z);
+    const std::int32_t common = std::min(a.ray.steps, b.ray.steps);
+    for (std::int32_t n = common; n > 0; --n) {
+      mark_miss(wa.idx);
+      mark_miss(wb.idx);
+      wa.step();
+      wb.step();
+    }
+    for (std::int32_t n = a.ray.steps - common; n > 0; --n) {
+      mark_miss(wa.idx);
+      wa.step();
+    }
+    for (std::int32_t n = b.ray.steps - common; n > 0; --n) {
+      mark_miss(wb.idx);
+      wb.step();
+    }
+    finish(a, wa.idx);
+    finish(b, wb.idx);
+  };
+  PendingRay pending;
+  bool have_pending = false;
+
   for (std::size_t i = begin; i < end; ++i) {
     ends[i] = kNoHit;
     const Eigen::Vector3f& p = job.points[i];
@@ -231,19 +278,16 @@ void VoxelMap::trace_range(const ScanJob& job, std::size_t begin, std::size_t en
       ++c.returns_integrated;
     }
     grow(ray.end);
-    // Every voxel before the end voxel is a miss; the end voxel is a hit (phase 2), a miss (the ray leaves the
-    // map there) or untouched (a carving ray's last voxel, as in OctoMap).
-    LinearWalk walk(ray, stride_y, stride_z);
-    for (std::int32_t n = ray.steps; n > 0; --n) {
-      mark_miss(walk.idx);
-      walk.step();
-    }
-    if (is_hit) {
-      ends[i] = static_cast<VoxelIndex>(walk.idx);
-    } else if (mark_last_free) {
-      mark_miss(walk.idx);
+    // Rays are walked two at a time: the two walks are independent dependency chains, which the CPU overlaps.
+    if (have_pending) {
+      walk_two(pending, {ray, i, is_hit, mark_last_free});
+      have_pending = false;
+    } else {
+      pending = {ray, i, is_hit, mark_last_free};
+      have_pending = true;
     }
   }
+  if (have_pending) walk_one(pending);
 }
 
 void VoxelMap::apply_voxel(VoxelIndex v, std::uint8_t mark) {

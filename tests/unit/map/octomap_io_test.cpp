@@ -1,5 +1,6 @@
 #include "mission/map/octomap_io.hpp"
 
+#include <random>
 #include <sstream>
 
 #include <octomap/ColorOcTree.h>
@@ -119,6 +120,37 @@ TEST(OctomapInterchange, RefusesGarbageAndFinerFiles) {
   auto finer = read_octomap_binary(fine_bt, m);
   ASSERT_FALSE(finer.ok());
   EXPECT_NE(finer.error().message.find("finer"), std::string::npos) << finer.error().message;
+}
+
+TEST(OctomapInterchange, TruncatedOrCorruptedStreamsAreRefusedNeverCrash) {
+  // OctoMap's own reader recurses without bounds on bad node bits; ours checks the structure first.
+  VoxelMap src = make_map(compartment_config(0.1));
+  for (VoxelIndex v = 0; v < src.voxel_count(); v += 97) src.set_log_odds(v, src.clamp_max_log_odds());
+  std::stringstream full;
+  ASSERT_TRUE(write_octomap_binary(src, full).ok());
+  const std::string text = full.str();
+  VoxelMap m = make_map(compartment_config(0.1));
+  std::size_t refused = 0;
+  for (std::size_t len = 0; len < text.size(); len += 1 + len / 16) {
+    std::stringstream cut(text.substr(0, len));
+    refused += !read_octomap_binary(cut, m).ok();
+  }
+  std::size_t tries = 0;
+  for (std::size_t len = 0; len < text.size(); len += 1 + len / 16) ++tries;
+  EXPECT_EQ(refused, tries);  // every proper prefix is refused
+  std::mt19937 rng(9);
+  const std::size_t header = text.find("data\n") + 5;
+  std::uniform_int_distribution<std::size_t> at(header, text.size() - 1);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int k = 0; k < 200; ++k) {
+    std::string bad = text;
+    for (int f = 0; f < 3; ++f) bad[at(rng)] = static_cast<char>(byte(rng));
+    std::stringstream in(bad);
+    auto r = read_octomap_binary(in, m);  // either a clean error or a readable tree; never a crash
+    if (!r.ok()) {
+      EXPECT_NE(r.error().message.find("octomap import"), std::string::npos);
+    }
+  }
 }
 
 TEST(OctomapInterchange, CoverageFileIsAColorOcTreeWithSeenAndUnseenColours) {
