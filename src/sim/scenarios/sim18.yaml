@@ -1,5 +1,5 @@
 # sim18 — the simulated double-bottom tank of the paper (Sec. V): a 6 × 3 grid of 4.0 × 3.5 × 3.0 m
-# compartments, every pair of neighbours joined by a 0.8 × 0.6 m manhole. Schema: docs/scenarios.md.
+# compartments, every pair of neighbours joined by a 0.6 m wide × 0.8 m tall manhole. Schema: docs/scenarios.md.
 name: sim18
 seed: 18
 compartments:
@@ -13,8 +13,8 @@ compartments:
 openings:
   - all_neighbours: true
     type: manhole
-    width_m: 0.8
-    height_m: 0.6
+    width_m: 0.6         # the paper: "height × width = 0.8 m × 0.6 m" (§V-A, Fig. 3)
+    height_m: 0.8
     sill_m: 0.6
     corner_radius_m: 0.15
 structure:

@@ -44,10 +44,11 @@ TEST(Scenario, BuiltInsLoadAndMatchThePaperDimensions) {
     double opening_w, opening_h, delta_max;
   };
   const std::vector<Expect> cases = {
-      {"sim18", 18, {{4.0, 3.5, 3.0}}, 27, 0, 0.8, 0.6, 1.25},
+      {"sim18", 18, {{4.0, 3.5, 3.0}}, 27, 0, 0.6, 0.8, 1.25},  // paper: height × width = 0.8 × 0.6
       {"exp1", 3, {{5.5, 4.2, 5.0}}, 0, 2, -1, -1, 1.25},
       {"exp2", 6, {{4.8, 4.16, 3.0}}, 0, 7, -1, -1, 1.5},
-      {"exp3", 3, {{4.8, 4.2, 5.0}, {4.8, 4.2, 5.0}, {4.8, 2.0, 3.0}}, 2, 0, 1.3, 0.6, 1.25},
+      {"exp3", 3, {{4.8, 4.2, 5.0}, {4.8, 4.2, 5.0}, {4.8, 2.0, 3.0}}, 2, 0, 0.6, 1.3, 1.25},  // paper: height × width
+                                                                                               // = 1.3 × 0.6
   };
   for (const Expect& e : cases) {
     SCOPED_TRACE(e.name);
