@@ -49,7 +49,8 @@ endforeach()
 # ballast-bench: one program, one suite per file in tests/bench (registered with BALLAST_BENCH_SUITE).
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp")
 if(BALLAST_FLIGHT_ONLY)
-  list(FILTER bench_sources EXCLUDE REGEX "/bench/(${BALLAST_HOST_ONLY_AREAS})[^/]*\\.cpp$")
+  # On the board: the suites that measure flight code alone (the others drive the simulator).
+  list(FILTER bench_sources INCLUDE REGEX "/bench/(bench_main|rt|map|tsp)\\.cpp$")
 endif()
 ballast_program(ballast-bench SOURCES ${bench_sources} DEPS ballast_test_support benchmark::benchmark)
 target_include_directories(ballast-bench PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -85,4 +86,7 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
 endif()
 
 # Fuzz targets for every parser: libFuzzer binaries in a clang build, replay smoke runs (fuzz.<name>) here.
-add_subdirectory(fuzz)
+# (Host only: they fuzz the parsers' logic, which the cross build shares.)
+if(NOT BALLAST_FLIGHT_ONLY)
+  add_subdirectory(fuzz)
+endif()
