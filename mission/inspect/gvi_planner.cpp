@@ -1,0 +1,447 @@
+#include "mission/inspect/gvi_planner.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "mission/tsp/solver.hpp"
+
+namespace ballast::mission {
+namespace {
+
+
+bool is_free(map::CollisionStatus s) { return s == map::CollisionStatus::kFree; }
+
+std::string field_error(const char* field, const char* rule, double value) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "gvi.%s must be %s, got %g", field, rule, value);
+  return buf;
+}
+
+/// SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014): the same
+/// sequence on every standard library, which std::uniform_real_distribution does not promise.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31U);
+  }
+  /// Uniform in [0, 1) with 53 random bits.
+  double uniform() { return static_cast<double>(next() >> 11U) * 0x1.0p-53; }
+
+ private:
+  std::uint64_t state_;
+};
+
+/// Points per axis of a grid of spacing s centred in an interval of length `size` (at least one).
+std::int32_t grid_count(double size_m, double spacing_m) {
+  return size_m <= 0.0 ? 1 : static_cast<std::int32_t>(std::floor(size_m / spacing_m + 1e-9)) + 1;
+}
+
+/// Voxels of the lattice box overlapping a world box of `size_m`, at worst (one extra voxel per side).
+std::size_t box_voxel_capacity(const Eigen::Vector3d& size_m, double resolution_m) {
+  std::size_t n = 1;
+  for (int k = 0; k < 3; ++k) n *= static_cast<std::size_t>(std::ceil(std::max(0.0, size_m[k]) / resolution_m)) + 2;
+  return n;
+}
+
+Pose camera_pose(const Viewpoint& vp, const GviConfig& config) {
+  return Pose::from_position_yaw(vp.position_enu_m, vp.yaw_rad).compose(config.body_to_camera);
+}
+
+}  // namespace
+
+Status validate(const GviConfig& c) {
+  auto bad = [](const char* field, const char* rule, double value) { return Status(Error{field_error(field, rule, value)}); };
+  if (!(c.box_margin_m >= 0.0) || !std::isfinite(c.box_margin_m)) return bad("box_margin_m", ">= 0", c.box_margin_m);
+  if (std::isnan(c.max_height_m)) return bad("max_height_m", "a number (inf = no cap)", c.max_height_m);
+  if (!(c.grid_spacing_m > 0.0) || !std::isfinite(c.grid_spacing_m)) {
+    return bad("grid_spacing_m", "> 0", c.grid_spacing_m);
+  }
+  if (!(c.delta_min_m >= 0.0)) return bad("delta_min_m", ">= 0", c.delta_min_m);
+  if (!(c.delta_max_m > c.delta_min_m) || !std::isfinite(c.delta_max_m)) {
+    return bad("delta_max_m", "> delta_min_m and finite", c.delta_max_m);
+  }
+  if (!(c.min_horizontal_gradient >= 0.0 && c.min_horizontal_gradient <= 1.0)) {
+    return bad("min_horizontal_gradient", "in [0, 1]", c.min_horizontal_gradient);
+  }
+  if (!(c.robot.size_m.array() > 0.0).all() || !c.robot.size_m.allFinite()) {
+    return bad("robot.size_m", "> 0 on every axis", c.robot.size_m.minCoeff());
+  }
+  if (!(c.robot.margin_m >= 0.0)) return bad("robot.margin_m", ">= 0", c.robot.margin_m);
+  if (!c.body_to_camera.position.allFinite() || !c.body_to_camera.orientation.coeffs().allFinite() ||
+      c.body_to_camera.orientation.norm() < 1e-9) {
+    return Status(Error{"gvi.body_to_camera must be a finite pose with a non-zero quaternion"});
+  }
+  if (!(c.edge_range_m > 0.0) || !std::isfinite(c.edge_range_m)) return bad("edge_range_m", "> 0", c.edge_range_m);
+  if (c.max_extension_samples < 0) {
+    return bad("max_extension_samples", ">= 0", static_cast<double>(c.max_extension_samples));
+  }
+  if (c.tsp_iterations < 0) return bad("tsp_iterations", ">= 0", static_cast<double>(c.tsp_iterations));
+  if (c.tsp_time_ns <= 0) return bad("tsp_time_ns", "> 0", static_cast<double>(c.tsp_time_ns));
+  if (!(c.viewpoint_dwell_s >= 0.0) || !std::isfinite(c.viewpoint_dwell_s)) {
+    return bad("viewpoint_dwell_s", ">= 0", c.viewpoint_dwell_s);
+  }
+  return {};
+}
+
+map::Aabb inspection_box(const map::Aabb& prior, const GviConfig& config) {
+  map::Aabb box = prior.inflated(config.box_margin_m);
+  box.max_m.z() = std::min(box.max_m.z(), config.max_height_m);
+  return box;
+}
+
+map::Aabb esdf_region(const map::Aabb& box, const GviConfig& config) { return box.inflated(config.delta_max_m); }
+
+// ---- line 1 ---------------------------------------------------------------------------------------------
+
+ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
+                                   const GviConfig& config, std::vector<Viewpoint>& out) {
+  ViewpointStats stats;
+  out.clear();
+  if (!box.valid()) return stats;
+  const double s = config.grid_spacing_m;
+  const Eigen::Vector3d size = box.size_m();
+  const Eigen::Vector3d centre = 0.5 * (box.min_m + box.max_m);
+  std::int32_t n[3];
+  Eigen::Vector3d first;
+  for (int k = 0; k < 3; ++k) {
+    n[k] = grid_count(size[k], s);
+    first[k] = centre[k] - 0.5 * s * (n[k] - 1);
+  }
+  const Eigen::Vector2d centre_xy = centre.head<2>();
+  for (std::int32_t z = 0; z < n[2]; ++z) {
+    for (std::int32_t y = 0; y < n[1]; ++y) {
+      for (std::int32_t x = 0; x < n[0]; ++x) {
+        ++stats.grid_points;
+        const Eigen::Vector3d p = first + s * Eigen::Vector3d(x, y, z);
+        const map::Esdf::Sample d = esdf.sample(p);
+        if (!d.valid || !(d.distance_m >= config.delta_min_m && d.distance_m <= config.delta_max_m)) {
+          ++stats.rejected_distance;
+          continue;
+        }
+        if (!is_free(map::box_collision(map, p, config.robot))) {
+          ++stats.rejected_collision;
+          continue;
+        }
+        Viewpoint vp;
+        vp.position_enu_m = p;
+        vp.clearance_m = d.distance_m;
+        // The ESDF gradient points away from the nearest obstacle: the camera looks the other way.
+        const Eigen::Vector2d toward = -d.gradient.head<2>();
+        const double g = d.gradient.norm();
+        if (g > 0.0 && toward.norm() >= config.min_horizontal_gradient * g) {
+          vp.yaw_rad = std::atan2(toward.y(), toward.x());
+        } else {
+          // Nearest surface straight above or below: face the nearer walls, away from the box centre.
+          const Eigen::Vector2d outward = p.head<2>() - centre_xy;
+          vp.yaw_rad = outward.squaredNorm() > 0.0 ? std::atan2(outward.y(), outward.x()) : 0.0;
+          vp.yaw_from_gradient = false;
+          ++stats.fallback_yaw;
+        }
+        out.push_back(vp);
+      }
+    }
+  }
+  return stats;
+}
+
+// ---- line 2 ---------------------------------------------------------------------------------------------
+
+VertexId build_graph(const map::VoxelMap& map, std::span<const Viewpoint> viewpoints,
+                     const Eigen::Vector3d& robot_position_enu_m, const GviConfig& config, InspectionGraph& graph) {
+  graph.clear();
+  graph.reserve(viewpoints.size() + 1 + static_cast<std::size_t>(config.max_extension_samples));
+  const VertexId robot = graph.add_vertex(robot_position_enu_m, VertexKind::kRobot);
+  for (std::size_t i = 0; i < viewpoints.size(); ++i) {
+    graph.add_vertex(viewpoints[i].position_enu_m, VertexKind::kViewpoint, static_cast<std::int32_t>(i));
+  }
+  const double rho_sq = config.edge_range_m * config.edge_range_m;
+  const auto n = static_cast<VertexId>(graph.vertex_count());
+  for (VertexId a = 0; a < n; ++a) {
+    const Eigen::Vector3d& pa = graph.position(a);
+    for (VertexId b = a + 1; b < n; ++b) {
+      const Eigen::Vector3d& pb = graph.position(b);
+      if ((pa - pb).squaredNorm() > rho_sq) continue;
+      if (is_free(map::segment_collision(map, pa, pb, config.robot))) graph.add_edge(a, b);
+    }
+  }
+  return robot;
+}
+
+// ---- line 3 ---------------------------------------------------------------------------------------------
+
+ExtensionStats extend_graph(const map::VoxelMap& map, const map::Aabb& box, const GviConfig& config,
+                            VertexId robot_vertex, InspectionGraph& graph, std::vector<std::uint8_t>& reachable) {
+  ExtensionStats stats;
+  Components components;
+  components.reset(graph.vertex_count());
+  std::int32_t viewpoint_count = 0;
+  for (VertexId v = 0; v < static_cast<VertexId>(graph.vertex_count()); ++v) {
+    if (graph.kind(v) == VertexKind::kViewpoint) {
+      components.mark(v);
+      ++viewpoint_count;
+    }
+    for (const GraphEdge& e : graph.edges(v)) components.unite(v, e.to);
+  }
+  const double rho_sq = config.edge_range_m * config.edge_range_m;
+  SplitMix64 rng(config.seed);
+  const Eigen::Vector3d size = box.size_m();
+  struct Candidate {
+    double distance_sq;
+    VertexId vertex;
+  };
+  std::vector<Candidate> candidates;
+  std::vector<std::int32_t> joined_roots;
+  while (components.marked_in(robot_vertex) < viewpoint_count && stats.samples_drawn < config.max_extension_samples &&
+         box.valid()) {
+    ++stats.samples_drawn;
+    const Eigen::Vector3d p = box.min_m + Eigen::Vector3d(rng.uniform() * size.x(), rng.uniform() * size.y(),
+                                                          rng.uniform() * size.z());
+    if (!is_free(map::box_collision(map, p, config.robot))) continue;
+    candidates.clear();
+    for (VertexId v = 0; v < static_cast<VertexId>(graph.vertex_count()); ++v) {
+      const double d_sq = (graph.position(v) - p).squaredNorm();
+      if (d_sq <= rho_sq && d_sq > 0.0) candidates.push_back({d_sq, v});
+    }
+    if (candidates.empty()) continue;
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+      return a.distance_sq < b.distance_sq || (a.distance_sq == b.distance_sq && a.vertex < b.vertex);
+    });
+    // The nearest free edge to each component: what joining components needs, with few collision checks.
+    joined_roots.clear();
+    VertexId sample = kNoVertex;
+    for (const Candidate& c : candidates) {
+      const std::int32_t root = components.find(c.vertex);
+      if (std::find(joined_roots.begin(), joined_roots.end(), root) != joined_roots.end()) continue;
+      if (!is_free(map::segment_collision(map, p, graph.position(c.vertex), config.robot))) continue;
+      if (sample == kNoVertex) {
+        sample = graph.add_vertex(p, VertexKind::kSample);
+        components.add(false);
+      }
+      graph.add_edge(sample, c.vertex);
+      joined_roots.push_back(root);
+    }
+    if (sample == kNoVertex) continue;
+    ++stats.samples_added;
+    for (const GraphEdge& e : graph.edges(sample)) components.unite(sample, e.to);
+  }
+  stats.connected = components.marked_in(robot_vertex) == viewpoint_count;
+  const std::int32_t robot_root = components.find(robot_vertex);
+  reachable.assign(static_cast<std::size_t>(viewpoint_count), 0);
+  for (VertexId v = 0; v < static_cast<VertexId>(graph.vertex_count()); ++v) {
+    if (graph.kind(v) != VertexKind::kViewpoint) continue;
+    const bool ok = components.find(v) == robot_root;
+    reachable[static_cast<std::size_t>(graph.viewpoint(v))] = ok ? 1 : 0;
+    stats.viewpoints_unreachable += ok ? 0 : 1;
+  }
+  return stats;
+}
+
+// ---- line 4 ---------------------------------------------------------------------------------------------
+
+GainScratch::GainScratch(std::size_t voxel_count, std::size_t camera_rays, std::size_t max_box_voxels)
+    : visible_(voxel_count, camera_rays), element_of_local_(max_box_voxels, -1) {
+  touched_.reserve(max_box_voxels / 8);
+  members_.reserve(camera_rays);
+}
+
+void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
+                          const map::Aabb& box, std::span<const Viewpoint> viewpoints,
+                          std::span<const std::uint8_t> active, const GviConfig& config, GainScratch& scratch,
+                          CoverSets& out, std::vector<map::VoxelIndex>* element_voxels) {
+  out.clear();
+  if (element_voxels != nullptr) element_voxels->clear();
+  for (const std::uint32_t local : scratch.touched_) scratch.element_of_local_[local] = -1;
+  scratch.touched_.clear();
+  const map::GridGeometry& grid = map.grid();
+  const map::IndexBox ibox = grid.index_box_of(box);
+  assert(scratch.visible_.voxel_count() >= map.voxel_count());
+  assert(ibox.voxel_count() <= scratch.element_of_local_.size());
+  const map::Index3 d = ibox.dims();
+  std::uint32_t next_element = 0;
+  for (std::size_t i = 0; i < viewpoints.size(); ++i) {
+    scratch.members_.clear();
+    if (i < active.size() && active[i] != 0 && !ibox.empty()) {
+      map::visual_gain(map, rays, camera_pose(viewpoints[i], config), config.delta_max_m, vc, scratch.visible_);
+      for (const map::VoxelIndex v : scratch.visible_.indices()) {
+        const map::Index3 c = grid.unlinear(v);
+        if (!ibox.contains(c)) continue;  // another compartment's surface, seen through an opening
+        const auto local = static_cast<std::uint32_t>(
+            (c.x - ibox.min.x) + d.x * ((c.y - ibox.min.y) + d.y * (c.z - ibox.min.z)));
+        std::int32_t& element = scratch.element_of_local_[local];
+        if (element < 0) {
+          element = static_cast<std::int32_t>(next_element++);
+          scratch.touched_.push_back(local);
+          if (element_voxels != nullptr) element_voxels->push_back(v);
+        }
+        scratch.members_.push_back(static_cast<std::uint32_t>(element));
+      }
+    }
+    out.add_set(scratch.members_);
+  }
+  out.element_count = next_element;
+}
+
+// ---- line 12 --------------------------------------------------------------------------------------------
+
+Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const VertexId> selected,
+                                  const GviConfig& config, std::vector<ShortestPaths>& trees) {
+  VisitOrder out;
+  out.selected.assign(selected.begin(), selected.end());
+  const std::size_t k = selected.size();
+  if (k == 0) return Error{"gvi: order_vertices needs at least the robot's vertex"};
+  if (trees.size() < k) trees.resize(k);
+  for (std::size_t i = 0; i < k; ++i) trees[i].run(graph, selected[i]);
+  out.costs_m = tsp::RealCostMatrix(k, 0.0);
+  for (std::size_t i = 0; i < k; ++i) {
+    for (std::size_t j = i + 1; j < k; ++j) {
+      const double d = trees[i].distance_m(selected[j]);  // one value for both directions: exactly symmetric
+      if (!std::isfinite(d)) {
+        char buf[120];
+        std::snprintf(buf, sizeof buf, "gvi: selected vertex %d cannot be reached from vertex %d", selected[j],
+                      selected[i]);
+        return Error{buf};
+      }
+      out.costs_m(i, j) = d;
+      out.costs_m(j, i) = d;
+    }
+  }
+  tsp::Budget budget;
+  budget.time_ns = config.tsp_time_ns;
+  budget.max_iterations = config.tsp_iterations;
+  const auto tour = tsp::solve_open_path(out.costs_m, 0, budget, config.seed);
+  out.order = tour.order;
+  out.cost_m = tour.cost;
+  out.tsp_iterations = tour.iterations;
+  return out;
+}
+
+// ---- line 13 --------------------------------------------------------------------------------------------
+
+Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
+                      const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config) {
+  Path path;
+  if (order.order.empty()) return path;
+  const VertexId start = order.selected[static_cast<std::size_t>(order.order[0])];
+  Waypoint first;
+  first.position_enu_m = graph.position(start);
+  path.push_back(first);
+  std::vector<VertexId> leg;
+  std::vector<Eigen::Vector3d> points;
+  for (std::size_t t = 0; t + 1 < order.order.size(); ++t) {
+    const auto from = static_cast<std::size_t>(order.order[t]);
+    const VertexId to = order.selected[static_cast<std::size_t>(order.order[t + 1])];
+    leg.clear();
+    trees[from].append_path(to, leg);  // reachable: order_vertices checked every pair
+    points.clear();
+    for (const VertexId v : leg) points.push_back(graph.position(v));
+    if (config.shortcut && points.size() > 2) {
+      // String pulling inside the leg: from each kept point, jump to the farthest later point of the leg whose
+      // swept robot box is free — the same test every graph edge passed, so clearance is kept. The leg's ends
+      // (the viewpoints) always stay.
+      std::size_t kept = 1;  // points[0] stays
+      std::size_t i = 0;
+      const std::size_t last = points.size() - 1;
+      while (i < last) {
+        std::size_t j = last;
+        while (j > i + 1 && !is_free(map::segment_collision(map, points[i], points[j], config.robot))) --j;
+        points[kept++] = points[j];
+        i = j;
+      }
+      points.resize(kept);
+    }
+    for (std::size_t p = 1; p + 1 < points.size(); ++p) {
+      Waypoint w;
+      w.position_enu_m = points[p];
+      path.push_back(w);
+    }
+    const Viewpoint& vp = viewpoints[static_cast<std::size_t>(graph.viewpoint(to))];
+    Waypoint stop;
+    stop.position_enu_m = points.back();
+    stop.yaw_rad = vp.yaw_rad;
+    stop.yaw_mode = YawMode::kFixed;
+    stop.stop = true;
+    stop.dwell_s = config.viewpoint_dwell_s;
+    path.push_back(stop);
+  }
+  return path;
+}
+
+// ---- the planner ----------------------------------------------------------------------------------------
+
+Result<GviPlanner> GviPlanner::create(const map::GridGeometry& grid, const Eigen::Vector3d& max_prior_size_m,
+                                      std::size_t camera_rays, const GviConfig& config) {
+  if (Status s = validate(config); !s.ok()) return s.error();
+  if (!max_prior_size_m.allFinite() || (max_prior_size_m.array() <= 0.0).any()) {
+    return Error{"gvi: the largest compartment prior must have a positive finite size"};
+  }
+  if (camera_rays == 0) return Error{"gvi: the camera model has no rays"};
+  const Eigen::Vector3d box_size = max_prior_size_m + Eigen::Vector3d::Constant(2.0 * config.box_margin_m);
+  const Eigen::Vector3d esdf_size = box_size + Eigen::Vector3d::Constant(2.0 * config.delta_max_m);
+  GviPlanner planner;
+  planner.config_ = config;
+  planner.grid_ = grid;
+  planner.max_prior_size_m_ = max_prior_size_m;
+  auto esdf = map::Esdf::create(grid, box_voxel_capacity(esdf_size, grid.resolution_m()));
+  if (!esdf.ok()) return Error{"gvi: " + esdf.error().message};
+  planner.esdf_ = std::move(esdf).value();
+  planner.gain_scratch_ =
+      GainScratch(grid.voxel_count(), camera_rays, box_voxel_capacity(box_size, grid.resolution_m()));
+  return planner;
+}
+
+Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
+                                 const map::Aabb& prior, const Eigen::Vector3d& robot_position_enu_m) {
+  if (!(map.grid() == grid_)) return Error{"gvi: the map's lattice differs from the one the planner was made for"};
+  if (!robot_position_enu_m.allFinite()) return Error{"gvi: the robot position is not finite"};
+  if (!prior.valid()) return Error{"gvi: the compartment prior box is invalid"};
+  if ((prior.size_m().array() > max_prior_size_m_.array() + 1e-9).any()) {
+    return Error{"gvi: the compartment prior is larger than the planner was sized for (GviPlanner::create)"};
+  }
+  const map::Aabb box = inspection_box(prior, config_);
+  if (!box.valid()) return Error{"gvi: the inspection box is empty (the height cap is below the compartment)"};
+  if (Status s = esdf_.compute(map, esdf_region(box, config_)); !s.ok()) return Error{"gvi: " + s.error().message};
+
+  GviPlan plan;
+  GviStats& stats = plan.stats;
+  stats.viewpoint = generate_viewpoints(map, esdf_, box, config_, viewpoints_);
+  stats.viewpoints = static_cast<std::uint32_t>(viewpoints_.size());
+  const VertexId robot = build_graph(map, viewpoints_, robot_position_enu_m, config_, graph_);
+  stats.extension = extend_graph(map, box, config_, robot, graph_, reachable_);
+  stats.graph_vertices = static_cast<std::uint32_t>(graph_.vertex_count());
+  stats.graph_edges = static_cast<std::uint32_t>(graph_.edge_count());
+  if (!viewpoints_.empty() && graph_.edges(robot).empty()) {
+    return Error{"gvi: the robot's position cannot be joined to the graph (its box is not free, or no free edge)"};
+  }
+
+  compute_visual_gains(map, rays, vc, box, viewpoints_, reachable_, config_, gain_scratch_, gains_, &element_voxels_);
+  const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
+  stats.coverable_voxels = cover.coverable;
+  stats.covered_voxels = cover.covered;
+  stats.selected = static_cast<std::uint32_t>(cover.selected.size());
+  stats.gain_evaluations = cover.evaluations;
+  if (cover.selected.empty()) return plan;  // nothing left to see from here: an empty path
+
+  std::vector<VertexId> selected;
+  selected.reserve(cover.selected.size() + 1);
+  selected.push_back(robot);                                            // line 11
+  for (const std::int32_t vp : cover.selected) selected.push_back(1 + vp);  // build_graph's numbering
+  auto order = order_vertices(graph_, selected, config_, trees_);
+  if (!order.ok()) return order.error();
+  plan.order = std::move(order).value();
+  plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_);
+  for (std::size_t t = 1; t < plan.order.order.size(); ++t) {
+    plan.visit_viewpoints.push_back(
+        graph_.viewpoint(plan.order.selected[static_cast<std::size_t>(plan.order.order[t])]));
+  }
+  stats.path_m = path_length_m(plan.path);
+  return plan;
+}
+
+}  // namespace ballast::mission

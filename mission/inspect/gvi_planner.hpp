@@ -1,0 +1,227 @@
+#pragma once
+// General visual inspection (GVI): the paper's Algorithm 1 (Dharmadhikari et al., ICAR 2023 — DESIGN §1, mode 2),
+// one function per line so each can be tested on its own, and GviPlanner, which runs them in order:
+//
+//   1  generate_viewpoints  uniform 3-D grid in Bⁱ; robot box collision-free; ESDF distance in [δ_min, δ_max];
+//                           yaw = ESDF gradient projected on xy, pointing to the nearest surface
+//   2  build_graph          the robot's vertex and the viewpoints, joined within ρ by collision-free straight edges
+//   3  extend_graph         uniform random samples in Bⁱ until one component holds every viewpoint (bounded);
+//                           viewpoints left outside the robot's component are dropped and counted
+//   4  compute_visual_gains per viewpoint, the unseen occupied V_C voxels of Bⁱ the camera sees within δ_max
+//                           (map::visual_gain: frustum, occlusion-aware)
+//   5–10 greedy_cover       lazy greedy set cover until every remaining gain < Γ_v,min (set_cover.hpp)
+//   11                      the robot's vertex joins the selection
+//   12 order_vertices       all-pairs Dijkstra among the selected; open-path TSP from the robot (mission/tsp,
+//                           return cost 0, iteration budget so the order is reproducible)
+//   13 compute_gvi_path     the shortest paths concatenated; viewpoints are stops with their yaw; optional
+//                           shortcutting that keeps the edges' clearance and never skips a viewpoint
+//
+// Pure computation on a const map: no I/O, no threads, no clock (the TSP stops on its iteration budget; its
+// time budget is only a safety net). Deterministic: same map, inputs and GviConfig::seed → the same plan,
+// bit for bit. docs/planning.md "General visual inspection (GVI)" documents every parameter.
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/geometry.hpp"
+#include "core/result.hpp"
+#include "core/time.hpp"
+#include "mission/guidance/path.hpp"
+#include "mission/inspect/inspection_graph.hpp"
+#include "mission/inspect/set_cover.hpp"
+#include "mission/map/esdf.hpp"
+#include "mission/map/grid.hpp"
+#include "mission/map/queries.hpp"
+#include "mission/map/sensor_models.hpp"
+#include "mission/map/voxel_map.hpp"
+#include "mission/tsp/cost_matrix.hpp"
+
+namespace ballast::mission {
+
+struct GviConfig {
+  // ── the box Bⁱ ──
+  double box_margin_m = 0.3;  ///< ≥ 0: the compartment prior is enlarged by this on every side
+  /// Cap on the robot centre's z (world, m): Bⁱ's top is clipped to it (DESIGN §1: 3 m in several trials).
+  double max_height_m = std::numeric_limits<double>::infinity();
+  // ── line 1: viewpoints ──
+  double grid_spacing_m = 0.35;  ///< > 0: spacing of the uniform viewpoint grid
+  double delta_min_m = 0.5;      ///< ≥ 0: nearest occupied voxel (ESDF) at least this far from a viewpoint
+  double delta_max_m = 1.25;     ///< > δ_min: ... and at most this far; also the inspection distance δ_max
+  /// [0, 1]: when the ESDF gradient's horizontal part is shorter than this (the nearest surface is the floor
+  /// or the ceiling), the yaw points away from Bⁱ's centre instead (towards the nearer walls).
+  double min_horizontal_gradient = 0.2;
+  map::RobotBox robot;   ///< the robot's box plus margin, for vertices, edges and shortcuts
+  Pose body_to_camera;   ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
+  // ── lines 2–3: graph ──
+  double edge_range_m = 1.0;              ///< > 0: ρ, longest straight edge
+  std::int32_t max_extension_samples = 1500;  ///< ≥ 0: random samples extendGraph may draw
+  std::uint64_t seed = 1;                 ///< extendGraph's samples and the TSP
+  // ── lines 5–10: greedy cover ──
+  std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
+  // ── line 12: ordering ──
+  std::int64_t tsp_iterations = 2000;  ///< ≥ 0: perturbation rounds (binding: reproducible order)
+  TimeNs tsp_time_ns = 5 * kNsPerS;    ///< > 0: safety limit on the solver's wall time
+  // ── line 13: path ──
+  bool shortcut = true;           ///< straighten each leg between viewpoints where the swept box stays free
+  double viewpoint_dwell_s = 0.3; ///< ≥ 0: hold at each viewpoint (≥ one camera period, so a frame is taken there)
+};
+
+/// Ok, or the first bad field with its value and the rule ("gvi.grid_spacing_m must be > 0, got 0").
+Status validate(const GviConfig& config);
+
+struct Viewpoint {
+  Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();  ///< robot body centre
+  double yaw_rad = 0.0;          ///< body heading (ENU, about z); the camera looks along it (plus its pitch)
+  double clearance_m = 0.0;      ///< ESDF distance to the nearest occupied voxel, in [δ_min, δ_max]
+  bool yaw_from_gradient = true; ///< false: the fallback heading (see min_horizontal_gradient)
+};
+
+/// Bⁱ: `prior` enlarged by box_margin_m on every side, its top clipped to max_height_m.
+map::Aabb inspection_box(const map::Aabb& prior, const GviConfig& config);
+
+/// The ESDF region GVI needs: Bⁱ grown by δ_max (so obstacles just outside Bⁱ count) and clipped to the map.
+map::Aabb esdf_region(const map::Aabb& box, const GviConfig& config);
+
+struct ViewpointStats {
+  std::uint32_t grid_points = 0;
+  std::uint32_t rejected_distance = 0;   ///< ESDF distance outside [δ_min, δ_max] (or outside the ESDF box)
+  std::uint32_t rejected_collision = 0;  ///< robot box not free (occupied, unknown or outside the map)
+  std::uint32_t fallback_yaw = 0;        ///< kept, heading from the fallback rule
+};
+
+/// Line 1. Appends to `out` (cleared first) the grid points of `box` — centred, `grid_spacing_m` apart, x fastest
+/// then y then z — whose ESDF distance is in [δ_min, δ_max] and whose robot box is free (unknown is not free).
+/// Precondition: `esdf` was computed on `map` over a region holding `box` (esdf_region()).
+ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
+                                   const GviConfig& config, std::vector<Viewpoint>& out);
+
+/// Line 2. Rebuilds `graph`: vertex 0 is the robot at `robot_position_enu_m`, vertex 1 + i is viewpoint i; every
+/// pair within ρ whose swept robot box is free is joined. Returns the robot's vertex (0).
+VertexId build_graph(const map::VoxelMap& map, std::span<const Viewpoint> viewpoints,
+                     const Eigen::Vector3d& robot_position_enu_m, const GviConfig& config, InspectionGraph& graph);
+
+struct ExtensionStats {
+  std::int32_t samples_drawn = 0;           ///< tries, ≤ max_extension_samples
+  std::int32_t samples_added = 0;           ///< samples that joined the graph (free, with at least one edge)
+  std::int32_t viewpoints_unreachable = 0;  ///< viewpoints outside the robot's component at the end (dropped)
+  bool connected = false;                   ///< the robot's component holds every viewpoint
+};
+
+/// Line 3. Draws uniform samples in `box` (seeded) until the robot's component holds every viewpoint vertex or
+/// max_extension_samples are drawn. A free sample is joined to the nearest vertex of each component within ρ
+/// whose edge is free (one edge per component is what connectivity needs; it keeps the collision checks few),
+/// and kept if it got an edge. `reachable` (resized to the viewpoint count) says which viewpoints the robot
+/// can reach at the end.
+ExtensionStats extend_graph(const map::VoxelMap& map, const map::Aabb& box, const GviConfig& config,
+                            VertexId robot_vertex, InspectionGraph& graph, std::vector<std::uint8_t>& reachable);
+
+/// Scratch for compute_visual_gains, sized once per map and box capacity.
+class GainScratch {
+ public:
+  GainScratch() = default;
+  /// For maps of `voxel_count` voxels, cameras of `camera_rays` rays and boxes of up to `max_box_voxels` voxels.
+  GainScratch(std::size_t voxel_count, std::size_t camera_rays, std::size_t max_box_voxels);
+
+ private:
+  friend void compute_visual_gains(const map::VoxelMap&, const map::CameraRays&, const map::SurfaceFilter&,
+                                   const map::Aabb&, std::span<const Viewpoint>, std::span<const std::uint8_t>,
+                                   const GviConfig&, GainScratch&, CoverSets&, std::vector<map::VoxelIndex>*);
+  map::VoxelSet visible_;
+  std::vector<std::int32_t> element_of_local_;  // box-local voxel → element id, -1 = none yet
+  std::vector<std::uint32_t> touched_;          // box-local voxels given an id (to reset)
+  std::vector<std::uint32_t> members_;
+};
+
+/// Line 4. Set i of `out` = the V_C voxels inside `box` that viewpoint i's camera (body pose ∘ body_to_camera)
+/// sees unseen-within-δ_max (map::visual_gain), as dense element ids; viewpoints with active[i] == 0 get an
+/// empty set. `element_voxels` (optional) receives element id → map voxel. Fails only through the
+/// preconditions: the scratch fits the map, the box fits the scratch (asserted in debug builds).
+void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
+                          const map::Aabb& box, std::span<const Viewpoint> viewpoints,
+                          std::span<const std::uint8_t> active, const GviConfig& config, GainScratch& scratch,
+                          CoverSets& out, std::vector<map::VoxelIndex>* element_voxels = nullptr);
+
+struct VisitOrder {
+  std::vector<VertexId> selected;  ///< the TSP's nodes: [0] the robot, then the chosen viewpoints' vertices
+  tsp::RealCostMatrix costs_m;     ///< shortest-path lengths between `selected` (symmetric)
+  std::vector<tsp::Node> order;    ///< visiting order over `selected`, order[0] == 0
+  double cost_m = 0.0;             ///< open-path cost of `order`
+  std::int64_t tsp_iterations = 0;
+};
+
+/// Line 12. Runs Dijkstra from each selected vertex (`trees` receives one tree per node of `selected`, in that
+/// order), fills the cost matrix and solves the open-path TSP from node 0. Fails if a selected vertex cannot be
+/// reached from the robot. Precondition: selected[0] is the robot's vertex.
+Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const VertexId> selected,
+                                  const GviConfig& config, std::vector<ShortestPaths>& trees);
+
+/// Line 13. The path: the robot's position, then for each leg the shortest path's vertices to the next
+/// viewpoint (shortcut if enabled); each viewpoint is a stop with YawMode::kFixed, its yaw and viewpoint_dwell_s.
+/// Without shortcutting its length equals order.cost_m (up to rounding).
+Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
+                      const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config);
+
+struct GviStats {
+  ViewpointStats viewpoint;
+  ExtensionStats extension;
+  std::uint32_t viewpoints = 0;           ///< kept by line 1
+  std::uint32_t graph_vertices = 0;
+  std::uint32_t graph_edges = 0;
+  std::uint32_t coverable_voxels = 0;     ///< V_C voxels some reachable viewpoint would see
+  std::uint32_t covered_voxels = 0;       ///< ... that the selection sees
+  std::uint32_t selected = 0;             ///< viewpoints chosen (the robot's vertex not counted)
+  std::uint64_t gain_evaluations = 0;     ///< lazy-greedy re-pricings
+  double path_m = 0.0;                    ///< length of the returned path
+};
+
+struct GviPlan {
+  Path path;                      ///< empty when nothing is left to inspect
+  VisitOrder order;               ///< the TSP instance and its solution
+  std::vector<std::int32_t> visit_viewpoints;  ///< viewpoint indices in visiting order
+  GviStats stats;
+};
+
+/// Runs Algorithm 1 on one compartment. Owns the ESDF, the gain scratch and the graph, sized at create();
+/// plan() reuses them (its vectors grow only when a plan is bigger than every earlier one).
+class GviPlanner {
+ public:
+  /// For maps of `grid`, cameras of `camera_rays` rays and compartment priors up to `max_prior_size_m`.
+  static Result<GviPlanner> create(const map::GridGeometry& grid, const Eigen::Vector3d& max_prior_size_m,
+                                   std::size_t camera_rays, const GviConfig& config);
+
+  /// Plans the inspection of the compartment with prior box `prior` from the robot at `robot_position_enu_m`,
+  /// on `map` with the camera `rays` and the surfaces `vc`. Errors: bad inputs (a non-finite position, an
+  /// invalid prior, another map lattice), a box larger than the capacity, a robot that cannot be connected, a
+  /// tour over unreachable vertices. A compartment with nothing left to see gives an empty path.
+  Result<GviPlan> plan(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
+                       const map::Aabb& prior, const Eigen::Vector3d& robot_position_enu_m);
+
+  [[nodiscard]] const GviConfig& config() const { return config_; }
+  // The last plan's intermediate products (tests, telemetry, the benchmark).
+  [[nodiscard]] const std::vector<Viewpoint>& viewpoints() const { return viewpoints_; }
+  [[nodiscard]] const std::vector<std::uint8_t>& reachable() const { return reachable_; }
+  [[nodiscard]] const InspectionGraph& graph() const { return graph_; }
+  [[nodiscard]] const CoverSets& gain_sets() const { return gains_; }
+  [[nodiscard]] const std::vector<map::VoxelIndex>& gain_voxels() const { return element_voxels_; }
+  [[nodiscard]] const map::Esdf& esdf() const { return esdf_; }
+
+ private:
+  GviPlanner() = default;
+
+  GviConfig config_;
+  map::GridGeometry grid_;
+  Eigen::Vector3d max_prior_size_m_ = Eigen::Vector3d::Zero();
+  map::Esdf esdf_;
+  GainScratch gain_scratch_;
+  std::vector<Viewpoint> viewpoints_;
+  std::vector<std::uint8_t> reachable_;
+  InspectionGraph graph_;
+  CoverSets gains_;
+  std::vector<map::VoxelIndex> element_voxels_;
+  std::vector<ShortestPaths> trees_;
+};
+
+}  // namespace ballast::mission

@@ -1,0 +1,400 @@
+// GVI, Algorithm 1 line by line on fully known maps painted from box worlds.
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "mission/inspect/gvi_planner.hpp"
+#include "unit/inspect/gvi_test_util.hpp"
+
+namespace ballast::mission {
+namespace {
+
+using test::make_map;
+using test::paint_world;
+using test::room_config;
+using test::room_world;
+
+constexpr double kRes = 0.1;
+const map::Aabb kRoom{{0.0, 0.0, 0.0}, {4.0, 4.0, 3.0}};
+
+double angle_between(double a_rad, double b_rad) { return std::abs(wrap_angle_rad(a_rad - b_rad)); }
+
+map::Esdf esdf_for(const map::VoxelMap& m, const map::Aabb& box, const GviConfig& c) {
+  auto esdf = map::Esdf::create(m.grid(), m.voxel_count());
+  EXPECT_TRUE(esdf.ok());
+  EXPECT_TRUE(esdf->compute(m, esdf_region(box, c)).ok());
+  return std::move(esdf).value();
+}
+
+// ---- line 1 ---------------------------------------------------------------------------------------------
+
+TEST(GviViewpoints, GridViewpointsRespectTheDeltaRangeAndAreCollisionFree) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  GviConfig c = test::room_gvi_config();
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> vps;
+  const ViewpointStats stats = generate_viewpoints(m, esdf, box, c, vps);
+  ASSERT_GT(vps.size(), 50U);
+  EXPECT_EQ(stats.grid_points, vps.size() + stats.rejected_distance + stats.rejected_collision);
+  EXPECT_GT(stats.rejected_distance, 0U);  // the room's centre is farther than δ_max from everything
+  for (const Viewpoint& vp : vps) {
+    EXPECT_GE(vp.clearance_m, c.delta_min_m);
+    EXPECT_LE(vp.clearance_m, c.delta_max_m);
+    // The ESDF is exact at voxel centres and trilinear in between: within a voxel of the true distance.
+    const double truth = test::brute_force_clearance_m(m, vp.position_enu_m);
+    EXPECT_NEAR(vp.clearance_m, truth, kRes) << vp.position_enu_m.transpose();
+    EXPECT_EQ(map::box_collision(m, vp.position_enu_m, c.robot), map::CollisionStatus::kFree);
+    EXPECT_TRUE(box.contains(vp.position_enu_m));
+  }
+}
+
+TEST(GviViewpoints, YawFacesTheNearestWall) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  const GviConfig c = test::room_gvi_config();
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> vps;
+  generate_viewpoints(m, esdf, box, c, vps);
+  int checked = 0;
+  for (const Viewpoint& vp : vps) {
+    const Eigen::Vector3d& p = vp.position_enu_m;
+    // Distances to the walls −x, +x, −y, +y and their headings; floor and ceiling for comparison.
+    const double wall[4] = {p.x() - 0.0, 4.0 - p.x(), p.y() - 0.0, 4.0 - p.y()};
+    const double heading[4] = {std::numbers::pi, 0.0, -0.5 * std::numbers::pi, 0.5 * std::numbers::pi};
+    int nearest = 0;
+    for (int k = 1; k < 4; ++k) nearest = wall[k] < wall[nearest] ? k : nearest;
+    double second = std::min(p.z(), 3.0 - p.z());
+    for (int k = 0; k < 4; ++k) second = k != nearest ? std::min(second, wall[k]) : second;
+    if (second - wall[nearest] < 0.15) continue;  // no clear nearest wall (corners, floor, ceiling)
+    ASSERT_TRUE(vp.yaw_from_gradient) << p.transpose();
+    EXPECT_LT(angle_between(vp.yaw_rad, heading[nearest]), 0.1) << p.transpose() << " yaw " << vp.yaw_rad;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20);
+}
+
+TEST(GviViewpoints, HeightCapClipsTheBox) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  GviConfig c = test::room_gvi_config();
+  c.max_height_m = 1.6;
+  const map::Aabb box = inspection_box(kRoom, c);
+  EXPECT_DOUBLE_EQ(box.max_m.z(), 1.6);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> vps;
+  generate_viewpoints(m, esdf, box, c, vps);
+  ASSERT_FALSE(vps.empty());
+  for (const Viewpoint& vp : vps) EXPECT_LE(vp.position_enu_m.z(), 1.6);
+}
+
+TEST(GviViewpoints, UnknownSpaceGetsNoViewpoint) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  // Only the half x < 2 of the room is known, as if the rest were not explored yet.
+  m.clear();
+  for (map::VoxelIndex v = 0; v < m.voxel_count(); ++v) {
+    const Eigen::Vector3d p = m.grid().center_of(v);
+    if (p.x() > 2.0) continue;
+    m.set_log_odds(v, kRoom.contains(p) ? m.clamp_min_log_odds() : m.clamp_max_log_odds());
+  }
+  const GviConfig c = test::room_gvi_config();
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> vps;
+  generate_viewpoints(m, esdf, box, c, vps);
+  ASSERT_FALSE(vps.empty());
+  for (const Viewpoint& vp : vps) EXPECT_LT(vp.position_enu_m.x() + c.robot.half_extents_m().x(), 2.0 + 1e-9);
+}
+
+// ---- lines 2–3 ------------------------------------------------------------------------------------------
+
+/// The room split by a 0.2 m wall at x = 2.0 … 2.2 with a 1.2 × 1.2 m door centred at y = 2, z = 1.5.
+test::map_scene::BoxWorld split_room() {
+  test::map_scene::BoxWorld w = room_world();
+  w.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, 1.4, 3.0}});
+  w.obstacles.push_back({{2.0, 2.6, 0.0}, {2.2, 4.0, 3.0}});
+  w.obstacles.push_back({{2.0, 1.4, 0.0}, {2.2, 2.6, 0.9}});
+  w.obstacles.push_back({{2.0, 1.4, 2.1}, {2.2, 2.6, 3.0}});
+  return w;
+}
+
+/// Two clusters of viewpoints, one on each side of the wall, farther apart than ρ = 1 m.
+std::vector<Viewpoint> two_clusters() {
+  std::vector<Viewpoint> vps;
+  for (const double x : {0.6, 1.1, 1.5, 2.8, 3.3}) {
+    for (const double y : {1.0, 2.0, 3.0}) {
+      Viewpoint vp;
+      vp.position_enu_m = {x, y, 1.5};
+      vps.push_back(vp);
+    }
+  }
+  return vps;
+}
+
+TEST(GviGraph, BuildGraphJoinsOnlyFreeEdgesWithinRange) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, split_room());
+  const GviConfig c = test::room_gvi_config();
+  const std::vector<Viewpoint> vps = two_clusters();
+  InspectionGraph g;
+  const VertexId robot = build_graph(m, vps, {1.0, 1.5, 1.5}, c, g);
+  EXPECT_EQ(robot, 0);
+  ASSERT_EQ(g.vertex_count(), vps.size() + 1);
+  EXPECT_GT(g.edge_count(), 0U);
+  for (VertexId v = 0; v < static_cast<VertexId>(g.vertex_count()); ++v) {
+    if (v > 0) {
+      EXPECT_EQ(g.viewpoint(v), v - 1);
+    }
+    for (const GraphEdge& e : g.edges(v)) {
+      EXPECT_LE(e.length_m, c.edge_range_m + 1e-12);
+      EXPECT_EQ(map::segment_collision(m, g.position(v), g.position(e.to), c.robot), map::CollisionStatus::kFree);
+    }
+  }
+  // Without extension the far cluster is out of reach.
+  ShortestPaths sp;
+  sp.run(g, robot);
+  for (VertexId v = 1; v < static_cast<VertexId>(g.vertex_count()); ++v) {
+    EXPECT_EQ(std::isfinite(sp.distance_m(v)), g.position(v).x() < 2.0) << g.position(v).transpose();
+  }
+}
+
+TEST(GviGraph, GraphExtensionConnectsTwoSeparatedClusters) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, split_room());
+  GviConfig c = test::room_gvi_config();
+  c.max_extension_samples = 5000;
+  const std::vector<Viewpoint> vps = two_clusters();
+  InspectionGraph g;
+  const VertexId robot = build_graph(m, vps, {1.0, 1.5, 1.5}, c, g);
+  const std::size_t before = g.vertex_count();
+  std::vector<std::uint8_t> reachable;
+  const ExtensionStats stats = extend_graph(m, inspection_box(kRoom, c), c, robot, g, reachable);
+  EXPECT_TRUE(stats.connected);
+  EXPECT_EQ(stats.viewpoints_unreachable, 0);
+  EXPECT_GT(stats.samples_added, 0);
+  EXPECT_LT(stats.samples_drawn, c.max_extension_samples);  // it stopped as soon as it was connected
+  EXPECT_EQ(g.vertex_count(), before + static_cast<std::size_t>(stats.samples_added));
+  ASSERT_EQ(reachable.size(), vps.size());
+  for (const std::uint8_t r : reachable) EXPECT_EQ(r, 1);
+  ShortestPaths sp;
+  sp.run(g, robot);
+  for (VertexId v = 1; v <= static_cast<VertexId>(vps.size()); ++v) EXPECT_TRUE(std::isfinite(sp.distance_m(v)));
+  for (VertexId v = 0; v < static_cast<VertexId>(g.vertex_count()); ++v) {
+    for (const GraphEdge& e : g.edges(v)) {
+      EXPECT_EQ(map::segment_collision(m, g.position(v), g.position(e.to), c.robot), map::CollisionStatus::kFree);
+    }
+  }
+}
+
+TEST(GviGraph, UnreachableViewpointsAreDroppedAndCounted) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  test::map_scene::BoxWorld sealed = room_world();
+  sealed.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, 4.0, 3.0}});  // no door
+  paint_world(m, sealed);
+  GviConfig c = test::room_gvi_config();
+  c.max_extension_samples = 300;
+  const std::vector<Viewpoint> vps = two_clusters();
+  InspectionGraph g;
+  const VertexId robot = build_graph(m, vps, {1.0, 1.5, 1.5}, c, g);
+  std::vector<std::uint8_t> reachable;
+  const ExtensionStats stats = extend_graph(m, inspection_box(kRoom, c), c, robot, g, reachable);
+  EXPECT_FALSE(stats.connected);
+  EXPECT_EQ(stats.samples_drawn, c.max_extension_samples);  // bounded
+  EXPECT_EQ(stats.viewpoints_unreachable, 6);               // the cluster behind the wall
+  for (std::size_t i = 0; i < vps.size(); ++i) EXPECT_EQ(reachable[i] != 0, vps[i].position_enu_m.x() < 2.0);
+}
+
+TEST(GviGraph, ExtensionIsDeterministicForASeed) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, split_room());
+  GviConfig c = test::room_gvi_config();
+  c.max_extension_samples = 5000;
+  const std::vector<Viewpoint> vps = two_clusters();
+  auto run = [&](std::uint64_t seed) {
+    c.seed = seed;
+    InspectionGraph g;
+    const VertexId robot = build_graph(m, vps, {1.0, 1.5, 1.5}, c, g);
+    std::vector<std::uint8_t> reachable;
+    extend_graph(m, inspection_box(kRoom, c), c, robot, g, reachable);
+    std::vector<double> coords;
+    for (VertexId v = 0; v < static_cast<VertexId>(g.vertex_count()); ++v) {
+      for (int k = 0; k < 3; ++k) coords.push_back(g.position(v)[k]);
+    }
+    return coords;
+  };
+  EXPECT_EQ(run(5), run(5));
+  EXPECT_NE(run(5), run(6));
+}
+
+// ---- the whole algorithm --------------------------------------------------------------------------------
+
+struct RoomPlan {
+  map::VoxelMap map;
+  map::CameraRays rays;
+  GviPlanner planner;
+  GviPlan plan;
+};
+
+RoomPlan plan_room(const GviConfig& c, const Eigen::Vector3d& robot = {1.0, 1.0, 1.2}) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  test::map_scene::BoxWorld w = room_world();
+  w.obstacles.push_back({{1.8, 1.8, 0.0}, {2.2, 2.2, 3.0}});  // a pillar: occlusion and a detour
+  paint_world(m, w);
+  map::CameraRays rays = test::coarse_camera();
+  auto planner = GviPlanner::create(m.grid(), kRoom.size_m(), rays.directions_camera().size(), c);
+  EXPECT_TRUE(planner.ok()) << (planner.ok() ? "" : planner.error().message);
+  auto plan = planner->plan(m, rays, test::all_but_floor(), kRoom, robot);
+  EXPECT_TRUE(plan.ok()) << (plan.ok() ? "" : plan.error().message);
+  return {std::move(m), std::move(rays), std::move(planner).value(), std::move(plan).value()};
+}
+
+TEST(GviPlan, OpenPathCostEqualsTheConcatenatedPath) {
+  GviConfig c = test::room_gvi_config();
+  c.shortcut = false;
+  const RoomPlan r = plan_room(c);
+  const GviPlan& p = r.plan;
+  ASSERT_GT(p.stats.selected, 3U);
+  ASSERT_EQ(p.order.order.size(), p.stats.selected + 1);
+  EXPECT_EQ(p.order.order[0], 0);
+  EXPECT_DOUBLE_EQ(p.order.cost_m, tsp::open_path_cost(p.order.costs_m, p.order.order));
+  EXPECT_NEAR(path_length_m(p.path), p.order.cost_m, 1e-9);
+  EXPECT_EQ(p.path.front().position_enu_m, Eigen::Vector3d(1.0, 1.0, 1.2));
+}
+
+TEST(GviPlan, ViewpointsAreStopsWithTheirYawInVisitingOrder) {
+  const GviConfig c = test::room_gvi_config();
+  const RoomPlan r = plan_room(c);
+  const GviPlan& p = r.plan;
+  std::vector<const Waypoint*> stops;
+  for (const Waypoint& w : p.path) {
+    if (w.stop) stops.push_back(&w);
+  }
+  ASSERT_EQ(stops.size(), p.visit_viewpoints.size());
+  ASSERT_EQ(p.visit_viewpoints.size(), p.stats.selected);
+  for (std::size_t k = 0; k < stops.size(); ++k) {
+    const Viewpoint& vp = r.planner.viewpoints()[static_cast<std::size_t>(p.visit_viewpoints[k])];
+    EXPECT_EQ(stops[k]->position_enu_m, vp.position_enu_m);
+    EXPECT_EQ(stops[k]->yaw_mode, YawMode::kFixed);
+    EXPECT_EQ(stops[k]->yaw_rad, vp.yaw_rad);
+    EXPECT_EQ(stops[k]->dwell_s, c.viewpoint_dwell_s);
+  }
+  EXPECT_TRUE(p.path.back().stop);  // the path ends at a viewpoint
+}
+
+TEST(GviPlan, ShortcutsKeepClearanceAndNeverSkipAViewpoint) {
+  GviConfig c = test::room_gvi_config();
+  c.min_gain_voxels = 60;  // fewer, farther apart viewpoints: legs with intermediate vertices
+  c.shortcut = false;
+  const RoomPlan longer = plan_room(c);
+  ASSERT_GT(longer.plan.path.size(), longer.plan.visit_viewpoints.size() + 1);
+  c.shortcut = true;
+  const RoomPlan shorter = plan_room(c);
+  EXPECT_EQ(shorter.plan.visit_viewpoints, longer.plan.visit_viewpoints);  // same selection and order
+  EXPECT_LT(shorter.plan.stats.path_m, longer.plan.stats.path_m);
+  EXPECT_LT(shorter.plan.path.size(), longer.plan.path.size());
+  for (std::size_t i = 0; i + 1 < shorter.plan.path.size(); ++i) {
+    EXPECT_EQ(map::segment_collision(shorter.map, shorter.plan.path[i].position_enu_m,
+                                     shorter.plan.path[i + 1].position_enu_m, c.robot),
+              map::CollisionStatus::kFree)
+        << "segment " << i;
+  }
+}
+
+TEST(GviPlan, AfterSeeingFromTheSelectionNoViewpointGainsMinGain) {
+  const GviConfig c = test::room_gvi_config();
+  RoomPlan r = plan_room(c);
+  ASSERT_GT(r.plan.stats.coverable_voxels, 500U);
+  EXPECT_GE(r.plan.stats.covered_voxels, r.plan.stats.coverable_voxels * 95 / 100);
+  // Let the camera see from every selected viewpoint, then ask every reachable viewpoint again.
+  map::CameraModel within_delta = r.rays.model();
+  within_delta.max_range_m = c.delta_max_m;
+  auto seeing = map::CameraRays::create(within_delta);
+  ASSERT_TRUE(seeing.ok());
+  for (const std::int32_t i : r.plan.visit_viewpoints) {
+    const Viewpoint& vp = r.planner.viewpoints()[static_cast<std::size_t>(i)];
+    map::update_camera_coverage(r.map, *seeing,
+                                Pose::from_position_yaw(vp.position_enu_m, vp.yaw_rad).compose(c.body_to_camera));
+  }
+  map::VoxelSet scratch(r.map.voxel_count(), r.rays.directions_camera().size());
+  const map::Aabb box = inspection_box(kRoom, c);
+  for (std::size_t i = 0; i < r.planner.viewpoints().size(); ++i) {
+    if (r.planner.reachable()[i] == 0) continue;
+    const Viewpoint& vp = r.planner.viewpoints()[i];
+    map::visual_gain(r.map, r.rays, Pose::from_position_yaw(vp.position_enu_m, vp.yaw_rad).compose(c.body_to_camera),
+                     c.delta_max_m, test::all_but_floor(), scratch);
+    std::uint32_t in_box = 0;
+    for (const map::VoxelIndex v : scratch.indices()) in_box += box.contains(r.map.grid().center_of(v)) ? 1U : 0U;
+    EXPECT_LT(in_box, c.min_gain_voxels) << "viewpoint " << i;
+  }
+  // A re-plan on the map seen this way has nothing left to do.
+  auto again = r.planner.plan(r.map, r.rays, test::all_but_floor(), kRoom, {1.0, 1.0, 1.2});
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->stats.selected, 0U);
+  EXPECT_TRUE(again->path.empty());
+}
+
+TEST(GviPlan, TheFloorIsNotInVcAndGainsStayInTheBox) {
+  const RoomPlan r = plan_room(test::room_gvi_config());
+  const map::Aabb box = inspection_box(kRoom, r.planner.config());
+  ASSERT_FALSE(r.planner.gain_voxels().empty());
+  for (const map::VoxelIndex v : r.planner.gain_voxels()) {
+    const Eigen::Vector3d p = r.map.grid().center_of(v);
+    EXPECT_GT(p.z(), 0.1);
+    EXPECT_TRUE(box.contains(p));
+    EXPECT_EQ(r.map.occupancy(v), map::Occupancy::kOccupied);
+  }
+}
+
+TEST(GviPlan, SameSeedSamePlanBitForBit) {
+  const GviConfig c = test::room_gvi_config();
+  const RoomPlan a = plan_room(c);
+  const RoomPlan b = plan_room(c);
+  ASSERT_EQ(a.plan.path.size(), b.plan.path.size());
+  for (std::size_t i = 0; i < a.plan.path.size(); ++i) {
+    EXPECT_EQ(a.plan.path[i].position_enu_m, b.plan.path[i].position_enu_m);
+    EXPECT_EQ(a.plan.path[i].yaw_rad, b.plan.path[i].yaw_rad);
+  }
+  EXPECT_EQ(a.plan.visit_viewpoints, b.plan.visit_viewpoints);
+}
+
+TEST(GviPlan, TspOrderIsShorterThanTheGreedySelectionOrder) {
+  const RoomPlan r = plan_room(test::room_gvi_config());
+  const GviPlan& p = r.plan;
+  std::vector<tsp::Node> selection_order(p.order.selected.size());
+  for (std::size_t i = 0; i < selection_order.size(); ++i) selection_order[i] = static_cast<tsp::Node>(i);
+  EXPECT_LT(p.order.cost_m, tsp::open_path_cost(p.order.costs_m, selection_order));
+}
+
+TEST(GviPlan, RefusesBadInputsWithAReason) {
+  GviConfig c = test::room_gvi_config();
+  c.grid_spacing_m = 0.0;
+  const Status bad = validate(c);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().message, "gvi.grid_spacing_m must be > 0, got 0");
+  c = test::room_gvi_config();
+  c.delta_max_m = 0.4;
+  EXPECT_NE(validate(c).error().message.find("gvi.delta_max_m"), std::string::npos);
+
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  const map::CameraRays rays = test::coarse_camera();
+  auto planner = GviPlanner::create(m.grid(), kRoom.size_m(), rays.directions_camera().size(), test::room_gvi_config());
+  ASSERT_TRUE(planner.ok());
+  const auto nan_robot = planner->plan(m, rays, {}, kRoom, {NAN, 1.0, 1.0});
+  ASSERT_FALSE(nan_robot.ok());
+  EXPECT_NE(nan_robot.error().message.find("robot position"), std::string::npos);
+  const auto in_wall = planner->plan(m, rays, {}, kRoom, {0.05, 2.0, 1.5});
+  ASSERT_FALSE(in_wall.ok());
+  EXPECT_NE(in_wall.error().message.find("cannot be joined"), std::string::npos);
+  const auto huge = planner->plan(m, rays, {}, {{-5.0, -5.0, 0.0}, {9.0, 9.0, 3.0}}, {1.0, 1.0, 1.2});
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(huge.error().message.find("larger than"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ballast::mission
