@@ -373,6 +373,30 @@ Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, st
   return path;
 }
 
+const char* to_string(GviStage stage) {
+  switch (stage) {
+    case GviStage::kEsdf:
+      return "esdf";
+    case GviStage::kViewpoints:
+      return "viewpoints";
+    case GviStage::kGraph:
+      return "graph";
+    case GviStage::kExtend:
+      return "extend";
+    case GviStage::kGains:
+      return "gains";
+    case GviStage::kCover:
+      return "cover";
+    case GviStage::kOrder:
+      return "order";
+    case GviStage::kPath:
+      return "path";
+    case GviStage::kCount:
+      break;
+  }
+  return "?";
+}
+
 // ---- the planner ----------------------------------------------------------------------------------------
 
 Result<GviPlanner> GviPlanner::create(const map::GridGeometry& grid, const Eigen::Vector3d& max_prior_size_m,
@@ -406,14 +430,24 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   }
   const map::Aabb box = inspection_box(prior, config_);
   if (!box.valid()) return Error{"gvi: the inspection box is empty (the height cap is below the compartment)"};
-  if (Status s = esdf_.compute(map, esdf_region(box, config_)); !s.ok()) return Error{"gvi: " + s.error().message};
-
   GviPlan plan;
   GviStats& stats = plan.stats;
+  TimeNs t_ns = now_ns_ ? now_ns_() : 0;
+  const auto lap = [&](GviStage stage) {
+    if (!now_ns_) return;
+    const TimeNs now = now_ns_();
+    stats.stage_ns[static_cast<std::size_t>(stage)] = now - t_ns;
+    t_ns = now;
+  };
+  if (Status s = esdf_.compute(map, esdf_region(box, config_)); !s.ok()) return Error{"gvi: " + s.error().message};
+  lap(GviStage::kEsdf);
   stats.viewpoint = generate_viewpoints(map, esdf_, box, config_, viewpoints_);
   stats.viewpoints = static_cast<std::uint32_t>(viewpoints_.size());
+  lap(GviStage::kViewpoints);
   const VertexId robot = build_graph(map, viewpoints_, robot_position_enu_m, config_, graph_);
+  lap(GviStage::kGraph);
   stats.extension = extend_graph(map, box, config_, robot, graph_, reachable_);
+  lap(GviStage::kExtend);
   stats.graph_vertices = static_cast<std::uint32_t>(graph_.vertex_count());
   stats.graph_edges = static_cast<std::uint32_t>(graph_.edge_count());
   if (!viewpoints_.empty() && graph_.edges(robot).empty()) {
@@ -421,7 +455,9 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   }
 
   compute_visual_gains(map, rays, vc, box, viewpoints_, reachable_, config_, gain_scratch_, gains_, &element_voxels_);
+  lap(GviStage::kGains);
   const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
+  lap(GviStage::kCover);
   stats.coverable_voxels = cover.coverable;
   stats.covered_voxels = cover.covered;
   stats.selected = static_cast<std::uint32_t>(cover.selected.size());
@@ -435,7 +471,9 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   auto order = order_vertices(graph_, selected, config_, trees_);
   if (!order.ok()) return order.error();
   plan.order = std::move(order).value();
+  lap(GviStage::kOrder);
   plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_);
+  lap(GviStage::kPath);
   for (std::size_t t = 1; t < plan.order.order.size(); ++t) {
     plan.visit_viewpoints.push_back(
         graph_.viewpoint(plan.order.selected[static_cast<std::size_t>(plan.order.order[t])]));

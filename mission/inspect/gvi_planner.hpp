@@ -19,7 +19,9 @@
 // Pure computation on a const map: no I/O, no threads, no clock (the TSP stops on its iteration budget; its
 // time budget is only a safety net). Deterministic: same map, inputs and GviConfig::seed → the same plan,
 // bit for bit. docs/planning.md "General visual inspection (GVI)" documents every parameter.
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <span>
 #include <vector>
@@ -164,6 +166,10 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
 Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
                       const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config);
 
+/// Stages of GviPlanner::plan, for GviStats::stage_ns.
+enum class GviStage : std::uint8_t { kEsdf, kViewpoints, kGraph, kExtend, kGains, kCover, kOrder, kPath, kCount };
+const char* to_string(GviStage stage);
+
 struct GviStats {
   ViewpointStats viewpoint;
   ExtensionStats extension;
@@ -175,6 +181,8 @@ struct GviStats {
   std::uint32_t selected = 0;             ///< viewpoints chosen (the robot's vertex not counted)
   std::uint64_t gain_evaluations = 0;     ///< lazy-greedy re-pricings
   double path_m = 0.0;                    ///< length of the returned path
+  /// Time per stage by the clock given to GviPlanner::set_clock (all 0 without one).
+  std::array<TimeNs, static_cast<std::size_t>(GviStage::kCount)> stage_ns{};
 };
 
 struct GviPlan {
@@ -200,6 +208,9 @@ class GviPlanner {
                        const map::Aabb& prior, const Eigen::Vector3d& robot_position_enu_m);
 
   [[nodiscard]] const GviConfig& config() const { return config_; }
+  /// A clock (ns) to time the stages with (GviStats::stage_ns); empty = no timing. The plan itself never
+  /// depends on it.
+  void set_clock(std::function<TimeNs()> now_ns) { now_ns_ = std::move(now_ns); }
   // The last plan's intermediate products (tests, telemetry, the benchmark).
   [[nodiscard]] const std::vector<Viewpoint>& viewpoints() const { return viewpoints_; }
   [[nodiscard]] const std::vector<std::uint8_t>& reachable() const { return reachable_; }
@@ -222,6 +233,7 @@ class GviPlanner {
   CoverSets gains_;
   std::vector<map::VoxelIndex> element_voxels_;
   std::vector<ShortestPaths> trees_;
+  std::function<TimeNs()> now_ns_;
 };
 
 }  // namespace ballast::mission

@@ -1,0 +1,209 @@
+// ballast-bench gvi — the GVI plan (Algorithm 1, mission/inspect) for one explored compartment (DESIGN §7:
+// "GVI plan for one compartment ≤ 1 s"):
+//   gvi_plan   the whole plan on a fixed explored compartment (sim18 K1 by default, 0.05 m voxels): the map
+//              is built from static simulated OS0-64 scans (the scenario's LiDAR model and noise, seeded) at
+//              a fixed set of poses inside the compartment, with no camera coverage yet, so the plan has
+//              every surface to cover. The baseline measured in the same run is the nearest-neighbour
+//              ordering of the same selection over the same graph distances: nn_path_m, against our
+//              open-path TSP order's tour_m (both without shortcutting; path_m is the flown path, with
+//              shortcuts). ms is the median of --repeat plans; stage times are of the median run.
+//
+//   build/bin/ballast-bench gvi [--scenario NAME] [--compartment ID] [--resolution M] [--repeat N]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "bench/bench_registry.hpp"
+#include "mission/inspect/gvi_planner.hpp"
+#include "mission/map/voxel_map.hpp"
+#include "sim/ground_truth.hpp"
+#include "sim/lidar.hpp"
+#include "sim/scenario.hpp"
+#include "sim/simulator.hpp"
+
+namespace ballast::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+TimeNs steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+std::string num(double v, int digits = 3) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+/// Open path from node 0 always to the nearest unvisited node (ties: lowest index).
+double nearest_neighbour_cost(const mission::tsp::RealCostMatrix& costs) {
+  const std::size_t n = costs.size();
+  if (n < 2) return 0.0;
+  std::vector<std::uint8_t> visited(n, 0);
+  std::size_t at = 0;
+  visited[0] = 1;
+  double total = 0.0;
+  for (std::size_t step = 1; step < n; ++step) {
+    std::size_t best = n;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (visited[j] == 0 && (best == n || costs(at, j) < costs(at, best))) best = j;
+    }
+    total += costs(at, best);
+    visited[best] = 1;
+    at = best;
+  }
+  return total;
+}
+
+struct Options {
+  std::string scenario = "sim18";
+  std::string compartment = "K1";
+  double resolution_m = 0.05;
+  int repeat = 5;
+};
+
+int fail(const std::string& message) {
+  std::cerr << "gvi bench: " << message << "\n";
+  return 1;
+}
+
+int run_gvi_bench(const std::vector<std::string>& args) {
+  Options o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    if (a == "--scenario" && has_value) {
+      o.scenario = args[++i];
+    } else if (a == "--compartment" && has_value) {
+      o.compartment = args[++i];
+    } else if (a == "--resolution" && has_value) {
+      o.resolution_m = std::stod(args[++i]);
+    } else if (a == "--repeat" && has_value) {
+      o.repeat = std::max(1, std::stoi(args[++i]));
+    } else {
+      return fail("unknown or incomplete argument '" + a +
+                  "' (use --scenario NAME --compartment ID --resolution M --repeat N)");
+    }
+  }
+
+  // ── the world and the robot's priors ──
+  auto scenario = sim::load_scenario(sim::resolve_scenario(o.scenario));
+  if (!scenario.ok()) return fail(scenario.error().message);
+  sim::SimulatorOptions sim_options;
+  sim_options.inspectable = false;
+  sim_options.camera = false;
+  sim_options.imu = false;
+  auto simulator = sim::Simulator::create(*scenario, sim_options);
+  if (!simulator.ok()) return fail(simulator.error().message);
+  const sim::Simulator& world = **simulator;
+  const sim::Blueprint blueprint = scenario->blueprint();
+  const auto it = std::find_if(blueprint.compartments.begin(), blueprint.compartments.end(),
+                               [&](const sim::BlueprintCompartment& c) { return c.id == o.compartment; });
+  if (it == blueprint.compartments.end()) return fail("no compartment '" + o.compartment + "' in " + o.scenario);
+  const map::Aabb prior = map::Aabb::from_center_size(it->centre_m, it->size_m);
+  const auto truth_index = scenario->find(o.compartment);
+  const sim::Aabb interior = scenario->compartments[*truth_index].interior;
+
+  // ── the explored compartment: static OS0-64 scans from a 3 × 3 × 3 set of poses ──
+  map::MapConfig map_config;
+  map_config.bounds_world = prior;
+  map_config.margin_m = 1.0;
+  map_config.resolution_m = o.resolution_m;
+  map_config.max_range_m = 20.0;
+  auto created = map::VoxelMap::create(map_config);
+  if (!created.ok()) return fail(created.error().message);
+  map::VoxelMap voxel_map = std::move(created).value();
+  auto intrinsics = sim::LidarIntrinsics::load(scenario->lidar.metadata);
+  if (!intrinsics.ok()) return fail(intrinsics.error().message);
+  sim::LidarModel lidar(scenario->lidar, *intrinsics, scenario->seed);
+  LidarScan scan;
+  lidar.prepare(scan);
+  sim::OrientedBox body;
+  body.half_size = 0.5 * scenario->vehicle.box_size_m;
+  std::size_t scans = 0;
+  const auto t_map = Clock::now();
+  for (const double fz : {0.3, 0.5, 0.72}) {
+    for (const double fy : {0.25, 0.5, 0.75}) {
+      for (const double fx : {0.25, 0.5, 0.75}) {
+        const Eigen::Vector3d p = interior.min + Eigen::Vector3d(fx, fy, fz).cwiseProduct(interior.size());
+        body.centre = p;
+        if (world.collision_world().nearest(body, 0.15).distance_m < 0.15) continue;  // inside structure
+        const Pose sensor = Pose::from_position_yaw(p, 0.3 * static_cast<double>(scans)).compose(lidar.body_to_sensor());
+        const TimeNs t0 = static_cast<TimeNs>(scans) * lidar.frame_period_ns();
+        for (std::size_t c = 0; c < lidar.columns(); ++c) {
+          lidar.cast_column(world.ray_scene(), world.geometry(), sensor, c, t0 + lidar.column_offset_ns(c), scan);
+        }
+        scan.stamp_ns = t0;
+        if (!voxel_map.integrate_scan(scan, sensor).ok()) return fail("a scan was refused");
+        ++scans;
+      }
+    }
+  }
+  std::cerr << "gvi bench: mapped " << o.scenario << " " << o.compartment << " from " << scans << " scans in "
+            << num(std::chrono::duration<double, std::milli>(Clock::now() - t_map).count(), 0) << " ms\n";
+
+  // ── the planner, configured from the scenario ──
+  mission::GviConfig config;
+  config.delta_min_m = scenario->mission.delta_min_m;
+  config.delta_max_m = scenario->mission.delta_max_m;
+  config.max_height_m = scenario->mission.max_flight_height_m;
+  config.robot.size_m = scenario->vehicle.box_size_m;
+  config.body_to_camera = sim::CameraModel(scenario->camera).body_to_camera;
+  map::CameraModel camera;
+  camera.hfov_rad = scenario->camera.hfov_deg * std::numbers::pi / 180.0;
+  camera.vfov_rad = scenario->camera.vfov_deg * std::numbers::pi / 180.0;
+  camera.max_range_m = scenario->mission.delta_max_m + 1.0;
+  auto rays = map::CameraRays::create(camera);
+  if (!rays.ok()) return fail(rays.error().message);
+  map::SurfaceFilter vc;
+  if (!scenario->mission.inspect_floor) {
+    const double floor_z = prior.min_m.z();
+    vc.exclude_z_band(floor_z - 10.0, floor_z + 1.5 * o.resolution_m);
+  }
+  auto planner = mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), rays->directions_camera().size(), config);
+  if (!planner.ok()) return fail(planner.error().message);
+  planner->set_clock(steady_now_ns);
+  const Eigen::Vector3d start = scenario->mission.start_position_m;
+
+  std::vector<std::pair<double, mission::GviPlan>> runs;
+  for (int r = 0; r < o.repeat; ++r) {
+    const auto t0 = Clock::now();
+    auto plan = planner->plan(voxel_map, *rays, vc, prior, start);
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (!plan.ok()) return fail(plan.error().message);
+    runs.emplace_back(ms, std::move(plan).value());
+  }
+  std::sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const auto& [ms, plan] = runs[runs.size() / 2];
+  const double nn_m = nearest_neighbour_cost(plan.order.costs_m);
+  std::string stages;
+  for (std::size_t s = 0; s < plan.stats.stage_ns.size(); ++s) {
+    stages += std::string(s ? "," : "") + "\"" + mission::to_string(static_cast<mission::GviStage>(s)) +
+              "\":" + num(1e-6 * static_cast<double>(plan.stats.stage_ns[s]), 1);
+  }
+  std::cout << "{\"bench\":\"gvi_plan\",\"scenario\":\"" << o.scenario << "\",\"compartment\":\"" << o.compartment
+            << "\",\"resolution_m\":" << num(o.resolution_m, 3) << ",\"viewpoints\":" << plan.stats.viewpoints
+            << ",\"reachable\":" << plan.stats.viewpoints - static_cast<std::uint32_t>(
+                                                               plan.stats.extension.viewpoints_unreachable)
+            << ",\"graph_vertices\":" << plan.stats.graph_vertices << ",\"graph_edges\":" << plan.stats.graph_edges
+            << ",\"coverable_voxels\":" << plan.stats.coverable_voxels
+            << ",\"covered_voxels\":" << plan.stats.covered_voxels << ",\"selected\":" << plan.stats.selected
+            << ",\"path_m\":" << num(plan.stats.path_m, 2) << ",\"tour_m\":" << num(plan.order.cost_m, 2)
+            << ",\"nn_path_m\":" << num(nn_m, 2) << ",\"nn_over_tour\":" << num(nn_m / plan.order.cost_m, 3)
+            << ",\"ms\":" << num(ms, 1) << ",\"stages_ms\":{" << stages << "}}\n";
+  return 0;
+}
+
+}  // namespace
+
+BALLAST_BENCH_SUITE(gvi, "GVI plan of one explored compartment; TSP order vs nearest neighbour", run_gvi_bench);
+
+}  // namespace ballast::bench
