@@ -4,13 +4,13 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <string>
 
 #include "mission/tsp/solver.hpp"
 
 namespace ballast::mission {
 namespace {
-
 
 bool is_free(map::CollisionStatus s) { return s == map::CollisionStatus::kFree; }
 
@@ -57,7 +57,9 @@ Pose camera_pose(const Viewpoint& vp, const GviConfig& config) {
 }  // namespace
 
 Status validate(const GviConfig& c) {
-  auto bad = [](const char* field, const char* rule, double value) { return Status(Error{field_error(field, rule, value)}); };
+  auto bad = [](const char* field, const char* rule, double value) {
+    return Status(Error{field_error(field, rule, value)});
+  };
   if (!(c.box_margin_m >= 0.0) || !std::isfinite(c.box_margin_m)) return bad("box_margin_m", ">= 0", c.box_margin_m);
   if (std::isnan(c.max_height_m)) return bad("max_height_m", "a number (inf = no cap)", c.max_height_m);
   if (!(c.grid_spacing_m > 0.0) || !std::isfinite(c.grid_spacing_m)) {
@@ -70,6 +72,7 @@ Status validate(const GviConfig& c) {
   if (!(c.min_horizontal_gradient >= 0.0 && c.min_horizontal_gradient <= 1.0)) {
     return bad("min_horizontal_gradient", "in [0, 1]", c.min_horizontal_gradient);
   }
+  if (c.yaws_per_point < 1) return bad("yaws_per_point", ">= 1", static_cast<double>(c.yaws_per_point));
   if (!(c.robot.size_m.array() > 0.0).all() || !c.robot.size_m.allFinite()) {
     return bad("robot.size_m", "> 0 on every axis", c.robot.size_m.minCoeff());
   }
@@ -145,6 +148,11 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
           ++stats.fallback_yaw;
         }
         out.push_back(vp);
+        for (std::int32_t k = 1; k < config.yaws_per_point; ++k) {
+          Viewpoint extra = vp;
+          extra.yaw_rad = wrap_angle_rad(vp.yaw_rad + 2.0 * std::numbers::pi * k / config.yaws_per_point);
+          out.push_back(extra);
+        }
       }
     }
   }
@@ -159,7 +167,12 @@ VertexId build_graph(const map::VoxelMap& map, std::span<const Viewpoint> viewpo
   graph.reserve(viewpoints.size() + 1 + static_cast<std::size_t>(config.max_extension_samples));
   const VertexId robot = graph.add_vertex(robot_position_enu_m, VertexKind::kRobot);
   for (std::size_t i = 0; i < viewpoints.size(); ++i) {
-    graph.add_vertex(viewpoints[i].position_enu_m, VertexKind::kViewpoint, static_cast<std::int32_t>(i));
+    const auto vi = static_cast<std::int32_t>(i);
+    // Headings of one grid point are consecutive and share its vertex.
+    const bool same_point = i > 0 && viewpoints[i].position_enu_m == viewpoints[i - 1].position_enu_m;
+    const VertexId v = same_point ? graph.vertex_of_viewpoint(vi - 1)
+                                  : graph.add_vertex(viewpoints[i].position_enu_m, VertexKind::kViewpoint, vi);
+    graph.set_vertex_of_viewpoint(vi, v);
   }
   const double rho_sq = config.edge_range_m * config.edge_range_m;
   const auto n = static_cast<VertexId>(graph.vertex_count());
@@ -201,8 +214,8 @@ ExtensionStats extend_graph(const map::VoxelMap& map, const map::Aabb& box, cons
   while (components.marked_in(robot_vertex) < viewpoint_count && stats.samples_drawn < config.max_extension_samples &&
          box.valid()) {
     ++stats.samples_drawn;
-    const Eigen::Vector3d p = box.min_m + Eigen::Vector3d(rng.uniform() * size.x(), rng.uniform() * size.y(),
-                                                          rng.uniform() * size.z());
+    const Eigen::Vector3d p =
+        box.min_m + Eigen::Vector3d(rng.uniform() * size.x(), rng.uniform() * size.y(), rng.uniform() * size.z());
     if (!is_free(map::box_collision(map, p, config.robot))) continue;
     candidates.clear();
     for (VertexId v = 0; v < static_cast<VertexId>(graph.vertex_count()); ++v) {
@@ -233,11 +246,10 @@ ExtensionStats extend_graph(const map::VoxelMap& map, const map::Aabb& box, cons
   }
   stats.connected = components.marked_in(robot_vertex) == viewpoint_count;
   const std::int32_t robot_root = components.find(robot_vertex);
-  reachable.assign(static_cast<std::size_t>(viewpoint_count), 0);
-  for (VertexId v = 0; v < static_cast<VertexId>(graph.vertex_count()); ++v) {
-    if (graph.kind(v) != VertexKind::kViewpoint) continue;
-    const bool ok = components.find(v) == robot_root;
-    reachable[static_cast<std::size_t>(graph.viewpoint(v))] = ok ? 1 : 0;
+  reachable.assign(graph.viewpoint_count(), 0);
+  for (std::size_t i = 0; i < graph.viewpoint_count(); ++i) {
+    const bool ok = components.find(graph.vertex_of_viewpoint(static_cast<std::int32_t>(i))) == robot_root;
+    reachable[i] = ok ? 1 : 0;
     stats.viewpoints_unreachable += ok ? 0 : 1;
   }
   return stats;
@@ -272,8 +284,8 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
       for (const map::VoxelIndex v : scratch.visible_.indices()) {
         const map::Index3 c = grid.unlinear(v);
         if (!ibox.contains(c)) continue;  // another compartment's surface, seen through an opening
-        const auto local = static_cast<std::uint32_t>(
-            (c.x - ibox.min.x) + d.x * ((c.y - ibox.min.y) + d.y * (c.z - ibox.min.z)));
+        const auto local =
+            static_cast<std::uint32_t>((c.x - ibox.min.x) + d.x * ((c.y - ibox.min.y) + d.y * (c.z - ibox.min.z)));
         std::int32_t& element = scratch.element_of_local_[local];
         if (element < 0) {
           element = static_cast<std::int32_t>(next_element++);
@@ -291,9 +303,12 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
 // ---- line 12 --------------------------------------------------------------------------------------------
 
 Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const VertexId> selected,
-                                  const GviConfig& config, std::vector<ShortestPaths>& trees) {
+                                  std::span<const std::int32_t> node_viewpoints, const GviConfig& config,
+                                  std::vector<ShortestPaths>& trees) {
   VisitOrder out;
   out.selected.assign(selected.begin(), selected.end());
+  out.node_viewpoints.assign(node_viewpoints.begin(), node_viewpoints.end());
+  if (out.node_viewpoints.size() != selected.size()) return Error{"gvi: order_vertices needs one viewpoint per node"};
   const std::size_t k = selected.size();
   if (k == 0) return Error{"gvi: order_vertices needs at least the robot's vertex"};
   if (trees.size() < k) trees.resize(k);
@@ -336,7 +351,8 @@ Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, st
   std::vector<Eigen::Vector3d> points;
   for (std::size_t t = 0; t + 1 < order.order.size(); ++t) {
     const auto from = static_cast<std::size_t>(order.order[t]);
-    const VertexId to = order.selected[static_cast<std::size_t>(order.order[t + 1])];
+    const auto to_node = static_cast<std::size_t>(order.order[t + 1]);
+    const VertexId to = order.selected[to_node];
     leg.clear();
     trees[from].append_path(to, leg);  // reachable: order_vertices checked every pair
     points.clear();
@@ -361,7 +377,7 @@ Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, st
       w.position_enu_m = points[p];
       path.push_back(w);
     }
-    const Viewpoint& vp = viewpoints[static_cast<std::size_t>(graph.viewpoint(to))];
+    const Viewpoint& vp = viewpoints[static_cast<std::size_t>(order.node_viewpoints[to_node])];
     Waypoint stop;
     stop.position_enu_m = points.back();
     stop.yaw_rad = vp.yaw_rad;
@@ -465,18 +481,23 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   if (cover.selected.empty()) return plan;  // nothing left to see from here: an empty path
 
   std::vector<VertexId> selected;
+  std::vector<std::int32_t> node_viewpoints;
   selected.reserve(cover.selected.size() + 1);
-  selected.push_back(robot);                                            // line 11
-  for (const std::int32_t vp : cover.selected) selected.push_back(1 + vp);  // build_graph's numbering
-  auto order = order_vertices(graph_, selected, config_, trees_);
+  node_viewpoints.reserve(cover.selected.size() + 1);
+  selected.push_back(robot);  // line 11
+  node_viewpoints.push_back(-1);
+  for (const std::int32_t vp : cover.selected) {
+    selected.push_back(graph_.vertex_of_viewpoint(vp));
+    node_viewpoints.push_back(vp);
+  }
+  auto order = order_vertices(graph_, selected, node_viewpoints, config_, trees_);
   if (!order.ok()) return order.error();
   plan.order = std::move(order).value();
   lap(GviStage::kOrder);
   plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_);
   lap(GviStage::kPath);
   for (std::size_t t = 1; t < plan.order.order.size(); ++t) {
-    plan.visit_viewpoints.push_back(
-        graph_.viewpoint(plan.order.selected[static_cast<std::size_t>(plan.order.order[t])]));
+    plan.visit_viewpoints.push_back(plan.order.node_viewpoints[static_cast<std::size_t>(plan.order.order[t])]);
   }
   stats.path_m = path_length_m(plan.path);
   return plan;

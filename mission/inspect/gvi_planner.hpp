@@ -55,20 +55,23 @@ struct GviConfig {
   /// [0, 1]: when the ESDF gradient's horizontal part is shorter than this (the nearest surface is the floor
   /// or the ceiling), the yaw points away from Bⁱ's centre instead (towards the nearer walls).
   double min_horizontal_gradient = 0.2;
-  map::RobotBox robot;   ///< the robot's box plus margin, for vertices, edges and shortcuts
-  Pose body_to_camera;   ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
+  /// ≥ 1: headings per grid point: the ESDF one and yaws_per_point − 1 more evenly around it (1 = the paper).
+  /// More headings see structure that does not face the nearest surface (webs, brackets, corners).
+  std::int32_t yaws_per_point = 1;
+  map::RobotBox robot;  ///< the robot's box plus margin, for vertices, edges and shortcuts
+  Pose body_to_camera;  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
   // ── lines 2–3: graph ──
-  double edge_range_m = 1.0;              ///< > 0: ρ, longest straight edge
+  double edge_range_m = 1.0;                  ///< > 0: ρ, longest straight edge
   std::int32_t max_extension_samples = 1500;  ///< ≥ 0: random samples extendGraph may draw
-  std::uint64_t seed = 1;                 ///< extendGraph's samples and the TSP
+  std::uint64_t seed = 1;                     ///< extendGraph's samples and the TSP
   // ── lines 5–10: greedy cover ──
   std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
   // ── line 12: ordering ──
   std::int64_t tsp_iterations = 2000;  ///< ≥ 0: perturbation rounds (binding: reproducible order)
   TimeNs tsp_time_ns = 5 * kNsPerS;    ///< > 0: safety limit on the solver's wall time
   // ── line 13: path ──
-  bool shortcut = true;           ///< straighten each leg between viewpoints where the swept box stays free
-  double viewpoint_dwell_s = 0.3; ///< ≥ 0: hold at each viewpoint (≥ one camera period, so a frame is taken there)
+  bool shortcut = true;            ///< straighten each leg between viewpoints where the swept box stays free
+  double viewpoint_dwell_s = 0.3;  ///< ≥ 0: hold at each viewpoint (≥ one camera period, so a frame is taken there)
 };
 
 /// Ok, or the first bad field with its value and the rule ("gvi.grid_spacing_m must be > 0, got 0").
@@ -76,9 +79,9 @@ Status validate(const GviConfig& config);
 
 struct Viewpoint {
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();  ///< robot body centre
-  double yaw_rad = 0.0;          ///< body heading (ENU, about z); the camera looks along it (plus its pitch)
-  double clearance_m = 0.0;      ///< ESDF distance to the nearest occupied voxel, in [δ_min, δ_max]
-  bool yaw_from_gradient = true; ///< false: the fallback heading (see min_horizontal_gradient)
+  double yaw_rad = 0.0;           ///< body heading (ENU, about z); the camera looks along it (plus its pitch)
+  double clearance_m = 0.0;       ///< ESDF distance to the nearest occupied voxel, in [δ_min, δ_max]
+  bool yaw_from_gradient = true;  ///< false: the fallback heading (see min_horizontal_gradient)
 };
 
 /// Bⁱ: `prior` enlarged by box_margin_m on every side, its top clipped to max_height_m.
@@ -100,8 +103,10 @@ struct ViewpointStats {
 ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
                                    const GviConfig& config, std::vector<Viewpoint>& out);
 
-/// Line 2. Rebuilds `graph`: vertex 0 is the robot at `robot_position_enu_m`, vertex 1 + i is viewpoint i; every
-/// pair within ρ whose swept robot box is free is joined. Returns the robot's vertex (0).
+/// Line 2. Rebuilds `graph`: vertex 0 is the robot at `robot_position_enu_m`, then one vertex per viewpoint
+/// position (consecutive viewpoints at the same position — the headings of one grid point — share it; see
+/// InspectionGraph::vertex_of_viewpoint); every pair within ρ whose swept robot box is free is joined.
+/// Returns the robot's vertex (0).
 VertexId build_graph(const map::VoxelMap& map, std::span<const Viewpoint> viewpoints,
                      const Eigen::Vector3d& robot_position_enu_m, const GviConfig& config, InspectionGraph& graph);
 
@@ -147,18 +152,21 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
                           CoverSets& out, std::vector<map::VoxelIndex>* element_voxels = nullptr);
 
 struct VisitOrder {
-  std::vector<VertexId> selected;  ///< the TSP's nodes: [0] the robot, then the chosen viewpoints' vertices
-  tsp::RealCostMatrix costs_m;     ///< shortest-path lengths between `selected` (symmetric)
-  std::vector<tsp::Node> order;    ///< visiting order over `selected`, order[0] == 0
-  double cost_m = 0.0;             ///< open-path cost of `order`
+  std::vector<VertexId> selected;             ///< the TSP's nodes: [0] the robot, then the chosen viewpoints' vertices
+  std::vector<std::int32_t> node_viewpoints;  ///< per node, its viewpoint index (-1 for the robot)
+  tsp::RealCostMatrix costs_m;                ///< shortest-path lengths between `selected` (symmetric)
+  std::vector<tsp::Node> order;               ///< visiting order over `selected`, order[0] == 0
+  double cost_m = 0.0;                        ///< open-path cost of `order`
   std::int64_t tsp_iterations = 0;
 };
 
 /// Line 12. Runs Dijkstra from each selected vertex (`trees` receives one tree per node of `selected`, in that
-/// order), fills the cost matrix and solves the open-path TSP from node 0. Fails if a selected vertex cannot be
-/// reached from the robot. Precondition: selected[0] is the robot's vertex.
+/// order), fills the cost matrix and solves the open-path TSP from node 0. `node_viewpoints` gives each node's
+/// viewpoint (-1 for the robot). Two viewpoints on one vertex cost 0 between them. Fails if a selected vertex
+/// cannot be reached from the robot. Precondition: selected[0] is the robot's vertex.
 Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const VertexId> selected,
-                                  const GviConfig& config, std::vector<ShortestPaths>& trees);
+                                  std::span<const std::int32_t> node_viewpoints, const GviConfig& config,
+                                  std::vector<ShortestPaths>& trees);
 
 /// Line 13. The path: the robot's position, then for each leg the shortest path's vertices to the next
 /// viewpoint (shortcut if enabled); each viewpoint is a stop with YawMode::kFixed, its yaw and viewpoint_dwell_s.
@@ -173,21 +181,21 @@ const char* to_string(GviStage stage);
 struct GviStats {
   ViewpointStats viewpoint;
   ExtensionStats extension;
-  std::uint32_t viewpoints = 0;           ///< kept by line 1
+  std::uint32_t viewpoints = 0;  ///< kept by line 1
   std::uint32_t graph_vertices = 0;
   std::uint32_t graph_edges = 0;
-  std::uint32_t coverable_voxels = 0;     ///< V_C voxels some reachable viewpoint would see
-  std::uint32_t covered_voxels = 0;       ///< ... that the selection sees
-  std::uint32_t selected = 0;             ///< viewpoints chosen (the robot's vertex not counted)
-  std::uint64_t gain_evaluations = 0;     ///< lazy-greedy re-pricings
-  double path_m = 0.0;                    ///< length of the returned path
+  std::uint32_t coverable_voxels = 0;  ///< V_C voxels some reachable viewpoint would see
+  std::uint32_t covered_voxels = 0;    ///< ... that the selection sees
+  std::uint32_t selected = 0;          ///< viewpoints chosen (the robot's vertex not counted)
+  std::uint64_t gain_evaluations = 0;  ///< lazy-greedy re-pricings
+  double path_m = 0.0;                 ///< length of the returned path
   /// Time per stage by the clock given to GviPlanner::set_clock (all 0 without one).
   std::array<TimeNs, static_cast<std::size_t>(GviStage::kCount)> stage_ns{};
 };
 
 struct GviPlan {
-  Path path;                      ///< empty when nothing is left to inspect
-  VisitOrder order;               ///< the TSP instance and its solution
+  Path path;                                   ///< empty when nothing is left to inspect
+  VisitOrder order;                            ///< the TSP instance and its solution
   std::vector<std::int32_t> visit_viewpoints;  ///< viewpoint indices in visiting order
   GviStats stats;
 };

@@ -12,6 +12,7 @@ void InspectionGraph::clear() {
   position_.clear();
   kind_.clear();
   viewpoint_.clear();
+  vertex_of_viewpoint_.clear();
   for (auto& list : adjacency_) list.clear();
   edge_count_ = 0;
 }
@@ -31,6 +32,12 @@ VertexId InspectionGraph::add_vertex(const Eigen::Vector3d& position_enu_m, Vert
   // adjacency_ only grows: lists beyond the vertex count are kept (cleared) for the next plan.
   if (adjacency_.size() < position_.size()) adjacency_.emplace_back();
   return id;
+}
+
+void InspectionGraph::set_vertex_of_viewpoint(std::int32_t viewpoint, VertexId v) {
+  const auto i = static_cast<std::size_t>(viewpoint);
+  if (vertex_of_viewpoint_.size() <= i) vertex_of_viewpoint_.resize(i + 1, kNoVertex);
+  vertex_of_viewpoint_[i] = v;
 }
 
 void InspectionGraph::add_edge(VertexId a, VertexId b) {

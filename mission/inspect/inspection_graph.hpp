@@ -34,7 +34,7 @@ class InspectionGraph {
   /// Reserves room for `vertices` vertices (adjacency lists grow on demand).
   void reserve(std::size_t vertices);
 
-  /// Adds a vertex; `viewpoint` is its index in the viewpoint list (kViewpoint only, else -1).
+  /// Adds a vertex; `viewpoint` is its (first) index in the viewpoint list (kViewpoint only, else -1).
   VertexId add_vertex(const Eigen::Vector3d& position_enu_m, VertexKind kind, std::int32_t viewpoint = -1);
   /// Adds the undirected edge a–b with length |a − b|. Preconditions: a != b, both exist, not yet joined.
   void add_edge(VertexId a, VertexId b);
@@ -43,14 +43,21 @@ class InspectionGraph {
   [[nodiscard]] std::size_t edge_count() const { return edge_count_; }
   [[nodiscard]] const Eigen::Vector3d& position(VertexId v) const { return position_[static_cast<std::size_t>(v)]; }
   [[nodiscard]] VertexKind kind(VertexId v) const { return kind_[static_cast<std::size_t>(v)]; }
-  /// The viewpoint index of a viewpoint vertex, -1 for the others.
+  /// The first viewpoint index of a viewpoint vertex, -1 for the others.
   [[nodiscard]] std::int32_t viewpoint(VertexId v) const { return viewpoint_[static_cast<std::size_t>(v)]; }
   [[nodiscard]] std::span<const GraphEdge> edges(VertexId v) const { return adjacency_[static_cast<std::size_t>(v)]; }
+  /// Viewpoints sharing one position (several headings) share one vertex: viewpoint i's vertex.
+  void set_vertex_of_viewpoint(std::int32_t viewpoint, VertexId v);
+  [[nodiscard]] VertexId vertex_of_viewpoint(std::int32_t viewpoint) const {
+    return vertex_of_viewpoint_[static_cast<std::size_t>(viewpoint)];
+  }
+  [[nodiscard]] std::size_t viewpoint_count() const { return vertex_of_viewpoint_.size(); }
 
  private:
   std::vector<Eigen::Vector3d> position_;
   std::vector<VertexKind> kind_;
   std::vector<std::int32_t> viewpoint_;
+  std::vector<VertexId> vertex_of_viewpoint_;
   std::vector<std::vector<GraphEdge>> adjacency_;  // never shrunk: inner vectors keep their capacity
   std::size_t edge_count_ = 0;
 };

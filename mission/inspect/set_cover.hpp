@@ -41,11 +41,11 @@ struct CoverSets {
 };
 
 struct CoverResult {
-  std::vector<std::int32_t> selected;     ///< set indices in the order they were taken
-  std::vector<std::uint32_t> gains;       ///< each one's marginal gain when it was taken
-  std::uint32_t covered = 0;              ///< elements covered by the selection
-  std::uint32_t coverable = 0;            ///< elements in at least one set
-  std::uint64_t evaluations = 0;          ///< set re-pricings done (the cost lazy greedy saves)
+  std::vector<std::int32_t> selected;  ///< set indices in the order they were taken
+  std::vector<std::uint32_t> gains;    ///< each one's marginal gain when it was taken
+  std::uint32_t covered = 0;           ///< elements covered by the selection
+  std::uint32_t coverable = 0;         ///< elements in at least one set
+  std::uint64_t evaluations = 0;       ///< set re-pricings done (the cost lazy greedy saves)
 };
 
 /// Lazy greedy: takes sets while the best marginal gain is ≥ min_gain (min_gain 0 is treated as 1: a set

@@ -136,7 +136,8 @@ int run_gvi_bench(const std::vector<std::string>& args) {
         const Eigen::Vector3d p = interior.min + Eigen::Vector3d(fx, fy, fz).cwiseProduct(interior.size());
         body.centre = p;
         if (world.collision_world().nearest(body, 0.15).distance_m < 0.15) continue;  // inside structure
-        const Pose sensor = Pose::from_position_yaw(p, 0.3 * static_cast<double>(scans)).compose(lidar.body_to_sensor());
+        const Pose sensor =
+            Pose::from_position_yaw(p, 0.3 * static_cast<double>(scans)).compose(lidar.body_to_sensor());
         const TimeNs t0 = static_cast<TimeNs>(scans) * lidar.frame_period_ns();
         for (std::size_t c = 0; c < lidar.columns(); ++c) {
           lidar.cast_column(world.ray_scene(), world.geometry(), sensor, c, t0 + lidar.column_offset_ns(c), scan);
@@ -168,7 +169,8 @@ int run_gvi_bench(const std::vector<std::string>& args) {
     const double floor_z = prior.min_m.z();
     vc.exclude_z_band(floor_z - 10.0, floor_z + 1.5 * o.resolution_m);
   }
-  auto planner = mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), rays->directions_camera().size(), config);
+  auto planner =
+      mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), rays->directions_camera().size(), config);
   if (!planner.ok()) return fail(planner.error().message);
   planner->set_clock(steady_now_ns);
   const Eigen::Vector3d start = scenario->mission.start_position_m;
@@ -191,8 +193,8 @@ int run_gvi_bench(const std::vector<std::string>& args) {
   }
   std::cout << "{\"bench\":\"gvi_plan\",\"scenario\":\"" << o.scenario << "\",\"compartment\":\"" << o.compartment
             << "\",\"resolution_m\":" << num(o.resolution_m, 3) << ",\"viewpoints\":" << plan.stats.viewpoints
-            << ",\"reachable\":" << plan.stats.viewpoints - static_cast<std::uint32_t>(
-                                                               plan.stats.extension.viewpoints_unreachable)
+            << ",\"reachable\":"
+            << plan.stats.viewpoints - static_cast<std::uint32_t>(plan.stats.extension.viewpoints_unreachable)
             << ",\"graph_vertices\":" << plan.stats.graph_vertices << ",\"graph_edges\":" << plan.stats.graph_edges
             << ",\"coverable_voxels\":" << plan.stats.coverable_voxels
             << ",\"covered_voxels\":" << plan.stats.covered_voxels << ",\"selected\":" << plan.stats.selected

@@ -1,4 +1,6 @@
 // GVI, Algorithm 1 line by line on fully known maps painted from box worlds.
+#include "mission/inspect/gvi_planner.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -6,7 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include "mission/inspect/gvi_planner.hpp"
 #include "unit/inspect/gvi_test_util.hpp"
 
 namespace ballast::mission {
@@ -109,6 +110,34 @@ TEST(GviViewpoints, UnknownSpaceGetsNoViewpoint) {
   generate_viewpoints(m, esdf, box, c, vps);
   ASSERT_FALSE(vps.empty());
   for (const Viewpoint& vp : vps) EXPECT_LT(vp.position_enu_m.x() + c.robot.half_extents_m().x(), 2.0 + 1e-9);
+}
+
+TEST(GviViewpoints, ExtraHeadingsShareTheirPointsGraphVertex) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  GviConfig c = test::room_gvi_config();
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> one;
+  generate_viewpoints(m, esdf, box, c, one);
+  c.yaws_per_point = 4;
+  std::vector<Viewpoint> four;
+  generate_viewpoints(m, esdf, box, c, four);
+  ASSERT_EQ(four.size(), 4 * one.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(four[4 * i].yaw_rad, one[i].yaw_rad);  // the ESDF heading first
+    for (int k = 1; k < 4; ++k) {
+      EXPECT_EQ(four[4 * i + k].position_enu_m, one[i].position_enu_m);
+      EXPECT_NEAR(angle_between(four[4 * i + k].yaw_rad, one[i].yaw_rad),
+                  k == 2 ? std::numbers::pi : 0.5 * std::numbers::pi, 1e-9);
+    }
+  }
+  InspectionGraph g;
+  build_graph(m, four, {1.0, 1.0, 1.2}, c, g);
+  EXPECT_EQ(g.vertex_count(), one.size() + 1);
+  for (std::size_t i = 0; i < four.size(); ++i) {
+    EXPECT_EQ(g.vertex_of_viewpoint(static_cast<std::int32_t>(i)), static_cast<VertexId>(1 + i / 4));
+  }
 }
 
 // ---- lines 2–3 ------------------------------------------------------------------------------------------
@@ -264,6 +293,15 @@ TEST(GviPlan, OpenPathCostEqualsTheConcatenatedPath) {
   EXPECT_DOUBLE_EQ(p.order.cost_m, tsp::open_path_cost(p.order.costs_m, p.order.order));
   EXPECT_NEAR(path_length_m(p.path), p.order.cost_m, 1e-9);
   EXPECT_EQ(p.path.front().position_enu_m, Eigen::Vector3d(1.0, 1.0, 1.2));
+}
+
+TEST(GviPlan, OpenPathCostEqualsTheConcatenatedPathWithSeveralHeadings) {
+  GviConfig c = test::room_gvi_config();
+  c.shortcut = false;
+  c.yaws_per_point = 3;
+  const RoomPlan r = plan_room(c);
+  ASSERT_GT(r.plan.stats.selected, 3U);
+  EXPECT_NEAR(path_length_m(r.plan.path), r.plan.order.cost_m, 1e-9);
 }
 
 TEST(GviPlan, ViewpointsAreStopsWithTheirYawInVisitingOrder) {

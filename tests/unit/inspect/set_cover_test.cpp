@@ -1,12 +1,12 @@
 // Greedy set cover (Algorithm 1 lines 5–10): the lazy version takes exactly plain greedy's sequence.
+#include "mission/inspect/set_cover.hpp"
+
 #include <cstdint>
 #include <random>
 #include <set>
 #include <vector>
 
 #include <gtest/gtest.h>
-
-#include "mission/inspect/set_cover.hpp"
 
 namespace ballast::mission {
 namespace {
