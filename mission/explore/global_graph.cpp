@@ -65,6 +65,8 @@ Result<GlobalGraph> GlobalGraph::create(const GlobalGraphConfig& config, const m
   GlobalGraph g;
   g.config_ = config;
   g.robot_ = robot;
+  g.bare_robot_ = robot;
+  g.bare_robot_.margin_m = 0.0;
   g.graph_ = Graph(config.max_vertices, config.max_neighbours);
   g.tree_ = ShortestPathTree(config.max_vertices, config.max_neighbours);
   g.links_.reserve(config.max_vertices);
@@ -142,13 +144,19 @@ std::size_t GlobalGraph::link(const map::VoxelMap& map, const Eigen::Vector3d& p
   });
   links_.clear();
   const std::size_t tries = std::min(near_.size(), config_.max_endpoint_links);
-  for (std::size_t k = 0; k < tries; ++k) {
-    const Link& n = near_[k];
-    if (map::segment_collision(map, p, graph_.position(n.vertex), robot_) == map::CollisionStatus::kFree) {
-      links_.push_back(n);
-      if (reached_only) break;  // candidates are in order of their total: the first free one is the best
+  auto try_links = [&](const map::RobotBox& box) {
+    for (std::size_t k = 0; k < tries; ++k) {
+      const Link& n = near_[k];
+      if (map::segment_collision(map, p, graph_.position(n.vertex), box) == map::CollisionStatus::kFree) {
+        links_.push_back(n);
+        if (reached_only) break;  // candidates are in order of their total: the first free one is the best
+      }
     }
-  }
+  };
+  try_links(robot_);
+  // The robot may stand closer to a surface than its margin (tracking error): it may leave along a segment that
+  // is free for the bare box. Targets are always held to the full margin.
+  if (links_.empty() && !reached_only) try_links(bare_robot_);
   return links_.size();
 }
 

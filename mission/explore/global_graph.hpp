@@ -67,7 +67,9 @@ class GlobalGraph {
   std::size_t add_path(const map::VoxelMap& map, std::span<const Waypoint> path);
 
   /// Shortest route from `from` to `target` over G_G (both joined to it by free straight segments; a free
-  /// direct segment within endpoint_radius_m is a route too). On kOk, route() starts at `from` and ends at
+  /// direct segment within endpoint_radius_m is a route too). When no segment out of `from` is free for the robot
+  /// box with its margin, segments free for the bare box are used (the robot stands within its margin of a
+  /// surface after a tracking error); everything else keeps the margin. On kOk, route() starts at `from` and ends at
   /// `target`, shortcut where straight segments are free.
   RouteStatus plan_to_point(const map::VoxelMap& map, const Eigen::Vector3d& from_world_m,
                             const Eigen::Vector3d& target_world_m);
@@ -110,6 +112,7 @@ class GlobalGraph {
 
   GlobalGraphConfig config_;
   map::RobotBox robot_;
+  map::RobotBox bare_robot_;  // robot_ without its margin: links out of a start within the margin
   Graph graph_;
   ShortestPathTree tree_;
   VertexId last_added_ = kNoVertex;

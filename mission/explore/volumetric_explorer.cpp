@@ -113,6 +113,8 @@ Result<VolumetricExplorer> VolumetricExplorer::create(const VeConfig& config, co
   VolumetricExplorer e;
   e.config_ = config;
   e.robot_ = robot;
+  e.bare_robot_ = robot;
+  e.bare_robot_.margin_m = 0.0;
   e.gain_rays_ = &gain_rays;
   e.body_to_lidar_ = body_to_lidar;
   const double r = map.grid().resolution_m();
@@ -160,7 +162,17 @@ VeStatus VolumetricExplorer::iterate(map::VoxelMap& map, const VeRequest& reques
     stats_.start_cleared = clear_unknown_robot_box(map, start, robot_) > 0;
     at_start = map::box_collision(map, start, robot_);
   }
-  if (at_start == map::CollisionStatus::kOccupied) return VeStatus::kStartInCollision;
+  if (at_start == map::CollisionStatus::kOccupied) {
+    // Tracking error can leave the robot closer to a surface than its margin. If the bare box is free, leave
+    // along edges checked with the bare box (every other vertex and edge keeps the full margin).
+    at_start = map::box_collision(map, start, bare_robot_);
+    if (at_start == map::CollisionStatus::kUnknown) {
+      stats_.start_cleared = clear_unknown_robot_box(map, start, bare_robot_) > 0;
+      at_start = map::box_collision(map, start, bare_robot_);
+    }
+    if (at_start == map::CollisionStatus::kOccupied) return VeStatus::kStartInCollision;
+    stats_.start_within_margin = at_start == map::CollisionStatus::kFree;
+  }
   if (at_start != map::CollisionStatus::kFree) return VeStatus::kStartOutsideMap;
 
   const VeStatus built = build_graph(map, request);
@@ -225,7 +237,7 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
       p = q + (p - q) * (config_.max_edge_length_m / std::sqrt(d_sq));
     }
     if (!graph_.has_free_slot(nearest) || map::box_collision(map, p, robot_) != map::CollisionStatus::kFree ||
-        map::segment_collision(map, q, p, robot_) != map::CollisionStatus::kFree) {
+        map::segment_collision(map, q, p, edge_robot(nearest)) != map::CollisionStatus::kFree) {
       ++stats_.rejected_collision;
       continue;
     }
@@ -245,7 +257,8 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
     for (const Near& n : near_) {
       if (!graph_.has_free_slot(v)) break;
       if (!graph_.has_free_slot(n.vertex)) continue;
-      if (map::segment_collision(map, graph_.position(n.vertex), p, robot_) == map::CollisionStatus::kFree) {
+      if (map::segment_collision(map, graph_.position(n.vertex), p, edge_robot(n.vertex)) ==
+          map::CollisionStatus::kFree) {
         graph_.add_edge(n.vertex, v, std::sqrt(n.distance_sq));
       }
     }

@@ -6,7 +6,8 @@
 //
 // One iteration = one call to iterate(), bounded by vertex/sample counts (and an optional time budget):
 //   1. the robot box at the start must be free; if it only touches unknown voxels they are set free (the robot
-//      is there, so that space is free — GBPlanner clears the robot's box the same way);
+//      is there, so that space is free — GBPlanner clears the robot's box the same way); if only its margin
+//      touches an occupied voxel (tracking error), the edges out of the start are checked with the bare box;
 //   2. a random geometric graph G_L (RRG) in the sampling box: the compartment prior inflated by a margin,
 //      clipped to the map (robot box inside it) and the flight-height cap; every vertex and edge is
 //      collision-free for the robot box with unknown = not free;
@@ -109,7 +110,9 @@ struct VeStats {
   double best_exploration_gain = 0.0;   ///< Λ_VE of the chosen path
   VertexId best_vertex = kNoVertex;
   bool start_cleared = false;  ///< the start box held unknown voxels and was set free
-  bool budget_hit = false;     ///< the time budget cut sampling short
+  /// The robot stood closer than its margin to a surface: edges out of the start were checked with the bare box.
+  bool start_within_margin = false;
+  bool budget_hit = false;  ///< the time budget cut sampling short
 };
 
 class VolumetricExplorer {
@@ -148,9 +151,14 @@ class VolumetricExplorer {
   void score_paths(const VeRequest& request);
   void make_path(const map::VoxelMap& map, VertexId best);
   bool over_budget(TimeNs start_ns) const;
+  /// The box an edge from vertex `from` is checked with: the bare box out of a start within the margin.
+  [[nodiscard]] const map::RobotBox& edge_robot(VertexId from) const {
+    return from == 0 && stats_.start_within_margin ? bare_robot_ : robot_;
+  }
 
   VeConfig config_;
   map::RobotBox robot_;
+  map::RobotBox bare_robot_;  // robot_ without its margin
   const map::LidarRays* gain_rays_ = nullptr;
   Pose body_to_lidar_;
   double voxel_volume_m3_ = 0.0;
