@@ -7,6 +7,7 @@
 
 #include "mission/explore/path_ops.hpp"
 #include "mission/explore/sampler.hpp"
+#include "mission/explore/volume_gain.hpp"
 
 namespace ballast::mission {
 namespace {
@@ -42,6 +43,9 @@ Status validate(const VeConfig& c) {
   if (c.max_vertices < 2 || c.max_vertices > 10000) return bad("max_vertices", "in [2, 10000]", count(c.max_vertices));
   if (c.max_neighbours < 1 || c.max_neighbours > 64) {
     return bad("max_neighbours", "in [1, 64]", count(c.max_neighbours));
+  }
+  if (c.max_connections >= c.max_neighbours) {
+    return bad("max_connections", "< max_neighbours", count(c.max_connections));
   }
   if (c.max_samples < 1) return bad("max_samples", ">= 1", count(c.max_samples));
   if (!(c.max_edge_length_m > 0.0) || !std::isfinite(c.max_edge_length_m)) {
@@ -236,8 +240,22 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
     if (d_sq > config_.max_edge_length_m * config_.max_edge_length_m) {
       p = q + (p - q) * (config_.max_edge_length_m / std::sqrt(d_sq));
     }
-    if (!graph_.has_free_slot(nearest) || map::box_collision(map, p, robot_) != map::CollisionStatus::kFree ||
-        map::segment_collision(map, q, p, edge_robot(nearest)) != map::CollisionStatus::kFree) {
+    if (!graph_.has_free_slot(nearest)) {
+      ++stats_.rejected_full;
+      continue;
+    }
+    // Steer, backing off towards the nearest vertex when the step is blocked (halving, extension_attempts times,
+    // never below min_edge_length_m): in cluttered, partly known space most full steps hit something.
+    bool free = false;
+    for (std::size_t attempt = 0;; ++attempt) {
+      free = map::box_collision(map, p, robot_) == map::CollisionStatus::kFree &&
+             map::segment_collision(map, q, p, edge_robot(nearest)) == map::CollisionStatus::kFree;
+      if (free || attempt == config_.extension_attempts) break;
+      const Eigen::Vector3d half = q + 0.5 * (p - q);
+      if ((half - q).squaredNorm() < min_sq) break;
+      p = half;
+    }
+    if (!free) {
       ++stats_.rejected_collision;
       continue;
     }
@@ -254,12 +272,13 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
     std::sort(near_.begin(), near_.end(), [](const Near& a, const Near& b) {
       return a.distance_sq < b.distance_sq || (a.distance_sq == b.distance_sq && a.vertex < b.vertex);
     });
+    std::size_t links = 0;
     for (const Near& n : near_) {
-      if (!graph_.has_free_slot(v)) break;
+      if (links == config_.max_connections || !graph_.has_free_slot(v)) break;
       if (!graph_.has_free_slot(n.vertex)) continue;
       if (map::segment_collision(map, graph_.position(n.vertex), p, edge_robot(n.vertex)) ==
           map::CollisionStatus::kFree) {
-        graph_.add_edge(n.vertex, v, std::sqrt(n.distance_sq));
+        links += graph_.add_edge(n.vertex, v, std::sqrt(n.distance_sq)) ? 1U : 0U;
       }
     }
   }
@@ -272,7 +291,7 @@ std::size_t VolumetricExplorer::vertex_gain(const map::VoxelMap& map, const Eige
                                             const map::IndexBox& region) {
   // The LiDAR is a 360° sensor: the gain does not depend on the yaw, so the body is taken level at yaw 0.
   const Pose sensor = Pose{vertex_world_m, Eigen::Quaterniond::Identity()}.compose(body_to_lidar_);
-  const std::size_t n = map::volume_gain(map, *gain_rays_, sensor, gain_set_, &region);
+  const std::size_t n = unique_volume_gain(map, *gain_rays_, sensor, gain_set_, &region);
   if (gain_set_.overflowed()) ++stats_.gain_overflows;
   return n;
 }

@@ -13,7 +13,8 @@
 //      collision-free for the robot box with unknown = not free;
 //   3. Dijkstra from the robot's vertex;
 //   4. VolumeGain Γ_VE per vertex: the unique unknown voxels inside the (inflated) compartment box that the gain
-//      LiDAR model would see from it (map::volume_gain); vertices closer than gain_cluster_radius_m to an
+//      LiDAR model would see from it (volume_gain.hpp: map::volume_gain's query, rays cut inside the lattice);
+//      vertices closer than gain_cluster_radius_m to an
 //      evaluated vertex share its gain;
 //   5. Λ_VE for the shortest path to every vertex (path_ops.hpp: exploration_gain, direction_similarity);
 //   6. the best path, truncated to max_path_length_m, shortcut and corner-smoothed (free segments only), with yaw
@@ -47,16 +48,18 @@ namespace ballast::mission {
 /// lengths, vertex bound), else chosen for a 4 × 3.5 × 3 m compartment (docs/planning.md has the reasons).
 struct VeConfig {
   // ── local graph G_L ──
-  std::size_t max_vertices = 400;    ///< [2, 10000]: vertex bound of G_L (GBPlanner: ≤ 700)
-  std::size_t max_neighbours = 12;   ///< [1, 64]: edge slots per vertex (bounds the edges to 6 · max_vertices)
-  std::size_t max_samples = 3000;    ///< ≥ 1: random samples drawn per iteration (accepted or not)
-  double min_edge_length_m = 0.2;    ///< [0, max_edge_length_m): samples closer to the graph are dropped
-  double max_edge_length_m = 1.5;    ///< > 0: samples farther are pulled to this distance (RRT steering)
-  double connection_radius_m = 1.5;  ///< > 0: a new vertex is joined to every vertex this close (RRG)
-  double sampling_margin_m = 0.5;    ///< ≥ 0: sampling box = compartment prior inflated by this
+  std::size_t max_vertices = 400;      ///< [2, 10000]: vertex bound of G_L (GBPlanner: ≤ 700)
+  std::size_t max_neighbours = 24;     ///< [1, 64]: edge slots per vertex (a vertex with none left takes no new edge)
+  std::size_t max_connections = 6;     ///< [0, max_neighbours): RRG links of a new vertex besides its steering edge
+  std::size_t max_samples = 6000;      ///< ≥ 1: random samples drawn per iteration (accepted or not)
+  double min_edge_length_m = 0.2;      ///< [0, max_edge_length_m): samples closer to the graph are dropped
+  double max_edge_length_m = 1.5;      ///< > 0: samples farther are pulled to this distance (RRT steering)
+  std::size_t extension_attempts = 2;  ///< ≥ 0: a blocked step is halved this often before the sample is dropped
+  double connection_radius_m = 1.5;    ///< > 0: a new vertex is joined to every vertex this close (RRG)
+  double sampling_margin_m = 0.5;      ///< ≥ 0: sampling box = compartment prior inflated by this
   // ── volume gain ──
   double gain_margin_m = 0.3;            ///< ≥ 0: gain counts unknown voxels in the prior inflated by this
-  double gain_cluster_radius_m = 0.3;    ///< ≥ 0: vertices this close to an evaluated vertex share its gain
+  double gain_cluster_radius_m = 0.5;    ///< ≥ 0: vertices this close to an evaluated vertex share its gain
   double min_gain_m3 = 0.1;              ///< ≥ 0: Γ_VE,min as a volume; "explored" when no vertex has more
   std::size_t max_gain_voxels = 200000;  ///< > 0: capacity of the unique-voxel set of one gain query
   // ── exploration gain Λ_VE ──
@@ -104,7 +107,8 @@ struct VeStats {
   std::size_t samples = 0;              ///< drawn
   std::size_t rejected_near = 0;        ///< closer than min_edge_length_m to the graph
   std::size_t rejected_collision = 0;   ///< vertex box or steering edge not free
-  std::size_t gain_queries = 0;         ///< map::volume_gain calls (≤ vertices; fewer with clustering)
+  std::size_t rejected_full = 0;        ///< the nearest vertex had no free edge slot
+  std::size_t gain_queries = 0;         ///< volume-gain queries (≤ vertices; fewer with clustering)
   std::size_t gain_overflows = 0;       ///< queries whose voxel set overflowed max_gain_voxels (gain is a lower bound)
   double max_vertex_gain_voxels = 0.0;  ///< largest Γ_VE of the iteration
   double best_exploration_gain = 0.0;   ///< Λ_VE of the chosen path

@@ -45,11 +45,11 @@ inline sitl::HarnessOptions fast_options() {
   return o;
 }
 
-/// The gain sensor of the planner: the OS0's ±45° field of view, 16 × 48 rays to 5 m (GBPlanner's aerial gain
+/// The gain sensor of the planner: the OS0's ±45° field of view, 12 × 36 rays to 5 m (GBPlanner's aerial gain
 /// model is similarly sparse: it casts a subset of beams to a gain range shorter than the sensor's).
 inline map::LidarRays gain_rays() {
   constexpr double kDeg = std::numbers::pi / 180.0;
-  return map::LidarRays::uniform(-45.0 * kDeg, 45.0 * kDeg, 16, 48, 5.0).value();
+  return map::LidarRays::uniform(-45.0 * kDeg, 45.0 * kDeg, 12, 36, 5.0).value();
 }
 
 inline map::Aabb to_map(const sim::Aabb& b) { return {b.min, b.max}; }

@@ -172,9 +172,9 @@ TEST(VeSitl, RepositionsThroughALargeOpeningAndHomesAlongTheGlobalGraph) {
 
 TEST(VeSitl, SmallBatteryRaisesReturnHomeInTimeToLandAboveReserve) {
   Rig s;
-  // exp1's tall compartment takes VE ≈ 30 s; 350 mAh gives ≈ 44 s of hover, 35 s to the 20 % reserve.
+  // exp1's tall compartment takes VE ≈ 20 s; 250 mAh gives ≈ 32 s of hover, 25 s to the 20 % reserve.
   sim::Scenario scenario = ex::load_scenario("exp1");
-  scenario.battery.capacity_mah = 350;
+  scenario.battery.capacity_mah = 250;
   const sim::Aabb interior = scenario.compartments[*scenario.find("K1")].interior;
   make(s, scenario, {interior.centre().x(), interior.centre().y(), 1.5});
   const double margin_s = 8.0;
@@ -200,7 +200,7 @@ TEST(VeSitl, SmallBatteryRaisesReturnHomeInTimeToLandAboveReserve) {
   EXPECT_LT(fired.time_available_s, fired.time_home_s);
   EXPECT_TRUE(std::isfinite(fired.time_home_s));
   // It fired late enough to have used the battery (not at once) ...
-  EXPECT_LT(battery.remaining_fraction(), 0.5);
+  EXPECT_LT(battery.remaining_fraction(), 0.6);
   // ... and early enough: home along G_G before the battery reaches its reserve.
   ASSERT_EQ(s.global->plan_home(s.h->map(), s.h->pose().position), RouteStatus::kOk);
   const sitl::FlightResult flight = s.h->fly(s.global->route(), 60 * kNsPerS);

@@ -21,7 +21,7 @@ using test::explore::BoxWorld;
 
 map::LidarRays gain_rays() {
   constexpr double kDeg = std::numbers::pi / 180.0;
-  return map::LidarRays::uniform(-45.0 * kDeg, 45.0 * kDeg, 16, 48, 5.0).value();
+  return map::LidarRays::uniform(-45.0 * kDeg, 45.0 * kDeg, 12, 36, 5.0).value();
 }
 
 struct RunResult {
