@@ -13,15 +13,9 @@
 
 #include <Eigen/Core>
 
+#include "mission/common/graph_ids.hpp"
+
 namespace ballast::mission {
-
-using VertexId = std::int32_t;
-inline constexpr VertexId kNoVertex = -1;
-
-struct GraphEdge {
-  VertexId to = kNoVertex;
-  double length_m = 0.0;
-};
 
 class Graph {
  public:

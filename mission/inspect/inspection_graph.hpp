@@ -11,20 +11,14 @@
 
 #include <Eigen/Core>
 
-namespace ballast::mission {
+#include "mission/common/graph_ids.hpp"
 
-using VertexId = std::int32_t;
-inline constexpr VertexId kNoVertex = -1;
+namespace ballast::mission {
 
 enum class VertexKind : std::uint8_t {
   kRobot,      ///< the robot's current position ξ_curr
   kViewpoint,  ///< a viewpoint of 𝒱_v (generateViewpoints)
   kSample,     ///< a uniform random sample added by extendGraph to join components
-};
-
-struct GraphEdge {
-  VertexId to = kNoVertex;
-  double length_m = 0.0;
 };
 
 class InspectionGraph {

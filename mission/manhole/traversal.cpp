@@ -106,13 +106,14 @@ ManholeTraversal::ManholeTraversal(const TraversalParams& params) : params_(para
 }
 
 std::size_t ManholeTraversal::line(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double spacing_m,
-                                   double yaw_rad, double speed_mps, std::vector<Waypoint>& out, std::size_t count) {
+                                   double yaw_rad, double speed_mps, std::vector<TraversalWaypoint>& out,
+                                   std::size_t count) {
   const double length = (to - from).norm();
   const auto steps = static_cast<std::size_t>(std::max(1.0, std::ceil(length / spacing_m)));
   const std::size_t first = count == 0 ? 0 : 1;  // a continuing line does not repeat its start
   for (std::size_t k = first; k <= steps && count < out.size(); ++k) {
     const double s = static_cast<double>(k) / static_cast<double>(steps);
-    out[count++] = Waypoint{from + s * (to - from), yaw_rad, speed_mps};
+    out[count++] = TraversalWaypoint{from + s * (to - from), yaw_rad, speed_mps};
   }
   return count;
 }
@@ -199,7 +200,7 @@ void ManholeTraversal::abort(TraversalAbort reason, const Eigen::Vector3d& from_
   const Eigen::Vector3d& n = opening_.normal_enu;
   const double along = (from_enu - opening_.centre_enu).dot(n);
   back_out_count_ = 0;
-  back_out_[back_out_count_++] = Waypoint{from_enu, yaw_rad_, params_.back_out_speed_mps};
+  back_out_[back_out_count_++] = TraversalWaypoint{from_enu, yaw_rad_, params_.back_out_speed_mps};
   Eigen::Vector3d corner = from_enu;
   if (along > -params_.approach_distance_m) {
     corner = from_enu - (along + params_.approach_distance_m) * n;

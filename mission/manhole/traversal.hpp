@@ -66,7 +66,7 @@ struct TraversalParams {
   [[nodiscard]] Status validate() const;
 };
 
-struct Waypoint {
+struct TraversalWaypoint {
   Eigen::Vector3d position_enu = Eigen::Vector3d::Zero();
   double yaw_rad = 0.0;
   double speed_mps = 0.0;
@@ -115,9 +115,9 @@ class ManholeTraversal {
   [[nodiscard]] const Pose& approach_pose() const { return approach_; }
   [[nodiscard]] const Pose& exit_pose() const { return exit_; }
   /// Approach point → exit point, straight along the normal through the opening's centre.
-  [[nodiscard]] std::span<const Waypoint> through_path() const { return {through_.data(), through_count_}; }
+  [[nodiscard]] std::span<const TraversalWaypoint> through_path() const { return {through_.data(), through_count_}; }
   /// Valid in kBackOut/kAborted: from where the abort happened back to the approach point.
-  [[nodiscard]] std::span<const Waypoint> back_out_path() const { return {back_out_.data(), back_out_count_}; }
+  [[nodiscard]] std::span<const TraversalWaypoint> back_out_path() const { return {back_out_.data(), back_out_count_}; }
   [[nodiscard]] const AxisError& last_error() const { return last_error_; }
   /// The axis error of `robot_enu` against the current opening (also what update() checks).
   [[nodiscard]] AxisError axis_error(const Pose& robot_enu) const;
@@ -126,7 +126,7 @@ class ManholeTraversal {
   void plan();
   void abort(TraversalAbort reason, const Eigen::Vector3d& from_enu);
   static std::size_t line(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double spacing_m, double yaw_rad,
-                          double speed_mps, std::vector<Waypoint>& out, std::size_t count);
+                          double speed_mps, std::vector<TraversalWaypoint>& out, std::size_t count);
 
   TraversalParams params_;
   TraversalPhase phase_ = TraversalPhase::kIdle;
@@ -135,9 +135,9 @@ class ManholeTraversal {
   double yaw_rad_ = 0.0;
   Pose approach_;
   Pose exit_;
-  std::vector<Waypoint> through_;
+  std::vector<TraversalWaypoint> through_;
   std::size_t through_count_ = 0;
-  std::vector<Waypoint> back_out_;
+  std::vector<TraversalWaypoint> back_out_;
   std::size_t back_out_count_ = 0;
   AxisError last_error_;
   TimeNs phase_start_ns_ = 0;

@@ -138,6 +138,8 @@ class VoxelMap {
 
   /// Sets a voxel's log-odds (clamped) and makes it known: priors (octomap_io.hpp) and tests.
   void set_log_odds(VoxelIndex v, float log_odds);
+  /// Sets a voxel's LiDAR return count (restoring a saved map).
+  void set_point_count(VoxelIndex v, std::uint16_t count) { points_[v] = count; }
   /// Records that the camera saw voxel v from `distance_m`; keeps the minimum.
   void mark_seen(VoxelIndex v, double distance_m);
   /// Every voxel back to unknown, unseen, no points. Keeps the memory.

@@ -1,5 +1,6 @@
 #include "mission/modes/mission_modes.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <limits>
 
@@ -190,6 +191,36 @@ Transition MissionModes::give_up_or_retry(TimeNs now_ns, Event event, const Next
   }
   states_[t] = CompartmentState::kUnreachable;
   return choose_next(now_ns, event, next, Reason::kGaveUpOnCompartment);
+}
+
+bool MissionModes::restore(std::span<const CompartmentState> states, std::uint32_t manholes_traversed) {
+  if (states.size() != states_.size()) return false;
+  std::copy(states.begin(), states.end(), states_.begin());
+  manholes_traversed_ = manholes_traversed;
+  compartment_ = config_.start_compartment;
+  target_ = -1;
+  mode_ = Mode::kDone;
+  return true;
+}
+
+bool MissionModes::work_left() const {
+  for (const CompartmentState c : states_) {
+    if (c == CompartmentState::kUnvisited || c == CompartmentState::kExplored) return true;
+  }
+  return false;
+}
+
+Transition MissionModes::begin_sortie(TimeNs now_ns, const NextCompartmentQuery& next) {
+  if (mode_ != Mode::kDone || !work_left()) {
+    ++ignored_events_;
+    return go(now_ns, Event::kStart, mode_, Reason::kIgnoredEvent);
+  }
+  for (CompartmentState& c : states_) {
+    if (c == CompartmentState::kExplored) c = CompartmentState::kUnvisited;
+  }
+  compartment_ = config_.start_compartment;
+  target_ = -1;
+  return choose_next(now_ns, Event::kStart, next);
 }
 
 Transition MissionModes::handle(Event event, TimeNs now_ns, const NextCompartmentQuery& next) {

@@ -115,6 +115,18 @@ class MissionModes {
   /// inspection, or after giving up on a target). Returns the transition (from == to for an ignored event).
   Transition handle(Event event, TimeNs now_ns, const NextCompartmentQuery& next = {});
 
+  /// After a sortie ended on the ground (kDone) with work left (work_left()): a new sortie from home after
+  /// a battery swap. A compartment explored but not inspected goes back to unvisited (its map is kept, so
+  /// exploring it again is short); the robot is in the start compartment; the next target is chosen as after
+  /// an inspection. From any other mode the call is an ignored event.
+  Transition begin_sortie(TimeNs now_ns, const NextCompartmentQuery& next);
+  /// A resumed mission (an earlier run's log): the compartments' states and the manholes traversed; the machine
+  /// is put on the ground at home (kDone), so that begin_sortie() starts the next sortie. False (and no change)
+  /// when the number of states differs from the configuration's.
+  bool restore(std::span<const CompartmentState> states, std::uint32_t manholes_traversed);
+  /// Some compartment is neither inspected nor given up.
+  [[nodiscard]] bool work_left() const;
+
   [[nodiscard]] Mode mode() const { return mode_; }
   [[nodiscard]] std::int32_t compartment() const { return compartment_; }
   [[nodiscard]] std::int32_t target_compartment() const { return target_; }

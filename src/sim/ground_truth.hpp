@@ -133,6 +133,12 @@ class CoverageTracker {
   /// the camera, not occluded. Returns how many samples it saw closer than before. Allocation-free.
   std::size_t observe(const Pose& world_camera);
   [[nodiscard]] const std::vector<float>& min_distance_m() const { return min_distance_m_; }
+  /// Restores what an earlier run had seen (a resumed mission); false when the size does not match.
+  bool restore(const std::vector<float>& min_distance_m) {
+    if (min_distance_m.size() != min_distance_m_.size()) return false;
+    min_distance_m_ = min_distance_m;
+    return true;
+  }
   [[nodiscard]] const CameraModel& camera() const { return camera_; }
 
  private:

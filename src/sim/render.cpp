@@ -176,7 +176,8 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   const int elev_h = static_cast<int>(std::ceil(world.size().z() * ppm));
   const int elev_top = margin_top + map_h + gap;
   const int width = margin_left + map_w + 50 + legend_width;
-  const int height = std::max(elev_top + elev_h + 120, margin_top + 700);
+  const int legend_extra = options.overlay != nullptr ? 120 + 28 * static_cast<int>(options.overlay->legend.size()) : 0;
+  const int height = std::max(elev_top + elev_h + 120, margin_top + 700 + legend_extra);
   if (static_cast<double>(width) * height > 1.0e8) return Error{file.string() + ": the picture would be too large"};
   Canvas canvas(width, height);
   auto to_px = [&](double x, double y) {
@@ -204,8 +205,23 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   for (double y = std::ceil(world.min.y()); y <= world.max.y(); y += 1.0) {
     rect(world.min.x(), y, world.max.x(), y + 0.5 / ppm, kGrid);
   }
+  const PlanOverlay* overlay = options.overlay;
+  auto shade_of = [&](const std::string& id) -> const PlanOverlay::Shade* {
+    if (overlay == nullptr) return nullptr;
+    for (const auto& sh : overlay->shades) {
+      if (sh.compartment_id == id) return &sh;
+    }
+    return nullptr;
+  };
   for (const Compartment& c : scenario.compartments) {
-    rect(c.interior.min.x(), c.interior.min.y(), c.interior.max.x(), c.interior.max.y(), kInterior);
+    Rgb colour = kInterior;
+    if (const PlanOverlay::Shade* sh = shade_of(c.id)) {
+      // Light red (nothing seen) … light green (everything seen).
+      const double f = std::clamp(sh->fraction, 0.0, 1.0);
+      colour = {static_cast<std::uint8_t>(250 - 60 * f), static_cast<std::uint8_t>(200 + 45 * f),
+                static_cast<std::uint8_t>(200 - 10 * f)};
+    }
+    rect(c.interior.min.x(), c.interior.min.y(), c.interior.max.x(), c.interior.max.y(), colour);
   }
   // Structure in the lower half of each compartment and the walls, lowest first (a cut-away plan).
   std::vector<std::uint32_t> order;
@@ -256,13 +272,35 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
       canvas.label(p.x(), p.y(), tags.back(), 2, kBlack);
     }
   }
-  // Compartment names and sizes in the upper-left corner of each.
+  // The mission's path and markers, above the structure.
+  if (overlay != nullptr) {
+    for (const auto& line : overlay->polylines) {
+      for (std::size_t i = 1; i < line.points_m.size(); ++i) {
+        canvas.line(to_px(line.points_m[i - 1].x(), line.points_m[i - 1].y()),
+                    to_px(line.points_m[i].x(), line.points_m[i].y()), line.thickness_px, line.colour);
+      }
+    }
+    for (const auto& m : overlay->markers) {
+      const Eigen::Vector2d p = to_px(m.position_m.x(), m.position_m.y());
+      canvas.fill_rect(p.x() - 7, p.y() - 7, p.x() + 7, p.y() + 7, m.colour);
+      canvas.outline_rect(p.x() - 8, p.y() - 8, p.x() + 8, p.y() + 8, 2, kBlack);
+      if (!m.text.empty()) {
+        canvas.fill_rect(p.x() + 10, p.y() - 10, p.x() + 14 + Canvas::text_width(m.text, 2), p.y() + 8, kWhite);
+        canvas.text(p.x() + 12, p.y() - 8, m.text, 2, kBlack);
+      }
+    }
+  }
+  // Compartment names and sizes (and the mission's coverage) in the upper-left corner of each.
   for (const Compartment& c : scenario.compartments) {
     const Eigen::Vector2d p = to_px(c.interior.min.x(), c.interior.max.y());
     const std::string size = size_text(c.interior.size());
-    canvas.fill_rect(p.x() + 8, p.y() + 14, p.x() + 16 + Canvas::text_width(size, 2), p.y() + 64, kWhite);
+    const PlanOverlay::Shade* sh = shade_of(c.id);
+    const std::string extra = sh != nullptr ? sh->text : std::string();
+    const int w = std::max(Canvas::text_width(size, 2), Canvas::text_width(extra, 2));
+    canvas.fill_rect(p.x() + 8, p.y() + 14, p.x() + 16 + w, p.y() + (extra.empty() ? 64 : 88), kWhite);
     canvas.text(p.x() + 12, p.y() + 17, c.id, 3, kBlack);
     canvas.text(p.x() + 12, p.y() + 44, size, 2, kBlack);
+    if (!extra.empty()) canvas.text(p.x() + 12, p.y() + 66, extra, 2, kBlack);
   }
   // The start pose: the robot's footprint and its heading, on top of everything.
   {
@@ -341,10 +379,13 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   std::string title = scenario.name + ": " + std::to_string(scenario.compartments.size()) + " compartments";
   if (manholes > 0) title += ", " + std::to_string(manholes) + " manholes";
   if (large > 0) title += ", " + std::to_string(large) + " large openings";
+  if (overlay != nullptr && !overlay->title.empty()) title = overlay->title;
   canvas.text(margin_left, 18, title, 4, kBlack);
   canvas.text(margin_left, 58,
-              "plan from above, cut at mid-height (ceiling and upper structure removed); delta_max " +
-                  fixed(scenario.mission.delta_max_m, 2) + " m, seed " + std::to_string(scenario.seed),
+              overlay != nullptr && !overlay->subtitle.empty()
+                  ? overlay->subtitle
+                  : "plan from above, cut at mid-height (ceiling and upper structure removed); delta_max " +
+                        fixed(scenario.mission.delta_max_m, 2) + " m, seed " + std::to_string(scenario.seed),
               2, kBlack);
 
   // ---- legend ----
@@ -393,6 +434,12 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   }
   ly += 16;
   canvas.text(lx, ly, "grid lines every 1 m; x east, y north", 2, kBlack);
+  if (overlay != nullptr && !overlay->legend.empty()) {
+    ly += 40;
+    canvas.text(lx, ly, overlay->legend_title.empty() ? "mission" : overlay->legend_title, 3, kBlack);
+    ly += 34;
+    for (const auto& e : overlay->legend) swatch(e.colour, e.text);
+  }
 
   // ---- scale bar ----
   const double bar_y = height - 60;

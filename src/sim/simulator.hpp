@@ -112,6 +112,10 @@ class Simulator {
   [[nodiscard]] double min_clearance_m() const { return min_clearance_m_; }
   [[nodiscard]] double path_length_m() const { return path_length_m_; }
   [[nodiscard]] const BatteryModel& battery() const { return battery_; }
+  /// A full battery (between sorties).
+  void swap_battery() { battery_.swap(); }
+  /// The camera's ground-truth coverage of an earlier run (a resumed mission); false on a size mismatch.
+  bool restore_seen_distance_m(const std::vector<float>& seen) { return coverage_->restore(seen); }
 
  private:
   Simulator(const Scenario& scenario, const SimulatorOptions& options);

@@ -97,6 +97,13 @@ class BatteryModel {
   [[nodiscard]] bool at_reserve() const { return remaining_fraction_ <= spec_.reserve_fraction; }
   /// Hover endurance from full, s (capacity · nominal voltage / hover power).
   [[nodiscard]] double hover_endurance_s() const;
+  /// A full battery in place of this one (a swap between sorties).
+  void swap() {
+    remaining_fraction_ = 1.0;
+    current_a_ = 0.0;
+    power_w_ = 0.0;
+  }
+  [[nodiscard]] const BatterySpec& spec() const { return spec_; }
 
  private:
   BatterySpec spec_;

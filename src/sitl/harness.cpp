@@ -19,6 +19,8 @@ const char* to_string(FlightOutcome outcome) {
       return "collision";
     case FlightOutcome::kRejected:
       return "rejected";
+    case FlightOutcome::kAborted:
+      return "aborted";
   }
   return "?";
 }
@@ -62,6 +64,9 @@ struct Harness::Tasks {
   std::array<TimeNs, kMaxFrames> frame_stamps{};
   std::size_t frames_pending = 0;
   Pose body_to_camera;
+
+  sitl::ScanListener scan_listener;
+  sitl::TickListener tick_listener;
 
   // Guidance.
   bool path_active = false;
@@ -111,6 +116,11 @@ struct Harness::Tasks {
     const std::size_t n = static_cast<std::size_t>(scan.rings) * scan.columns;
     const map::ScanStats stats = owner->map_->integrate_points(std::span(deskewed.data(), n), sensor_end, end_ns);
     if (stats.ok()) ++owner->scans_integrated_;
+    if (scan_listener) {
+      // The listener sees the deskewed scan (sensor frame at the scan's end) in the scan's own layout.
+      std::copy(deskewed.begin(), deskewed.begin() + static_cast<std::ptrdiff_t>(n), pending.points_sensor.begin());
+      scan_listener(pending, sensor_end);
+    }
   }
 
   void integrate_camera_frames() {
@@ -139,6 +149,7 @@ struct Harness::Tasks {
     sp.acceleration_enu_mps2 = g.acceleration_enu_mps2;
     sp.yaw_rad = g.yaw_rad;
     owner->sim_->set_setpoint(sp);
+    if (tick_listener) tick_listener(now, owner->sim_->state().pose);
   }
 
   struct MappingTask {
@@ -217,6 +228,7 @@ Result<std::unique_ptr<Harness>> Harness::create(const sim::Scenario& scenario, 
             tasks.pending.frame_id = scan.frame_id;
             tasks.pending.missing_columns = scan.missing_columns;
             std::copy(scan.points_sensor.begin(), scan.points_sensor.end(), tasks.pending.points_sensor.begin());
+            std::copy(scan.range_mm.begin(), scan.range_mm.end(), tasks.pending.range_mm.begin());
             std::copy(scan.column_stamp_ns.begin(), scan.column_stamp_ns.end(), tasks.pending.column_stamp_ns.begin());
             std::copy(scan.column_valid.begin(), scan.column_valid.end(), tasks.pending.column_valid.begin());
             tasks.scan_pending = true;
@@ -260,7 +272,7 @@ const sim::Scenario& Harness::scenario() const { return sim_->scenario(); }
 sim::Blueprint Harness::blueprint() const { return sim_->scenario().blueprint(); }
 std::size_t Harness::collisions() const { return sim_->collisions().size(); }
 
-void Harness::run_ticks_until(TimeNs t_ns, bool stop_on_path_end, FlightResult* result) {
+void Harness::run_ticks_until(TimeNs t_ns, bool stop_on_path_end, FlightResult* result, const FlightMonitor* monitor) {
   const std::size_t collisions_before = sim_->collisions().size();
   while (executive_->next_tick_ns() <= t_ns) {
     const TimeNs tick = executive_->next_tick_ns();
@@ -271,10 +283,14 @@ void Harness::run_ticks_until(TimeNs t_ns, bool stop_on_path_end, FlightResult* 
       return;
     }
     if (stop_on_path_end && follower_->finished()) return;
+    if (monitor != nullptr && *monitor && !(*monitor)(tick, odometry_pose_)) {
+      if (result != nullptr) result->outcome = FlightOutcome::kAborted;
+      return;
+    }
   }
 }
 
-FlightResult Harness::fly(std::span<const mission::Waypoint> path, TimeNs timeout_ns) {
+FlightResult Harness::fly(std::span<const mission::Waypoint> path, TimeNs timeout_ns, const FlightMonitor& monitor) {
   FlightResult result;
   const TimeNs start = sim_->now_ns();
   if (Status s = follower_->set_path(path, odometry_pose_); !s.ok()) {
@@ -284,8 +300,8 @@ FlightResult Harness::fly(std::span<const mission::Waypoint> path, TimeNs timeou
   tasks_->path_active = true;
   tasks_->max_tracking_error_m = 0.0;
   result.outcome = FlightOutcome::kTimeout;
-  run_ticks_until(start + timeout_ns, true, &result);
-  if (result.outcome != FlightOutcome::kCollision && follower_->finished()) result.outcome = FlightOutcome::kCompleted;
+  run_ticks_until(start + timeout_ns, true, &result, &monitor);
+  if (result.outcome == FlightOutcome::kTimeout && follower_->finished()) result.outcome = FlightOutcome::kCompleted;
   tasks_->path_active = false;
   result.duration_ns = sim_->now_ns() - start;
   result.max_tracking_error_m = tasks_->max_tracking_error_m;
@@ -297,7 +313,11 @@ FlightResult Harness::fly(std::span<const mission::Waypoint> path, TimeNs timeou
 
 void Harness::hover(TimeNs duration_ns) {
   if (!follower_->finished()) follower_->hold(odometry_pose_.position, odometry_pose_.yaw_rad());
-  run_ticks_until(sim_->now_ns() + duration_ns, false, nullptr);
+  run_ticks_until(sim_->now_ns() + duration_ns, false, nullptr, nullptr);
 }
+
+void Harness::swap_battery() { sim_->swap_battery(); }
+void Harness::set_scan_listener(ScanListener listener) { tasks_->scan_listener = std::move(listener); }
+void Harness::set_tick_listener(TickListener listener) { tasks_->tick_listener = std::move(listener); }
 
 }  // namespace ballast::sitl

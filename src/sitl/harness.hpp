@@ -17,6 +17,7 @@
 //   auto flown = h->fly(path, seconds_to_ns(60));      // until the path ends, a timeout or a collision
 //   EXPECT_EQ(h->collisions(), 0U);
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 
@@ -50,6 +51,7 @@ enum class FlightOutcome : std::uint8_t {
   kTimeout,    ///< the time budget ran out first
   kCollision,  ///< the simulator registered a contact (the flight stops there)
   kRejected,   ///< guidance refused the path (too long, non-finite)
+  kAborted,    ///< the flight monitor stopped it (e.g. a manhole traversal left its clearance budget)
 };
 const char* to_string(FlightOutcome outcome);
 
@@ -59,6 +61,15 @@ struct FlightResult {
   double max_tracking_error_m = 0.0;
 };
 
+/// Called on every guidance tick of a flight with the tick time and the estimated body pose; returning false
+/// stops the flight there (FlightOutcome::kAborted) and the robot holds where it is.
+using FlightMonitor = std::function<bool(TimeNs now_ns, const Pose& estimated_pose)>;
+/// Called after each LiDAR scan is integrated: the scan's points are deskewed into the sensor frame at the
+/// scan's end, `world_from_sensor` is that frame's (estimated) pose. The scan is valid only during the call.
+using ScanListener = std::function<void(const LidarScan& scan, const Pose& world_from_sensor)>;
+/// Called on every guidance tick (flying or hovering) with the ground-truth body pose: for trajectory logs.
+using TickListener = std::function<void(TimeNs now_ns, const Pose& true_pose)>;
+
 class Harness {
  public:
   static Result<std::unique_ptr<Harness>> create(const sim::Scenario& scenario, const HarnessOptions& options);
@@ -67,9 +78,14 @@ class Harness {
   Harness& operator=(const Harness&) = delete;
 
   /// Flies `path` with guidance until it ends, `timeout_ns` passes, or a collision happens.
-  FlightResult fly(std::span<const mission::Waypoint> path, TimeNs timeout_ns);
+  FlightResult fly(std::span<const mission::Waypoint> path, TimeNs timeout_ns, const FlightMonitor& monitor = {});
   /// Holds the current position (or `position`) for `duration_ns`, mapping all the while.
   void hover(TimeNs duration_ns);
+  /// Replaces the battery with a full one (between sorties, on the ground at home).
+  void swap_battery();
+
+  void set_scan_listener(ScanListener listener);
+  void set_tick_listener(TickListener listener);
 
   // ── the robot's view ──
   [[nodiscard]] map::VoxelMap& map() { return *map_; }
@@ -90,6 +106,8 @@ class Harness {
 
   // ── ground truth and statistics (simulation only) ──
   [[nodiscard]] const sim::Simulator& simulator() const { return *sim_; }
+  /// For a resumed mission: what an earlier run's camera had seen (ground truth).
+  bool restore_seen(const std::vector<float>& seen) { return sim_->restore_seen_distance_m(seen); }
   [[nodiscard]] std::size_t collisions() const;
   [[nodiscard]] std::uint64_t scans_integrated() const { return scans_integrated_; }
   [[nodiscard]] std::uint64_t scans_dropped() const { return scans_dropped_; }
@@ -100,7 +118,7 @@ class Harness {
  private:
   struct Tasks;
   Harness() = default;
-  void run_ticks_until(TimeNs t_ns, bool stop_on_path_end, FlightResult* result);
+  void run_ticks_until(TimeNs t_ns, bool stop_on_path_end, FlightResult* result, const FlightMonitor* monitor);
 
   std::unique_ptr<sim::Simulator> sim_;
   std::unique_ptr<map::VoxelMap> map_;

@@ -29,3 +29,6 @@ mission:
   delta_max_m: 1.5
   nominal_speed_mps: 0.85
   max_flight_height_m: 3.0
+# The OS0-64 of the field trials ran 512 columns at 10 Hz (its metadata: ../shared/data/ouster/rmf_os0_64.json).
+sensors:
+  lidar: {columns: 512}

@@ -24,3 +24,6 @@ mission:
   delta_max_m: 1.25
   nominal_speed_mps: 0.85
   max_flight_height_m: 3.0
+# The OS0-64 of the field trials ran 512 columns at 10 Hz (its metadata: ../shared/data/ouster/rmf_os0_64.json).
+sensors:
+  lidar: {columns: 512}

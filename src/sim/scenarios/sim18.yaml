@@ -32,3 +32,6 @@ mission:
   max_flight_height_m: 3.0
   inspect_labels: [plate, longitudinal, web_frame, bracket, stiffener, anode]
   inspect_floor: false
+# The OS0-64 of the field trials ran 512 columns at 10 Hz (its metadata: ../shared/data/ouster/rmf_os0_64.json).
+sensors:
+  lidar: {columns: 512}

@@ -107,7 +107,7 @@ TEST(ManholeTraversal, AbortsAndBacksOutStraightWhenTheTrackingErrorExceedsTheBu
   EXPECT_LT((back.front().position_enu - stray.position).norm(), 1e-9);
   EXPECT_LT((back.back().position_enu - t.approach_pose().position).norm(), 1e-9);
   // Straight back along the normal, keeping the offset, until clear of the wall by the approach distance.
-  for (const Waypoint& w : back) {
+  for (const TraversalWaypoint& w : back) {
     const Eigen::Vector3d rel = w.position_enu - o.centre_enu;
     const double along = rel.dot(o.normal_enu);
     const double lateral = rel.dot(o.width_axis_enu);

@@ -1,0 +1,229 @@
+#include "autonomy/checkpoint.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+namespace ballast::autonomy {
+
+namespace {
+
+constexpr char kMapMagic[8] = {'B', 'L', 'S', 'T', 'M', 'A', 'P', '1'};
+constexpr char kSeenMagic[8] = {'B', 'L', 'S', 'T', 'S', 'E', 'E', '1'};
+
+const char* state_name(mission::CompartmentState s) {
+  switch (s) {
+    case mission::CompartmentState::kUnvisited:
+      return "unvisited";
+    case mission::CompartmentState::kExplored:
+      return "explored";
+    case mission::CompartmentState::kInspected:
+      return "inspected";
+    case mission::CompartmentState::kUnreachable:
+      return "unreachable";
+  }
+  return "?";
+}
+
+bool state_from(const std::string& s, mission::CompartmentState* out) {
+  for (const auto c : {mission::CompartmentState::kUnvisited, mission::CompartmentState::kExplored,
+                       mission::CompartmentState::kInspected, mission::CompartmentState::kUnreachable}) {
+    if (s == state_name(c)) {
+      *out = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+Status replace(const std::filesystem::path& tmp, const std::filesystem::path& file) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) return Error{file.string() + ": cannot replace: " + ec.message()};
+  return {};
+}
+
+template <typename T>
+void put(std::ofstream& out, const T& v) {
+  out.write(reinterpret_cast<const char*>(&v), sizeof v);
+}
+template <typename T>
+bool get(std::ifstream& in, T& v) {
+  return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
+}
+
+}  // namespace
+
+Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, const map::VoxelMap& map,
+                        const std::vector<float>& seen) {
+  const std::filesystem::path ck = dir / "checkpoint";
+  std::error_code ec;
+  std::filesystem::create_directories(ck, ec);
+  if (ec) return Error{ck.string() + ": cannot create: " + ec.message()};
+
+  nlohmann::json j;
+  j["format"] = "ballast-checkpoint-1";
+  j["scenario"] = c.scenario;
+  j["seed"] = c.seed;
+  j["resolution_m"] = c.resolution_m;
+  j["sortie"] = c.sortie;
+  j["mission_time_s"] = c.mission_time_s;
+  j["path_length_m"] = c.path_length_m;
+  j["digest"] = c.digest;
+  j["manholes_traversed"] = c.manholes_traversed;
+  j["traversal_aborts"] = c.traversal_aborts;
+  for (const auto s : c.states) j["states"].push_back(state_name(s));
+  j["compartment_seconds"] = c.compartment_seconds;
+  j["passages"] = nlohmann::json::array();
+  for (const Passage& p : c.passages) {
+    nlohmann::json q;
+    q["from"] = p.from;
+    q["to"] = p.to;
+    const auto& o = p.opening;
+    q["centre"] = {o.centre_enu.x(), o.centre_enu.y(), o.centre_enu.z()};
+    q["normal"] = {o.normal_enu.x(), o.normal_enu.y(), o.normal_enu.z()};
+    q["width_axis"] = {o.width_axis_enu.x(), o.width_axis_enu.y(), o.width_axis_enu.z()};
+    q["width_m"] = o.width_m;
+    q["height_m"] = o.height_m;
+    for (const auto& w : p.through) {
+      q["through"].push_back({w.position_enu.x(), w.position_enu.y(), w.position_enu.z(), w.yaw_rad, w.speed_mps});
+    }
+    j["passages"].push_back(q);
+  }
+  {
+    std::ofstream out(ck / "state.json.tmp");
+    out << j.dump(1) << "\n";
+    if (!out) return Error{(ck / "state.json.tmp").string() + ": write failed"};
+  }
+  {
+    std::ofstream out(ck / "map.bin.tmp", std::ios::binary);
+    out.write(kMapMagic, sizeof kMapMagic);
+    const map::Index3& d = map.grid().dims();
+    const map::Index3& o = map.grid().origin_key();
+    put(out, map.grid().resolution_m());
+    for (const std::int32_t v : {d.x, d.y, d.z, o.x, o.y, o.z}) put(out, v);
+    std::uint64_t known = 0;
+    for (map::VoxelIndex v = 0; v < map.voxel_count(); ++v) known += map.occupancy(v) != map::Occupancy::kUnknown;
+    put(out, known);
+    for (map::VoxelIndex v = 0; v < map.voxel_count(); ++v) {
+      if (map.occupancy(v) == map::Occupancy::kUnknown) continue;
+      put(out, static_cast<std::uint32_t>(v));
+      put(out, map.log_odds(v));
+      put(out, map.view_distance_mm(v));
+      put(out, map.point_count(v));
+    }
+    if (!out) return Error{(ck / "map.bin.tmp").string() + ": write failed"};
+  }
+  {
+    std::ofstream out(ck / "seen.bin.tmp", std::ios::binary);
+    out.write(kSeenMagic, sizeof kSeenMagic);
+    put(out, static_cast<std::uint64_t>(seen.size()));
+    out.write(reinterpret_cast<const char*>(seen.data()), static_cast<std::streamsize>(seen.size() * sizeof(float)));
+    if (!out) return Error{(ck / "seen.bin.tmp").string() + ": write failed"};
+  }
+  // The state last: a checkpoint whose state.json is new has its map and ground truth too.
+  if (Status s = replace(ck / "map.bin.tmp", ck / "map.bin"); !s.ok()) return s;
+  if (Status s = replace(ck / "seen.bin.tmp", ck / "seen.bin"); !s.ok()) return s;
+  return replace(ck / "state.json.tmp", ck / "state.json");
+}
+
+Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelMap* map, std::vector<float>* seen) {
+  const std::filesystem::path ck = dir / "checkpoint";
+  const std::filesystem::path state_file = ck / "state.json";
+  std::ifstream in(state_file);
+  if (!in)
+    return Error{state_file.string() + ": no checkpoint to resume from (was the mission started with --out " +
+                 dir.string() + "?)"};
+  Checkpoint c;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    if (j.value("format", "") != "ballast-checkpoint-1") return Error{state_file.string() + ": unknown format"};
+    c.scenario = j.at("scenario").get<std::string>();
+    c.seed = j.at("seed").get<std::uint64_t>();
+    c.resolution_m = j.at("resolution_m").get<double>();
+    c.sortie = j.at("sortie").get<std::uint32_t>();
+    c.mission_time_s = j.at("mission_time_s").get<double>();
+    c.path_length_m = j.at("path_length_m").get<double>();
+    c.digest = j.at("digest").get<std::uint64_t>();
+    c.manholes_traversed = j.at("manholes_traversed").get<std::uint32_t>();
+    c.traversal_aborts = j.at("traversal_aborts").get<std::uint32_t>();
+    for (const auto& s : j.at("states")) {
+      mission::CompartmentState state{};
+      if (!state_from(s.get<std::string>(), &state)) {
+        return Error{state_file.string() + ": states: unknown state '" + s.get<std::string>() + "'"};
+      }
+      c.states.push_back(state);
+    }
+    c.compartment_seconds = j.at("compartment_seconds").get<std::vector<double>>();
+    for (const auto& q : j.at("passages")) {
+      Passage p;
+      p.from = q.at("from").get<std::size_t>();
+      p.to = q.at("to").get<std::size_t>();
+      if (p.from >= c.states.size() || p.to >= c.states.size()) {
+        return Error{state_file.string() + ": passages: compartment index out of range"};
+      }
+      const auto v3 = [](const nlohmann::json& a) {
+        return Eigen::Vector3d(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>());
+      };
+      p.opening.centre_enu = v3(q.at("centre"));
+      p.opening.normal_enu = v3(q.at("normal"));
+      p.opening.width_axis_enu = v3(q.at("width_axis"));
+      p.opening.width_m = q.at("width_m").get<double>();
+      p.opening.height_m = q.at("height_m").get<double>();
+      for (const auto& w : q.at("through")) {
+        p.through.push_back({v3(w), w.at(3).get<double>(), w.at(4).get<double>()});
+      }
+      c.passages.push_back(std::move(p));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    return Error{state_file.string() + ": " + e.what()};
+  }
+  if (map != nullptr) {
+    const std::filesystem::path f = ck / "map.bin";
+    std::ifstream m(f, std::ios::binary);
+    char magic[8];
+    double res = 0.0;
+    std::int32_t g[6];
+    std::uint64_t known = 0;
+    if (!m || !m.read(magic, 8) || std::memcmp(magic, kMapMagic, 8) != 0 || !get(m, res)) {
+      return Error{f.string() + ": not a Ballast map checkpoint"};
+    }
+    for (std::int32_t& v : g) get(m, v);
+    const map::Index3& d = map->grid().dims();
+    const map::Index3& o = map->grid().origin_key();
+    if (!get(m, known) || res != map->grid().resolution_m() || g[0] != d.x || g[1] != d.y || g[2] != d.z ||
+        g[3] != o.x || g[4] != o.y || g[5] != o.z) {
+      return Error{f.string() + ": the saved map's lattice differs from this run's (another scenario or --res?)"};
+    }
+    map->clear();
+    for (std::uint64_t k = 0; k < known; ++k) {
+      std::uint32_t v = 0;
+      float lo = 0.0f;
+      std::uint16_t view = 0, points = 0;
+      if (!get(m, v) || !get(m, lo) || !get(m, view) || !get(m, points) || v >= map->voxel_count()) {
+        return Error{f.string() + ": truncated or corrupt at voxel record " + std::to_string(k)};
+      }
+      map->set_log_odds(v, lo);
+      if (view != std::numeric_limits<std::uint16_t>::max()) map->mark_seen(v, 1e-3 * view);
+      map->set_point_count(v, points);
+    }
+  }
+  if (seen != nullptr) {
+    const std::filesystem::path f = ck / "seen.bin";
+    std::ifstream s(f, std::ios::binary);
+    char magic[8];
+    std::uint64_t n = 0;
+    if (!s || !s.read(magic, 8) || std::memcmp(magic, kSeenMagic, 8) != 0 || !get(s, n) || n > (1ULL << 32)) {
+      return Error{f.string() + ": not a Ballast ground-truth checkpoint"};
+    }
+    seen->resize(n);
+    if (!s.read(reinterpret_cast<char*>(seen->data()), static_cast<std::streamsize>(n * sizeof(float)))) {
+      return Error{f.string() + ": truncated"};
+    }
+  }
+  return c;
+}
+
+}  // namespace ballast::autonomy

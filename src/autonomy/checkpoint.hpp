@@ -1,0 +1,42 @@
+#pragma once
+// Mission checkpoints (docs/mission.md "Resume"): after every compartment and at the end of every sortie
+// the program writes DIR/checkpoint/ —
+//   state.json   scenario, seed, resolution, sortie, the compartments' states, the manholes traversed (with
+//                their through paths), time and path flown so far, the trajectory digest so far
+//   map.bin      the robot's map: every known voxel's log-odds, camera distance and return count
+//   seen.bin     the simulator's ground truth of what the camera has seen (so true_coverage carries over)
+// each written to a temporary name and renamed, so a crash leaves the previous checkpoint intact.
+// `ballast-mission --resume DIR` reads them and flies a new sortie from home with a fresh battery.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "autonomy/mission_runner.hpp"
+#include "core/result.hpp"
+#include "mission/map/voxel_map.hpp"
+
+namespace ballast::autonomy {
+
+struct Checkpoint {
+  std::string scenario;  ///< as given to --scenario (a built-in name or a file path)
+  std::uint64_t seed = 0;
+  double resolution_m = 0.0;
+  std::uint32_t sortie = 1;  ///< sorties flown so far
+  double mission_time_s = 0.0;
+  double path_length_m = 0.0;
+  std::uint64_t digest = 0;  ///< TrajectoryDigest::value() so far
+  std::vector<mission::CompartmentState> states;
+  std::uint32_t manholes_traversed = 0;
+  std::uint32_t traversal_aborts = 0;
+  std::vector<Passage> passages;
+  std::vector<double> compartment_seconds;
+};
+
+Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& checkpoint, const map::VoxelMap& map,
+                        const std::vector<float>& seen_distance_m);
+/// Reads DIR/checkpoint/state.json (and, when given, the map into `map`, which must have the saved lattice, and
+/// the ground truth into `seen`). Errors name the file and what is wrong.
+Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelMap* map, std::vector<float>* seen);
+
+}  // namespace ballast::autonomy

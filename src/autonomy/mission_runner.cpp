@@ -1,0 +1,869 @@
+#include "autonomy/mission_runner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <limits>
+#include <numbers>
+#include <utility>
+
+#include "sim/lidar.hpp"
+
+namespace ballast::autonomy {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string fmt(const char* format, auto... args) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof buffer, format, args...);
+  return buffer;
+}
+
+Eigen::Vector3d centre(const map::Aabb& b) { return 0.5 * (b.min_m + b.max_m); }
+
+/// The wall the blueprint puts between compartments a and b: its axis (0 = x, 1 = y), its coordinate,
+/// the direction from a into b (±1) and the overlap of the two boxes along the other horizontal axis.
+struct ExpectedWall {
+  int axis = 0;
+  double coordinate_m = 0.0;
+  double direction = 1.0;
+  double lateral_min_m = 0.0;
+  double lateral_max_m = 0.0;
+};
+
+ExpectedWall expected_wall(const map::Aabb& a, const map::Aabb& b) {
+  const Eigen::Vector3d d = centre(b) - centre(a);
+  ExpectedWall w;
+  w.axis = std::abs(d.x()) >= std::abs(d.y()) ? 0 : 1;
+  const int i = w.axis;
+  const int j = 1 - i;
+  w.direction = d[i] >= 0.0 ? 1.0 : -1.0;
+  w.coordinate_m = w.direction > 0.0 ? 0.5 * (a.max_m[i] + b.min_m[i]) : 0.5 * (a.min_m[i] + b.max_m[i]);
+  w.lateral_min_m = std::max(a.min_m[j], b.min_m[j]);
+  w.lateral_max_m = std::min(a.max_m[j], b.max_m[j]);
+  return w;
+}
+
+mission::CompartmentPrior to_prior(const map::Aabb& b) { return {centre(b), b.max_m - b.min_m}; }
+
+mission::Path to_path(std::span<const mission::TraversalWaypoint> through) {
+  mission::Path p;
+  p.reserve(through.size());
+  for (const auto& t : through) {
+    mission::Waypoint w;
+    w.position_enu_m = t.position_enu;
+    w.yaw_rad = t.yaw_rad;
+    w.yaw_mode = mission::YawMode::kFixed;
+    w.max_speed_mps = t.speed_mps;
+    p.push_back(w);
+  }
+  if (!p.empty()) p.back().stop = true;
+  return p;
+}
+
+mission::Path single_stop(const Eigen::Vector3d& position, double yaw_rad, double speed_mps) {
+  mission::Waypoint w;
+  w.position_enu_m = position;
+  w.yaw_rad = yaw_rad;
+  w.yaw_mode = mission::YawMode::kFixed;
+  w.max_speed_mps = speed_mps;
+  w.stop = true;
+  return {w};
+}
+
+}  // namespace
+
+MissionRunner::MissionRunner(sitl::Harness& harness, const MissionConfig& config, MissionObserver* observer)
+    : h_(harness), config_(config), observer_(observer), modes_(mission::MissionModesConfig{}) {}
+
+MissionRunner::~MissionRunner() { h_.set_scan_listener({}), h_.set_tick_listener({}); }
+
+Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harness, const MissionConfig& config,
+                                                             MissionObserver* observer) {
+  std::unique_ptr<MissionRunner> r(new MissionRunner(harness, config, observer));
+  const sim::Scenario& scenario = harness.scenario();
+  const sim::Blueprint blueprint = harness.blueprint();
+  if (blueprint.compartments.empty()) return Error{"mission: the blueprint has no compartments"};
+  for (const auto& c : blueprint.compartments) {
+    r->priors_.push_back(map::Aabb::from_center_size(c.centre_m, c.size_m));
+    r->ids_.push_back(c.id);
+  }
+  // Neighbours share a wall: along one horizontal axis their facing sides are within a wall's thickness plus
+  // the priors' error of each other, and along the other they overlap by more than the robot needs. The
+  // blueprint's list of connections is not used: whether and where a wall has a manhole is for the LiDAR.
+  for (std::size_t a = 0; a < r->priors_.size(); ++a) {
+    for (std::size_t b = a + 1; b < r->priors_.size(); ++b) {
+      const map::Aabb& pa = r->priors_[a];
+      const map::Aabb& pb = r->priors_[b];
+      for (int i = 0; i < 2; ++i) {
+        const int j = 1 - i;
+        const double gap = std::max(pb.min_m[i] - pa.max_m[i], pa.min_m[i] - pb.max_m[i]);
+        const double overlap = std::min(pa.max_m[j], pb.max_m[j]) - std::max(pa.min_m[j], pb.min_m[j]);
+        const double overlap_z = std::min(pa.max_m.z(), pb.max_m.z()) - std::max(pa.min_m.z(), pb.min_m.z());
+        if (std::abs(gap) <= 0.8 && overlap > 0.8 && overlap_z > 0.5) {
+          r->connections_.emplace_back(a, b);
+          break;
+        }
+      }
+    }
+  }
+  r->compartment_seconds_.assign(r->priors_.size(), 0.0);
+  r->home_ = harness.pose().position;
+  const auto start = r->compartment_containing(r->home_);
+  if (!start) return Error{"mission: the start position is in no compartment of the blueprint"};
+  r->physical_ = *start;
+  r->floor_z_m_ = r->priors_[*start].min_m.z();
+  r->max_height_m_ = scenario.mission.max_flight_height_m;
+
+  mission::MissionModesConfig modes;
+  modes.compartment_count = r->priors_.size();
+  modes.start_compartment = static_cast<std::int32_t>(*start);
+  modes.log_capacity = 4096;
+  r->modes_ = mission::MissionModes(modes);
+
+  // Global graph.
+  auto global = mission::GlobalGraph::create(config.global, harness.robot_box());
+  if (!global.ok()) return Error{"mission: " + global.error().message};
+  r->global_ = std::make_unique<mission::GlobalGraph>(std::move(global.value()));
+
+  // VE with a sparse gain sensor: the OS0's ±45°, 12 × 36 rays to 5 m.
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  auto gain_rays = map::LidarRays::uniform(-45.0 * kDeg, 45.0 * kDeg, 12, 36, 5.0);
+  if (!gain_rays.ok()) return Error{"mission: " + gain_rays.error().message};
+  r->gain_rays_ = std::make_unique<map::LidarRays>(std::move(gain_rays.value()));
+  mission::VeConfig ve = config.ve;
+  if (!ve.now_ns) ve.now_ns = [&harness] { return harness.now_ns(); };
+  auto explorer = mission::VolumetricExplorer::create(ve, harness.map(), harness.robot_box(), *r->gain_rays_,
+                                                      harness.body_to_lidar());
+  if (!explorer.ok()) return Error{"mission: " + explorer.error().message};
+  r->explorer_ = std::make_unique<mission::VolumetricExplorer>(std::move(explorer.value()));
+
+  // GVI settings from the scenario and the robot.
+  r->config_.gvi.delta_max_m = scenario.mission.delta_max_m;
+  r->config_.gvi.max_height_m = scenario.mission.max_flight_height_m;
+  r->config_.gvi.robot = harness.robot_box();
+  r->config_.gvi.body_to_camera = harness.body_to_camera();
+  if (Status s = mission::validate(r->config_.gvi); !s.ok()) return Error{"mission: " + s.error().message};
+
+  // Manhole detector on the simulated OS0's own beam geometry.
+  auto intrinsics = sim::LidarIntrinsics::load(scenario.lidar.metadata);
+  if (!intrinsics.ok()) return Error{"mission: " + intrinsics.error().message};
+  mission::OusterBeamIntrinsics beams;
+  beams.beam_altitude_deg = intrinsics->altitude_deg;
+  beams.beam_azimuth_deg = intrinsics->azimuth_deg;
+  beams.columns_per_frame = static_cast<std::uint16_t>(scenario.lidar.columns);
+  beams.lidar_origin_to_beam_origin_mm = intrinsics->origin_to_beam_origin_mm;
+  beams.lidar_to_sensor = intrinsics->lidar_to_sensor;
+  auto table = mission::LidarRayTable::from_ouster(beams);
+  if (!table.ok()) return Error{"mission: " + table.error().message};
+  if (Status s = config.detector.validate(); !s.ok()) return Error{"mission: " + s.error().message};
+  if (Status s = config.tracker.validate(); !s.ok()) return Error{"mission: " + s.error().message};
+  mission::TraversalParams traversal = config.traversal;
+  traversal.robot.width_m = std::max(scenario.vehicle.box_size_m.x(), scenario.vehicle.box_size_m.y());
+  traversal.robot.length_m = traversal.robot.width_m;
+  traversal.robot.height_m = scenario.vehicle.box_size_m.z();
+  if (Status s = traversal.validate(); !s.ok()) return Error{"mission: " + s.error().message};
+  r->config_.traversal = traversal;
+  r->detector_ = std::make_unique<mission::ManholeDetector>(std::move(table.value()), config.detector);
+  r->tracker_ = std::make_unique<mission::ManholeTracker>(config.tracker);
+  r->traversal_ = std::make_unique<mission::ManholeTraversal>(traversal);
+
+  MissionRunner* self = r.get();
+  harness.set_scan_listener([self](const LidarScan& scan, const Pose& world_from_sensor) {
+    if (!self->detecting_) return;
+    const mission::DetectionReport& report = self->detector_->detect(scan, world_from_sensor, self->hint_);
+    ++self->detect_stats_.scans;
+    if (report.status != mission::DetectionStatus::kOk) {
+      ++self->detect_stats_.no_wall;
+      return;
+    }
+    self->detect_stats_.candidates += report.candidates.size();
+    self->detect_stats_.rejected_small += report.rejected_small;
+    self->detect_stats_.rejected_not_closed += report.rejected_not_closed;
+    self->detect_stats_.rejected_size += report.rejected_size;
+    self->detect_stats_.rejected_blocked += report.rejected_blocked;
+    self->tracker_->update(report);
+    self->traversal_->observe(scan.stamp_ns, report.candidates);
+  });
+  harness.set_tick_listener([self](TimeNs now, const Pose& pose) {
+    if (self->observer_ != nullptr)
+      self->observer_->on_tick(now, pose, self->modes_.mode(), self->modes_.compartment());
+    if (now - self->last_progress_ns_ >= kNsPerS) {
+      self->last_progress_ns_ = now;
+      self->progress();
+    }
+  });
+  return r;
+}
+
+std::optional<std::size_t> MissionRunner::compartment_containing(const Eigen::Vector3d& p) const {
+  std::optional<std::size_t> best;
+  double best_m = kInf;
+  for (std::size_t i = 0; i < priors_.size(); ++i) {
+    const map::Aabb& b = priors_[i];
+    // Distance outside the box (0 inside), then the distance to its centre to break ties between overlaps.
+    const Eigen::Vector3d outside = (b.min_m - p).cwiseMax(p - b.max_m).cwiseMax(0.0);
+    const double d = outside.norm() * 1e3 + (p - centre(b)).norm();
+    if (outside.norm() < 0.5 && d < best_m) {
+      best_m = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+bool MissionRunner::adjacent(std::size_t a, std::size_t b) const {
+  return std::any_of(connections_.begin(), connections_.end(), [a, b](const auto& c) {
+    return (c.first == a && c.second == b) || (c.first == b && c.second == a);
+  });
+}
+
+void MissionRunner::emit(const std::string& kind, const std::string& detail, const std::string& json) {
+  if (observer_ != nullptr) observer_->on_event({h_.now_ns(), kind, detail, json});
+}
+
+void MissionRunner::progress() {
+  if (observer_ == nullptr) return;
+  MissionProgress p;
+  p.sim_ns = h_.now_ns();
+  p.compartments_total = priors_.size();
+  p.compartments_inspected = modes_.inspected_count();
+  p.compartment = modes_.compartment();
+  p.mode = modes_.mode();
+  p.battery_fraction = h_.simulator().battery().remaining_fraction();
+  p.sortie = sortie_;
+  observer_->on_progress(p);
+}
+
+void MissionRunner::record_transition(const mission::Transition& t) {
+  const auto name = [this](std::int32_t c) {
+    return c >= 0 && static_cast<std::size_t>(c) < ids_.size() ? ids_[static_cast<std::size_t>(c)] : std::string("-");
+  };
+  emit("transition",
+       fmt("%s -> %s on %s (%s), compartment %s, target %s", mission::to_string(t.from), mission::to_string(t.to),
+           mission::to_string(t.event), mission::to_string(t.reason), name(t.compartment).c_str(),
+           name(t.target_compartment).c_str()),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"event\":\"%s\",\"reason\":\"%s\",\"compartment\":\"%s\",\"target\":\"%s\"",
+           mission::to_string(t.from), mission::to_string(t.to), mission::to_string(t.event),
+           mission::to_string(t.reason), name(t.compartment).c_str(), name(t.target_compartment).c_str()));
+}
+
+// ── routes ──────────────────────────────────────────────────────────────────────────────────────────────
+
+std::vector<std::size_t> MissionRunner::passage_route(std::size_t from, std::size_t to) const {
+  if (from == to) return {from};
+  // Breadth-first over compartments joined by known passages (few: at most one per traversal).
+  std::vector<std::int64_t> parent(priors_.size(), -1);
+  std::deque<std::size_t> queue{from};
+  parent[from] = static_cast<std::int64_t>(from);
+  while (!queue.empty()) {
+    const std::size_t c = queue.front();
+    queue.pop_front();
+    for (const Passage& p : passages_) {
+      for (const auto& [a, b] : {std::pair{p.from, p.to}, std::pair{p.to, p.from}}) {
+        if (a != c || parent[b] >= 0) continue;
+        parent[b] = static_cast<std::int64_t>(c);
+        queue.push_back(b);
+      }
+    }
+  }
+  if (parent[to] < 0) return {};
+  std::vector<std::size_t> route{to};
+  while (route.back() != from) route.push_back(static_cast<std::size_t>(parent[route.back()]));
+  std::reverse(route.begin(), route.end());
+  return route;
+}
+
+double MissionRunner::passage_route_cost_m(std::size_t from, std::size_t to) const {
+  const std::vector<std::size_t> route = passage_route(from, to);
+  if (route.empty()) return kInf;
+  double cost = 0.0;
+  for (std::size_t i = 1; i < route.size(); ++i) {
+    // Flying a passage costs its length at the slow through speed, counted in nominal-speed metres.
+    cost += (centre(priors_[route[i]]) - centre(priors_[route[i - 1]])).norm() + 6.0;
+  }
+  return cost;
+}
+
+mission::NextCompartmentQuery MissionRunner::next_query() {
+  std::vector<double>& graph_m = graph_m_;
+  std::vector<double>& straight_m = straight_m_;
+  graph_m.assign(priors_.size(), kInf);
+  straight_m.assign(priors_.size(), kInf);
+  const Eigen::Vector3d here = h_.pose().position;
+  for (std::size_t c = 0; c < priors_.size(); ++c) {
+    // Explored but not inspected happens only when a sortie ended in the middle of a compartment: the new
+    // sortie's begin_sortie() makes it unvisited again, so it is a candidate here too.
+    if (modes_.state(c) != mission::CompartmentState::kUnvisited &&
+        modes_.state(c) != mission::CompartmentState::kExplored) {
+      continue;
+    }
+    if (c == physical_) {  // already in it (a new sortie starting in an unfinished compartment)
+      graph_m[c] = 0.0;
+      straight_m[c] = 0.0;
+      continue;
+    }
+    // Through mapped free space (large openings): a route into the box, well inside it.
+    if (std::none_of(passages_.begin(), passages_.end(), [c](const Passage& p) { return p.to == c; })) {
+      const map::Aabb inner = priors_[c].inflated(-0.4);
+      if (inner.valid() && global_->plan_to_box(h_.map(), here, inner, max_height_m_) == mission::RouteStatus::kOk) {
+        graph_m[c] = global_->route_length_m();
+      }
+    }
+    // Behind a wall: through known passages to a compartment that shares a wall with it, then across.
+    double best = kInf;
+    for (std::size_t v = 0; v < priors_.size(); ++v) {
+      const bool visited = v == physical_ || modes_.state(v) == mission::CompartmentState::kInspected ||
+                           modes_.state(v) == mission::CompartmentState::kExplored;
+      if (!visited || !adjacent(v, c)) continue;
+      const double cost = passage_route_cost_m(physical_, v) + (centre(priors_[c]) - centre(priors_[v])).norm();
+      best = std::min(best, cost);
+    }
+    // Known passage into it (an earlier sortie went there): as good as adjacent.
+    for (const Passage& p : passages_) {
+      if (p.to == c) best = std::min(best, passage_route_cost_m(physical_, p.from));
+    }
+    straight_m[c] = std::isfinite(best) ? best : 1e6 + (centre(priors_[c]) - here).norm();
+  }
+  return {graph_m, straight_m};
+}
+
+bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, const char* what) {
+  if (route.empty()) return true;
+  TimeNs next_check = h_.now_ns() + kNsPerS;
+  const sitl::FlightMonitor monitor = [this, &next_check](TimeNs now, const Pose&) {
+    if (now < next_check) return true;
+    next_check = now + kNsPerS;
+    return !battery_low();
+  };
+  const bool preemptible = modes_.mode() != mission::Mode::kReturnHome && modes_.mode() != mission::Mode::kLand &&
+                           modes_.mode() != mission::Mode::kManholeTraverse;
+  const sitl::FlightResult r = h_.fly(route, seconds_to_ns(timeout_s), preemptible ? monitor : sitl::FlightMonitor{});
+  global_->add_path(h_.map(), route);
+  global_->add_position(h_.map(), h_.pose().position);
+  if (r.outcome == sitl::FlightOutcome::kCompleted) return true;
+  if (r.outcome == sitl::FlightOutcome::kAborted) return false;  // the battery check: the caller sees it
+  emit("flight_failed", fmt("%s: %s after %.1f s", what, sitl::to_string(r.outcome), ns_to_seconds(r.duration_ns)),
+       fmt("\"what\":\"%s\",\"outcome\":\"%s\"", what, sitl::to_string(r.outcome)));
+  return false;
+}
+
+bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s, const char* what) {
+  const Eigen::Vector3d here = h_.pose().position;
+  if ((target - here).norm() < 0.1) return true;
+  mission::RouteStatus s = global_->plan_to_point(h_.map(), here, target);
+  if (s != mission::RouteStatus::kOk) {
+    // The exact point may be blocked by a voxel: the nearest free point of a small box around it.
+    const map::Aabb box = map::Aabb::from_center_size(target, Eigen::Vector3d(0.8, 0.8, 0.6));
+    s = global_->plan_to_box(h_.map(), here, box, max_height_m_);
+  }
+  if (s != mission::RouteStatus::kOk) {
+    emit("no_route",
+         fmt("%s: no route to (%.2f, %.2f, %.2f): %s", what, target.x(), target.y(), target.z(), mission::to_string(s)),
+         fmt("\"what\":\"%s\",\"status\":\"%s\"", what, mission::to_string(s)));
+    return false;
+  }
+  return fly_route(global_->route(), timeout_s, what);
+}
+
+bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
+  std::vector<mission::TraversalWaypoint> w = passage.through;
+  if (reverse) {
+    std::reverse(w.begin(), w.end());
+    for (auto& p : w) p.yaw_rad = std::remainder(p.yaw_rad + std::numbers::pi, 2.0 * std::numbers::pi);
+  }
+  if (w.empty()) return false;
+  // To the passage's start with the through heading, then straight through at the slow speed.
+  if (!fly_to_point(w.front().position_enu, config_.transit_timeout_s, "to a known manhole")) return false;
+  const mission::Path align = single_stop(w.front().position_enu, w.front().yaw_rad, 0.3);
+  if (h_.fly(align, seconds_to_ns(10.0)).outcome != sitl::FlightOutcome::kCompleted) return false;
+  const sitl::FlightResult r = h_.fly(to_path(w), seconds_to_ns(config_.traverse_timeout_s));
+  if (r.outcome != sitl::FlightOutcome::kCompleted) {
+    emit("flight_failed", fmt("known manhole %s-%s: %s", ids_[passage.from].c_str(), ids_[passage.to].c_str(),
+                              sitl::to_string(r.outcome)));
+    return false;
+  }
+  physical_ = reverse ? passage.from : passage.to;
+  global_->add_position(h_.map(), h_.pose().position);
+  emit("manhole_flown", fmt("through the known manhole into %s", ids_[physical_].c_str()),
+       fmt("\"into\":\"%s\"", ids_[physical_].c_str()));
+  return true;
+}
+
+bool MissionRunner::fly_to_compartment(std::size_t compartment) {
+  const std::vector<std::size_t> route = passage_route(physical_, compartment);
+  if (route.empty()) return false;
+  for (std::size_t i = 1; i < route.size(); ++i) {
+    const auto it = std::find_if(passages_.begin(), passages_.end(), [&](const Passage& p) {
+      return (p.from == route[i - 1] && p.to == route[i]) || (p.to == route[i - 1] && p.from == route[i]);
+    });
+    if (it == passages_.end() || !fly_passage(*it, it->from != route[i - 1])) return false;
+  }
+  return true;
+}
+
+bool MissionRunner::battery_low() {
+  if (battery_preempted_) return true;
+  const sim::BatteryModel& battery = h_.simulator().battery();
+  const double usable = (battery.remaining_fraction() - battery.spec().reserve_fraction) * battery.hover_endurance_s();
+  // Time home: the passages back (each flown slowly), then the straight distance home, at the nominal speed.
+  const std::optional<std::size_t> home = compartment_containing(home_);
+  double distance_m = 0.0;
+  std::size_t passages = 0;
+  if (home) {
+    const std::vector<std::size_t> route = passage_route(physical_, *home);
+    passages = route.empty() ? 0 : route.size() - 1;
+    distance_m = route.empty() ? kInf : passage_route_cost_m(physical_, *home);
+  }
+  distance_m += (h_.pose().position - home_).norm() * (passages == 0 ? 1.0 : 0.0) + 2.0;
+  const double speed = h_.scenario().mission.nominal_speed_mps;
+  const mission::HomingDecision d = mission::homing_check(
+      distance_m * 1.3, speed, usable, config_.homing_margin_s + 8.0 * static_cast<double>(passages));
+  if (d.return_now) {
+    battery_preempted_ = true;
+    emit("battery_reserve",
+         fmt("battery %.0f %%: %.0f s usable, %.0f s needed to fly home", 100.0 * battery.remaining_fraction(), usable,
+             d.time_home_s),
+         fmt("\"remaining_fraction\":%.4f,\"usable_s\":%.1f,\"time_home_s\":%.1f", battery.remaining_fraction(), usable,
+             d.time_home_s));
+  }
+  const double elapsed_s = ns_to_seconds(h_.now_ns());
+  if (!time_limit_hit_ && elapsed_s > config_.max_mission_seconds) {
+    time_limit_hit_ = true;
+    battery_preempted_ = true;
+    emit("time_limit", fmt("the mission's time limit of %.0f s is reached", config_.max_mission_seconds));
+  }
+  return battery_preempted_;
+}
+
+// ── modes ───────────────────────────────────────────────────────────────────────────────────────────────
+
+mission::Event MissionRunner::explore() {
+  const std::size_t c = static_cast<std::size_t>(modes_.compartment());
+  physical_ = c;
+  const TimeNs start_ns = h_.now_ns();
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();
+  std::uint32_t no_sample = 0;
+  mission::VeStatus last = mission::VeStatus::kInvalidRequest;
+  std::uint32_t iterations = 0;
+  for (; iterations < config_.ve_max_iterations; ++iterations) {
+    if (battery_low()) return mission::Event::kBatteryReserve;
+    if (ns_to_seconds(h_.now_ns() - start_ns) > config_.ve_max_seconds) break;
+    mission::VeRequest request;
+    request.robot_pose_world = h_.pose();
+    request.compartment_world = priors_[c];
+    request.max_height_m = max_height_m_;
+    request.exploration_direction_world = direction;
+    request.iteration = ve_iteration_++;
+    last = explorer_->iterate(h_.map(), request);
+    if (!global_->has_home()) global_->add_position(h_.map(), h_.pose().position);
+    if (last == mission::VeStatus::kExplored) break;
+    if (last == mission::VeStatus::kNoFeasibleSample && no_sample < config_.ve_max_no_sample_hovers) {
+      ++no_sample;
+      h_.hover(kNsPerS / 2);
+      continue;
+    }
+    if (last != mission::VeStatus::kPath) break;
+    const mission::Path path = explorer_->path();
+    if (!fly_route(path, config_.ve_flight_timeout_s, "VE path")) {
+      if (battery_preempted_) return mission::Event::kBatteryReserve;
+      if (h_.collisions() > 0) break;
+      continue;  // replan from where it stopped
+    }
+    direction = path.back().position_enu_m - path.front().position_enu_m;
+  }
+  compartment_seconds_[c] += ns_to_seconds(h_.now_ns() - start_ns);
+  const bool explored = last == mission::VeStatus::kExplored;
+  emit(explored ? "explored" : "explore_stalled",
+       fmt("%s: %s after %u iterations, %.1f s", ids_[c].c_str(), mission::to_string(last), iterations,
+           ns_to_seconds(h_.now_ns() - start_ns)),
+       fmt("\"compartment\":\"%s\",\"status\":\"%s\",\"iterations\":%u,\"seconds\":%.2f", ids_[c].c_str(),
+           mission::to_string(last), iterations, ns_to_seconds(h_.now_ns() - start_ns)));
+  return explored ? mission::Event::kExplored : mission::Event::kExploreStalled;
+}
+
+mission::Event MissionRunner::inspect() {
+  const std::size_t c = static_cast<std::size_t>(modes_.compartment());
+  const TimeNs start_ns = h_.now_ns();
+  const map::Aabb& prior = priors_[c];
+  auto planner = mission::GviPlanner::create(h_.map().grid(), prior.max_m - prior.min_m,
+                                             h_.camera_rays().directions_camera().size(), config_.gvi);
+  if (!planner.ok()) {
+    emit("inspection_failed", ids_[c] + ": " + planner.error().message);
+    return mission::Event::kInspectionFailed;
+  }
+  map::SurfaceFilter vc;
+  if (!h_.scenario().mission.inspect_floor) {
+    vc.exclude_z_band(prior.min_m.z() - 10.0, prior.min_m.z() + 1.5 * h_.map().grid().resolution_m());
+  }
+  bool any = false;
+  for (std::uint32_t pass = 0; pass < config_.gvi_passes; ++pass) {
+    if (battery_low()) return mission::Event::kBatteryReserve;
+    auto plan = planner->plan(h_.map(), h_.camera_rays(), vc, prior, h_.pose().position);
+    if (!plan.ok()) {
+      emit("gvi_plan_failed", ids_[c] + ": " + plan.error().message);
+      if (!any) return mission::Event::kInspectionFailed;
+      break;
+    }
+    const mission::GviStats& s = plan->stats;
+    emit("gvi_plan",
+         fmt("%s pass %u: %u viewpoints, %u selected, %.1f m, covers %u of %u coverable voxels", ids_[c].c_str(),
+             pass + 1, s.viewpoints, s.selected, s.path_m, s.covered_voxels, s.coverable_voxels),
+         fmt("\"compartment\":\"%s\",\"pass\":%u,\"viewpoints\":%u,\"unreachable\":%d,\"selected\":%u,"
+             "\"path_m\":%.2f,\"covered_voxels\":%u,\"coverable_voxels\":%u",
+             ids_[c].c_str(), pass + 1, s.viewpoints, s.extension.viewpoints_unreachable, s.selected, s.path_m,
+             s.covered_voxels, s.coverable_voxels));
+    if (plan->path.size() < 2 || (pass > 0 && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
+    any = true;
+    if (!fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path")) {
+      if (battery_preempted_) return mission::Event::kBatteryReserve;
+      if (h_.collisions() > 0) break;
+    }
+  }
+  compartment_seconds_[c] += ns_to_seconds(h_.now_ns() - start_ns);
+  emit("inspected", fmt("%s in %.1f s", ids_[c].c_str(), ns_to_seconds(h_.now_ns() - start_ns)),
+       fmt("\"compartment\":\"%s\",\"seconds\":%.2f", ids_[c].c_str(), ns_to_seconds(h_.now_ns() - start_ns)));
+  return mission::Event::kInspected;
+}
+
+mission::Event MissionRunner::transit() {
+  const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
+  if (battery_low()) return mission::Event::kBatteryReserve;
+  const map::Aabb inner = priors_[target].inflated(-0.4);
+  if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) != mission::RouteStatus::kOk) {
+    return mission::Event::kNoPath;
+  }
+  const mission::Path route = global_->route();
+  if (!fly_route(route, config_.transit_timeout_s, "transit")) {
+    return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
+  }
+  physical_ = target;
+  return mission::Event::kArrived;
+}
+
+mission::Event MissionRunner::approach_manhole() {
+  const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
+  chosen_opening_.reset();
+  if (battery_low()) return mission::Event::kBatteryReserve;
+  // A passage into the target is known from an earlier sortie: fly to its side and take it.
+  for (const Passage& p : passages_) {
+    if (p.to != target) continue;
+    if (!fly_to_compartment(p.from)) return mission::Event::kNoPath;
+    chosen_opening_ = p.opening;
+    return mission::Event::kManholeConfirmed;
+  }
+  // Else from the nearest visited compartment that shares a wall with the target.
+  std::size_t from = physical_;
+  if (!adjacent(physical_, target)) {
+    double best = kInf;
+    for (std::size_t v = 0; v < priors_.size(); ++v) {
+      const bool visited = modes_.state(v) != mission::CompartmentState::kUnvisited &&
+                           modes_.state(v) != mission::CompartmentState::kUnreachable;
+      const double cost = passage_route_cost_m(physical_, v);
+      if (visited && adjacent(v, target) && cost < best) {
+        best = cost;
+        from = v;
+      }
+    }
+    if (!std::isfinite(best) || !fly_to_compartment(from)) return mission::Event::kNoPath;
+  }
+  const map::Aabb& a = priors_[from];
+  const map::Aabb& b = priors_[target];
+  const ExpectedWall wall = expected_wall(a, b);
+  hint_ = {to_prior(a), to_prior(b)};
+  tracker_->clear();
+  detect_stats_ = {};
+  const int i = wall.axis;
+  const int j = 1 - i;
+  const double lateral_mid = 0.5 * (wall.lateral_min_m + wall.lateral_max_m);
+  const double lateral_half = std::max(0.0, 0.5 * (wall.lateral_max_m - wall.lateral_min_m) - 0.6);
+  const double z = std::min({a.min_m.z() + config_.view_height_m, max_height_m_ - 0.2, a.max_m.z() - 0.5});
+  double along = wall.coordinate_m - wall.direction * config_.view_distance_m;
+  along = std::clamp(along, a.min_m[i] + 0.5, a.max_m[i] - 0.5);
+  const double yaw = i == 0 ? (wall.direction > 0 ? 0.0 : std::numbers::pi)
+                            : (wall.direction > 0 ? 0.5 * std::numbers::pi : -0.5 * std::numbers::pi);
+  const double offsets[] = {0.0, 1.0, -1.0, 2.0, -2.0};
+  for (std::uint32_t k = 0; k < config_.view_points && k < std::size(offsets); ++k) {
+    Eigen::Vector3d view;
+    view[i] = along;
+    view[j] = lateral_mid + std::clamp(offsets[k], -lateral_half, lateral_half);
+    view.z() = z;
+    if (k > 0 && std::abs(offsets[k]) > lateral_half + 1e-9 && std::abs(offsets[k - 1]) >= lateral_half) continue;
+    if (!fly_to_point(view, config_.transit_timeout_s, "manhole viewing point")) {
+      if (battery_preempted_) return mission::Event::kBatteryReserve;
+      continue;
+    }
+    h_.fly(single_stop(h_.pose().position, yaw, 0.5), seconds_to_ns(5.0));
+    detecting_ = true;
+    const TimeNs until = h_.now_ns() + seconds_to_ns(config_.detect_seconds);
+    while (h_.now_ns() < until) {
+      h_.hover(kNsPerS / 5);
+      const auto chosen = mission::choose_manhole(tracker_->tracks(), centre(b), config_.traversal.robot);
+      if (chosen) {
+        chosen_opening_ = tracker_->tracks()[*chosen].estimate;
+        break;
+      }
+    }
+    detecting_ = false;
+    if (chosen_opening_) {
+      const mission::OpeningCandidate& o = *chosen_opening_;
+      emit("manhole_confirmed",
+           fmt("%s -> %s: %.2f x %.2f m at (%.2f, %.2f, %.2f)", ids_[from].c_str(), ids_[target].c_str(), o.width_m,
+               o.height_m, o.centre_enu.x(), o.centre_enu.y(), o.centre_enu.z()),
+           fmt("\"from\":\"%s\",\"to\":\"%s\",\"width_m\":%.3f,\"height_m\":%.3f,\"centre\":[%.3f,%.3f,%.3f],"
+               "\"normal\":[%.3f,%.3f,%.3f],\"tracks\":%zu",
+               ids_[from].c_str(), ids_[target].c_str(), o.width_m, o.height_m, o.centre_enu.x(), o.centre_enu.y(),
+               o.centre_enu.z(), o.normal_enu.x(), o.normal_enu.y(), o.normal_enu.z(), tracker_->tracks().size()));
+      return mission::Event::kManholeConfirmed;
+    }
+  }
+  const DetectStats& d = detect_stats_;
+  emit("manhole_not_confirmed",
+       fmt("%s -> %s: no opening the robot fits through was confirmed (%zu tracks; %llu scans: %llu without the "
+           "wall, %llu candidates, rejected %llu small, %llu not closed, %llu size, %llu blocked)",
+           ids_[from].c_str(), ids_[target].c_str(), tracker_->tracks().size(), d.scans, d.no_wall, d.candidates,
+           d.rejected_small, d.rejected_not_closed, d.rejected_size, d.rejected_blocked),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"tracks\":%zu,\"scans\":%llu,\"no_wall\":%llu,\"candidates\":%llu",
+           ids_[from].c_str(), ids_[target].c_str(), tracker_->tracks().size(), d.scans, d.no_wall, d.candidates));
+  return mission::Event::kManholeNotConfirmed;
+}
+
+mission::Event MissionRunner::traverse_manhole() {
+  const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
+  if (!chosen_opening_) return mission::Event::kTraversalAborted;
+  const std::size_t from = physical_;
+  // A known passage is flown as it was the first time.
+  for (const Passage& p : passages_) {
+    if (p.to == target && p.from == physical_) {
+      if (!fly_passage(p, false)) return mission::Event::kTraversalAborted;
+      return mission::Event::kTraversed;
+    }
+  }
+  mission::ManholeTraversal& t = *traversal_;
+  t.begin(*chosen_opening_, h_.now_ns());
+  auto aborted = [&](const char* what) {
+    ++traversal_aborts_;
+    emit("traversal_aborted",
+         fmt("%s -> %s: %s (%s)", ids_[from].c_str(), ids_[target].c_str(), what, mission::to_string(t.abort_reason())),
+         fmt("\"from\":\"%s\",\"to\":\"%s\",\"phase\":\"%s\",\"reason\":\"%s\",\"lateral_m\":%.3f,\"vertical_m\":%.3f",
+             ids_[from].c_str(), ids_[target].c_str(), what, mission::to_string(t.abort_reason()),
+             t.last_error().lateral_m, t.last_error().vertical_m));
+    const auto back = t.back_out_path();
+    if (!back.empty()) h_.fly(to_path(back), seconds_to_ns(config_.traverse_timeout_s));
+    return mission::Event::kTraversalAborted;
+  };
+  if (t.phase() == mission::TraversalPhase::kAborted) return aborted("begin");
+  // Approach point, facing the opening.
+  const Pose approach = t.approach_pose();
+  if (!fly_to_point(approach.position, config_.transit_timeout_s, "manhole approach point")) {
+    return mission::Event::kTraversalAborted;
+  }
+  const double yaw = approach.yaw_rad();
+  h_.fly(single_stop(approach.position, yaw, 0.3), seconds_to_ns(5.0));
+  // Re-confirm from the approach point (a closer view refines the opening and the through path).
+  detecting_ = true;
+  tracker_->clear();
+  const TimeNs reconfirm_until = h_.now_ns() + seconds_to_ns(config_.traversal.reconfirm_timeout_s + 1.0);
+  while (h_.now_ns() < reconfirm_until) {
+    const mission::TraversalPhase phase = t.update(h_.now_ns(), h_.pose());
+    if (phase != mission::TraversalPhase::kApproach && phase != mission::TraversalPhase::kReconfirm) break;
+    h_.hover(kNsPerS / 10);
+  }
+  detecting_ = false;
+  if (t.phase() != mission::TraversalPhase::kAlign) return aborted("reconfirm");
+  // Align on the refined axis.
+  const Pose refined = t.approach_pose();
+  h_.fly(single_stop(refined.position, refined.yaw_rad(), 0.2), seconds_to_ns(config_.traversal.align_timeout_s));
+  const TimeNs align_until = h_.now_ns() + seconds_to_ns(config_.traversal.align_timeout_s);
+  while (h_.now_ns() < align_until && t.update(h_.now_ns(), h_.pose()) == mission::TraversalPhase::kAlign) {
+    h_.hover(kNsPerS / 10);
+  }
+  if (t.phase() != mission::TraversalPhase::kThrough) return aborted("align");
+  // Through, with the clearance budget checked on every guidance tick.
+  const std::vector<mission::TraversalWaypoint> through(t.through_path().begin(), t.through_path().end());
+  const sitl::FlightMonitor monitor = [&t](TimeNs now, const Pose& pose) {
+    const mission::TraversalPhase phase = t.update(now, pose);
+    return phase == mission::TraversalPhase::kThrough || phase == mission::TraversalPhase::kDone;
+  };
+  const sitl::FlightResult r = h_.fly(to_path(through), seconds_to_ns(config_.traverse_timeout_s), monitor);
+  if (r.outcome == sitl::FlightOutcome::kCollision) {
+    emit("collision", fmt("in the manhole %s -> %s", ids_[from].c_str(), ids_[target].c_str()));
+    return mission::Event::kTraversalAborted;
+  }
+  t.update(h_.now_ns(), h_.pose());
+  if (t.phase() != mission::TraversalPhase::kDone) return aborted("through");
+  Passage passage;
+  passage.from = from;
+  passage.to = target;
+  passage.opening = t.opening();
+  passage.through = through;
+  passages_.push_back(std::move(passage));
+  physical_ = target;
+  global_->add_position(h_.map(), h_.pose().position);
+  emit("manhole_traversed",
+       fmt("%s -> %s, max tracking error %.3f m", ids_[from].c_str(), ids_[target].c_str(), r.max_tracking_error_m),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"max_tracking_error_m\":%.4f", ids_[from].c_str(), ids_[target].c_str(),
+           r.max_tracking_error_m));
+  return mission::Event::kTraversed;
+}
+
+mission::Event MissionRunner::return_home() {
+  const std::optional<std::size_t> home = compartment_containing(home_);
+  if (!home || !fly_to_compartment(*home)) return mission::Event::kNoPath;
+  if (!fly_to_point(home_, config_.transit_timeout_s, "home")) return mission::Event::kNoPath;
+  return mission::Event::kArrived;
+}
+
+mission::Event MissionRunner::land() {
+  const Eigen::Vector3d here = h_.pose().position;
+  const Eigen::Vector3d ground(here.x(), here.y(), floor_z_m_ + config_.land_height_m);
+  h_.fly(single_stop(ground, h_.pose().yaw_rad(), 0.3), seconds_to_ns(30.0));
+  h_.hover(kNsPerS);
+  return mission::Event::kLanded;
+}
+
+bool MissionRunner::restore(std::span<const mission::CompartmentState> states, std::uint32_t manholes_traversed,
+                            std::uint32_t traversal_aborts, std::vector<Passage> passages,
+                            std::vector<double> compartment_seconds, std::uint32_t sorties, TimeNs mission_time_ns) {
+  if (states.size() != priors_.size() || compartment_seconds.size() != priors_.size()) return false;
+  for (const Passage& p : passages) {
+    if (p.from >= priors_.size() || p.to >= priors_.size() || p.through.empty()) return false;
+  }
+  if (!modes_.restore(states, manholes_traversed)) return false;
+  traversal_aborts_ = traversal_aborts;
+  passages_ = std::move(passages);
+  compartment_seconds_ = std::move(compartment_seconds);
+  sortie_ = sorties;
+  flight_ns_ = mission_time_ns;
+  restored_ = true;
+  return true;
+}
+
+TimeNs MissionRunner::mission_time_ns() const { return flight_ns_ + (h_.now_ns() - sortie_start_ns_); }
+
+MissionOutcome MissionRunner::run() {
+  MissionOutcome out;
+  sortie_start_ns_ = h_.now_ns();
+  if (restored_) {
+    emit("resume",
+         fmt("%s: resumed after %u sortie(s), %zu of %zu compartments inspected", h_.scenario().name.c_str(), sortie_,
+             modes_.inspected_count(), priors_.size()),
+         fmt("\"sorties\":%u,\"inspected\":%zu", sortie_, modes_.inspected_count()));
+    // The global graph of this run starts at home; the map already holds the earlier sorties' free space.
+    h_.hover(kNsPerS);
+    global_->add_position(h_.map(), h_.pose().position);
+  }
+  emit("start",
+       fmt("%s: %zu compartments, start in %s", h_.scenario().name.c_str(), priors_.size(), ids_[physical_].c_str()),
+       fmt("\"scenario\":\"%s\",\"compartments\":%zu,\"start\":\"%s\"", h_.scenario().name.c_str(), priors_.size(),
+           ids_[physical_].c_str()));
+  if (!restored_) {
+    h_.hover(kNsPerS);  // first scans: the map around the start
+    record_transition(modes_.handle(mission::Event::kStart, h_.now_ns()));
+  }
+  std::uint32_t ignored_in_a_row = 0;
+  std::uint32_t swaps = 0;  // in this run; a resumed run's first sortie is not a swap of its own
+  const std::uint32_t allowed = config_.max_battery_swaps + (restored_ ? 1U : 0U);
+  while (!modes_.finished() || (modes_.work_left() && swaps < allowed && !time_limit_hit_ && h_.collisions() == 0)) {
+    if (ns_to_seconds(h_.now_ns()) > 1.5 * config_.max_mission_seconds + 600.0) {
+      end_reason_ = "stopped: far past the mission's time limit";
+      break;
+    }
+    if (modes_.finished()) {
+      // Landed at home with work left: a fresh battery and a new sortie.
+      ++swaps;
+      ++sortie_;
+      h_.swap_battery();
+      battery_preempted_ = false;
+      emit("sortie", fmt("battery swapped, sortie %u", sortie_), fmt("\"sortie\":%u", sortie_));
+      h_.fly(single_stop(home_, h_.pose().yaw_rad(), 0.5), seconds_to_ns(20.0));  // take off to the start pose
+      h_.hover(kNsPerS);
+      physical_ = *compartment_containing(home_);
+      record_transition(modes_.begin_sortie(h_.now_ns(), next_query()));
+      continue;
+    }
+    mission::Event e = mission::Event::kStart;
+    switch (modes_.mode()) {
+      case mission::Mode::kExplore:
+        e = explore();
+        break;
+      case mission::Mode::kInspect:
+        e = inspect();
+        break;
+      case mission::Mode::kTransit:
+        e = transit();
+        break;
+      case mission::Mode::kManholeApproach:
+        e = approach_manhole();
+        break;
+      case mission::Mode::kManholeTraverse:
+        e = traverse_manhole();
+        break;
+      case mission::Mode::kReturnHome:
+        e = return_home();
+        break;
+      case mission::Mode::kLand:
+        e = land();
+        break;
+      case mission::Mode::kIdle:
+      case mission::Mode::kDone:
+        break;
+    }
+    if (h_.collisions() > 0 && modes_.mode() != mission::Mode::kLand && modes_.mode() != mission::Mode::kReturnHome) {
+      emit("collision", fmt("%zu contact(s) with the structure", h_.collisions()));
+      e = mission::Event::kFatalFault;
+    }
+    const bool needs_next = e == mission::Event::kInspected || e == mission::Event::kInspectionFailed ||
+                            e == mission::Event::kManholeNotConfirmed || e == mission::Event::kTraversalAborted ||
+                            e == mission::Event::kNoPath;
+    const mission::Transition t =
+        modes_.handle(e, h_.now_ns(), needs_next ? next_query() : mission::NextCompartmentQuery{});
+    record_transition(t);
+    if (checkpoint_hook_ && (e == mission::Event::kInspected || e == mission::Event::kLanded)) checkpoint_hook_();
+    ignored_in_a_row = t.reason == mission::Reason::kIgnoredEvent ? ignored_in_a_row + 1 : 0;
+    if (ignored_in_a_row >= 3) {
+      end_reason_ = fmt("stopped: the mode machine ignored %s three times in %s", mission::to_string(e),
+                        mission::to_string(modes_.mode()));
+      break;
+    }
+    if (modes_.mode() == mission::Mode::kDone && (h_.pose().position - home_).head<2>().norm() > 0.5) break;
+  }
+  out.compartments_total = priors_.size();
+  out.compartments_inspected = modes_.inspected_count();
+  for (std::size_t c = 0; c < priors_.size(); ++c) {
+    out.compartment_states.push_back(modes_.state(c));
+    if (modes_.state(c) == mission::CompartmentState::kUnreachable) ++out.compartments_unreachable;
+  }
+  out.compartment_ids = ids_;
+  out.manholes_traversed = modes_.manholes_traversed();
+  out.traversal_aborts = traversal_aborts_;
+  out.home_error_m = (h_.pose().position - home_).head<2>().norm();
+  out.returned_home = modes_.finished() && out.home_error_m <= 0.5;
+  out.sorties = sortie_;
+  out.mission_time_ns = mission_time_ns();
+  out.passages = passages_;
+  out.compartment_seconds = compartment_seconds_;
+  out.completed = out.returned_home && out.compartments_inspected == priors_.size() && h_.collisions() == 0;
+  if (out.completed) {
+    out.reason = "completed";
+  } else if (!end_reason_.empty()) {
+    out.reason = end_reason_;
+  } else if (h_.collisions() > 0) {
+    out.reason = "collision";
+  } else if (!out.returned_home) {
+    out.reason = "did not return home";
+  } else if (time_limit_hit_) {
+    out.reason = "time limit reached with work left";
+  } else if (out.compartments_unreachable > 0) {
+    out.reason = fmt("%zu compartment(s) unreachable", out.compartments_unreachable);
+  } else {
+    out.reason = "battery swaps used up with work left";
+  }
+  progress();
+  return out;
+}
+
+}  // namespace ballast::autonomy

@@ -1,0 +1,246 @@
+#pragma once
+// The mission, flown on the lockstep SITL stack (issue 8; DESIGN §1; docs/mission.md): the mode machine
+// (mission/modes) decides *what* to do, this runner does it with the planners on the robot's own map —
+//
+//   explore           VE iterations (mission/explore) in the compartment's blueprint box until "explored"
+//   inspect           GVI (mission/inspect, the paper's Algorithm 1) on the map, flown; a second, small pass
+//                     plans only what the camera has not yet seen
+//   next compartment  the closest unvisited one: by global-graph distance when mapped free space leads there
+//                     (large openings), else by the compartment-level route through the manholes already
+//                     traversed plus the straight distance across the shared wall
+//   transit           a global-graph route into the next compartment's box
+//   manhole approach  to a viewing point 1.75 m in front of the wall the blueprint puts between the two
+//                     compartments; the LiDAR scans feed the manhole detector and tracker until an opening the
+//                     robot fits through is confirmed (a second viewing point along the wall if not)
+//   manhole traverse  approach point → re-confirm → align → a straight, slow, centred path through, with the
+//                     clearance budget checked on every guidance tick (abort = back out)
+//   return home       compartment by compartment through the traversed manholes, then the global graph home
+//   land              descend at home
+// A battery at its reserve (the VE homing estimate: time home + margin > remaining endurance) preempts into
+// return home; with battery swaps allowed the robot lands, the pack is swapped and a new sortie flies back
+// to the work that is left.
+//
+// Everything that happens is reported to a MissionObserver (the program writes it to events.jsonl,
+// path.csv and the progress line). Deterministic: same scenario, seed and configuration → same trajectory.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/result.hpp"
+#include "core/time.hpp"
+#include "mission/explore/global_graph.hpp"
+#include "mission/explore/volumetric_explorer.hpp"
+#include "mission/guidance/path.hpp"
+#include "mission/inspect/gvi_planner.hpp"
+#include "mission/manhole/manhole_detector.hpp"
+#include "mission/manhole/manhole_tracker.hpp"
+#include "mission/manhole/traversal.hpp"
+#include "mission/modes/mission_modes.hpp"
+#include "sitl/harness.hpp"
+
+namespace ballast::autonomy {
+
+/// GVI settings for a whole mission (docs/mission.md): δ_min just above the robot box's half height (the box's
+/// own clearance keeps the viewpoints safe; the scenario's δ_min of 0.5 m puts ceilings out of the camera's
+/// reach under flanges), four headings per grid point, 0.3 m spacing, no dwell (the stop gives the camera its
+/// frame). δ_max, the height cap, the robot and the camera come from the scenario at create().
+inline mission::GviConfig mission_gvi_defaults() {
+  mission::GviConfig c;
+  c.delta_min_m = 0.25;
+  c.yaws_per_point = 4;
+  c.grid_spacing_m = 0.3;
+  c.viewpoint_dwell_s = 0.0;
+  return c;
+}
+
+struct MissionConfig {
+  mission::VeConfig ve;
+  std::uint32_t ve_max_iterations = 40;       ///< per compartment
+  double ve_max_seconds = 120.0;              ///< simulated time per compartment for VE
+  double ve_flight_timeout_s = 30.0;          ///< per VE path
+  std::uint32_t ve_max_no_sample_hovers = 3;  ///< hovers (0.5 s) when VE finds no feasible sample
+
+  mission::GviConfig gvi = mission_gvi_defaults();  ///< robot, camera, δ_max and the cap: from the harness
+  std::uint32_t gvi_passes = 2;                ///< plan → fly passes per compartment (later passes: the residual)
+  std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
+  double gvi_flight_timeout_s = 600.0;
+
+  mission::GlobalGraphConfig global;
+  double transit_timeout_s = 120.0;
+
+  mission::ManholeDetectorParams detector;
+  mission::ManholeTrackerParams tracker;
+  mission::TraversalParams traversal;
+  double view_distance_m = 1.75;  ///< viewing point in front of the expected wall
+  double view_height_m = 1.2;     ///< above the compartment's prior floor (capped)
+  double detect_seconds = 2.0;    ///< hover per viewing point while the detector confirms
+  std::uint32_t view_points = 3;  ///< viewing points tried per approach (centre, then ±1 m along the wall)
+  double traverse_timeout_s = 60.0;
+
+  std::uint32_t max_battery_swaps = 4;  ///< sorties after the first (0 = one sortie)
+  double homing_margin_s = 45.0;        ///< kept in hand when comparing time home with remaining endurance
+  double land_height_m = 0.35;          ///< body centre above the prior floor when landed
+  double max_mission_seconds = 3600.0;  ///< simulated time limit: beyond it the mission returns home
+};
+
+/// Everything the observer may be told, in order.
+struct MissionEvent {
+  TimeNs stamp_ns = 0;
+  std::string kind;    ///< "transition", "explored", "inspected", "manhole_confirmed", ...
+  std::string detail;  ///< human-readable
+  std::string json;    ///< extra fields, a JSON object body without braces ("\"a\":1,\"b\":2") or empty
+};
+
+struct MissionProgress {
+  TimeNs sim_ns = 0;
+  std::size_t compartments_total = 0;
+  std::size_t compartments_inspected = 0;
+  std::int32_t compartment = -1;
+  mission::Mode mode = mission::Mode::kIdle;
+  double battery_fraction = 1.0;
+  std::uint32_t sortie = 1;
+};
+
+class MissionObserver {
+ public:
+  virtual ~MissionObserver() = default;
+  virtual void on_event(const MissionEvent& event) = 0;
+  /// Every guidance tick, with the ground-truth pose and the current mode.
+  virtual void on_tick(TimeNs now_ns, const Pose& true_pose, mission::Mode mode, std::int32_t compartment) = 0;
+  virtual void on_progress(const MissionProgress& progress) = 0;
+};
+
+/// A manhole flown through: the opening and the straight path, kept for the way back.
+struct Passage {
+  std::size_t from = 0;
+  std::size_t to = 0;
+  mission::OpeningCandidate opening;
+  std::vector<mission::TraversalWaypoint> through;  ///< from → to
+};
+
+struct MissionOutcome {
+  bool completed = false;  ///< every compartment inspected (or given up as unreachable) and landed at home
+  std::string reason;      ///< why it ended
+  std::size_t compartments_total = 0;
+  std::size_t compartments_inspected = 0;
+  std::size_t compartments_unreachable = 0;
+  std::uint32_t manholes_traversed = 0;
+  std::uint32_t traversal_aborts = 0;
+  bool returned_home = false;
+  double home_error_m = 0.0;
+  std::uint32_t sorties = 1;
+  TimeNs mission_time_ns = 0;  ///< simulated flight time (sum over sorties)
+  std::vector<std::string> compartment_ids;
+  std::vector<mission::CompartmentState> compartment_states;
+  std::vector<Passage> passages;
+  std::vector<double> compartment_seconds;  ///< simulated time spent in each compartment's explore + inspect
+};
+
+class MissionRunner {
+ public:
+  /// Fills the planners' robot, sensors, δ and height cap from the harness and its scenario.
+  static Result<std::unique_ptr<MissionRunner>> create(sitl::Harness& harness, const MissionConfig& config,
+                                                       MissionObserver* observer);
+  ~MissionRunner();
+  MissionRunner(const MissionRunner&) = delete;
+  MissionRunner& operator=(const MissionRunner&) = delete;
+
+  /// Flies the whole mission. Returns when it is done, failed or hit its time limit.
+  MissionOutcome run();
+
+  /// Called after every compartment is inspected and after every landing: the program writes a checkpoint.
+  void set_checkpoint_hook(std::function<void()> hook) { checkpoint_hook_ = std::move(hook); }
+  /// Resumes from an earlier run (call before run()): compartment states, manholes and their passages, sorties
+  /// and time flown. The map and the ground truth are restored by the caller. run() then starts a new sortie
+  /// from home. False when the checkpoint does not fit this scenario.
+  bool restore(std::span<const mission::CompartmentState> states, std::uint32_t manholes_traversed,
+               std::uint32_t traversal_aborts, std::vector<Passage> passages, std::vector<double> compartment_seconds,
+               std::uint32_t sorties, TimeNs mission_time_ns);
+  [[nodiscard]] std::uint32_t sortie() const { return sortie_; }
+  [[nodiscard]] std::uint32_t traversal_aborts() const { return traversal_aborts_; }
+  [[nodiscard]] const std::vector<Passage>& passages() const { return passages_; }
+  [[nodiscard]] const std::vector<double>& compartment_seconds() const { return compartment_seconds_; }
+  /// Simulated flight time so far, over all sorties (and runs, when resumed).
+  [[nodiscard]] TimeNs mission_time_ns() const;
+
+  [[nodiscard]] const mission::MissionModes& modes() const { return modes_; }
+  [[nodiscard]] const mission::GlobalGraph& global_graph() const { return *global_; }
+  [[nodiscard]] const std::vector<map::Aabb>& priors() const { return priors_; }
+
+ private:
+  MissionRunner(sitl::Harness& harness, const MissionConfig& config, MissionObserver* observer);
+
+  // One function per mode: each flies, then returns the event for the mode machine.
+  mission::Event explore();
+  mission::Event inspect();
+  mission::Event transit();
+  mission::Event approach_manhole();
+  mission::Event traverse_manhole();
+  mission::Event return_home();
+  mission::Event land();
+
+  mission::NextCompartmentQuery next_query();
+  /// Flies compartment by compartment through known passages to `compartment`; false if there is no route
+  /// or a flight fails.
+  bool fly_to_compartment(std::size_t compartment);
+  bool fly_passage(const Passage& passage, bool reverse);
+  /// Compartments from `from` to `to` through known passages (empty when none; {from} when equal).
+  std::vector<std::size_t> passage_route(std::size_t from, std::size_t to) const;
+  double passage_route_cost_m(std::size_t from, std::size_t to) const;
+  bool fly_route(const mission::Path& route, double timeout_s, const char* what);
+  bool fly_to_point(const Eigen::Vector3d& target, double timeout_s, const char* what);
+  bool battery_low();
+  void emit(const std::string& kind, const std::string& detail, const std::string& json = {});
+  void progress();
+  void record_transition(const mission::Transition& t);
+  [[nodiscard]] std::optional<std::size_t> compartment_containing(const Eigen::Vector3d& p) const;
+  [[nodiscard]] bool adjacent(std::size_t a, std::size_t b) const;
+
+  sitl::Harness& h_;
+  MissionConfig config_;
+  MissionObserver* observer_ = nullptr;
+  mission::MissionModes modes_;
+  std::unique_ptr<mission::GlobalGraph> global_;
+  std::unique_ptr<mission::VolumetricExplorer> explorer_;
+  std::unique_ptr<map::LidarRays> gain_rays_;
+  std::unique_ptr<mission::ManholeDetector> detector_;
+  std::unique_ptr<mission::ManholeTracker> tracker_;
+  std::unique_ptr<mission::ManholeTraversal> traversal_;
+
+  std::vector<map::Aabb> priors_;
+  std::vector<std::string> ids_;
+  std::vector<std::pair<std::size_t, std::size_t>> connections_;
+  std::vector<Passage> passages_;
+  std::vector<double> compartment_seconds_;
+  std::vector<double> graph_m_, straight_m_;  // next_query()'s answers
+  std::size_t physical_ = 0;                  ///< the compartment the robot is in
+  double max_height_m_ = 0.0;
+  double floor_z_m_ = 0.0;
+  Eigen::Vector3d home_ = Eigen::Vector3d::Zero();
+  std::uint64_t ve_iteration_ = 0;
+  std::uint32_t sortie_ = 1;
+  std::uint32_t traversal_aborts_ = 0;
+  TimeNs flight_ns_ = 0;  ///< simulated time of previous sorties
+  TimeNs sortie_start_ns_ = 0;
+  bool time_limit_hit_ = false;
+  bool battery_preempted_ = false;
+  std::optional<mission::OpeningCandidate> chosen_opening_;
+  std::function<void()> checkpoint_hook_;
+  bool restored_ = false;
+  std::string end_reason_;
+  // Scan listener state: the detector runs on scans only while `detecting_`.
+  bool detecting_ = false;
+  mission::WallHint hint_;
+  TimeNs last_progress_ns_ = 0;
+  struct DetectStats {
+    unsigned long long scans = 0, no_wall = 0, candidates = 0, rejected_small = 0, rejected_not_closed = 0,
+                       rejected_size = 0, rejected_blocked = 0;
+  } detect_stats_;
+};
+
+}  // namespace ballast::autonomy

@@ -1,0 +1,134 @@
+// The mission end to end in the lockstep simulator (issue 8): a two-compartment tank through a manhole, a
+// compartment that cannot be reached, battery sorties, determinism. The scenarios are our own
+// (tests/integration/mission/scenarios), not the paper's, so nothing here is tuned to the built-in four.
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "autonomy/mission_log.hpp"
+#include "autonomy/mission_report.hpp"
+#include "autonomy/mission_runner.hpp"
+#include "sim/scenario.hpp"
+#include "sitl/harness.hpp"
+#include "support/paths.hpp"
+
+namespace ballast::autonomy {
+namespace {
+
+sim::Scenario load(const std::string& file) {
+  auto s = sim::load_scenario(test::source_dir() / "tests/integration/mission/scenarios" / file);
+  EXPECT_TRUE(s.ok()) << (s.ok() ? "" : s.error().message);
+  return s.ok() ? s.value() : sim::Scenario{};
+}
+
+/// Records events and the digest in memory.
+class Collect final : public MissionObserver {
+ public:
+  void on_event(const MissionEvent& e) override {
+    kinds.push_back(e.kind);
+    std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
+  }
+  void on_tick(TimeNs now, const Pose& pose, mission::Mode, std::int32_t) override { digest.add(now, pose); }
+  void on_progress(const MissionProgress&) override {}
+  [[nodiscard]] std::size_t count(const std::string& kind) const {
+    return static_cast<std::size_t>(std::count(kinds.begin(), kinds.end(), kind));
+  }
+  std::vector<std::string> kinds;
+  TrajectoryDigest digest;
+};
+
+sitl::HarnessOptions fast_options() {
+  sitl::HarnessOptions o;
+  o.map_resolution_m = 0.1;
+  o.simulator.imu = false;
+  return o;
+}
+
+struct Flown {
+  MissionOutcome outcome;
+  std::size_t collisions = 0;
+  double true_coverage = 0.0;
+  std::string digest;
+  Collect events;
+};
+
+Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOptions options = fast_options()) {
+  Flown f;
+  auto h = sitl::Harness::create(scenario, options);
+  EXPECT_TRUE(h.ok()) << (h.ok() ? "" : h.error().message);
+  if (!h.ok()) return f;
+  auto runner = MissionRunner::create(**h, config, &f.events);
+  EXPECT_TRUE(runner.ok()) << (runner.ok() ? "" : runner.error().message);
+  if (!runner.ok()) return f;
+  f.outcome = (*runner)->run();
+  f.collisions = (*h)->collisions();
+  f.true_coverage = (*h)->simulator().coverage().true_coverage();
+  f.digest = f.events.digest.hex();
+  std::printf("[ mission ] %s: %s, %zu/%zu inspected, %u manholes, home %d, %.1f s, true coverage %.3f, digest %s\n",
+              scenario.name.c_str(), f.outcome.reason.c_str(), f.outcome.compartments_inspected,
+              f.outcome.compartments_total, f.outcome.manholes_traversed, f.outcome.returned_home ? 1 : 0,
+              ns_to_seconds(f.outcome.mission_time_ns), f.true_coverage, f.digest.c_str());
+  return f;
+}
+
+TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAndHome) {
+  const Flown f = fly(load("two_rooms.yaml"), MissionConfig{});
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
+  EXPECT_GE(f.outcome.manholes_traversed, 1U);  // there and, on the way home, back (flown as a known passage)
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+  ASSERT_FALSE(f.outcome.passages.empty());
+  // The manhole was found where the scenario put it: 0.5 m off the wall's centre (y = 1.6 + 0.5), sill 0.5 m,
+  // 0.9 m tall (centre z = 0.95), in the wall at x ≈ 3.61.
+  const mission::OpeningCandidate& o = f.outcome.passages.front().opening;
+  EXPECT_NEAR(o.centre_enu.x(), 3.61, 0.1);
+  EXPECT_NEAR(o.centre_enu.y(), 2.1, 0.1);
+  EXPECT_NEAR(o.centre_enu.z(), 0.95, 0.1);
+  EXPECT_NEAR(o.width_m, 0.6, 0.08);
+  EXPECT_EQ(f.events.count("manhole_confirmed"), 1U);
+  EXPECT_GE(f.true_coverage, 0.85);
+}
+
+TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome) {
+  const Flown f = fly(load("walled_off.yaml"), MissionConfig{});
+  EXPECT_FALSE(f.outcome.completed);
+  EXPECT_EQ(f.outcome.compartments_inspected, 1U);
+  EXPECT_EQ(f.outcome.compartments_unreachable, 1U);
+  EXPECT_NE(f.outcome.reason.find("unreachable"), std::string::npos) << f.outcome.reason;
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+  // Three approaches (max_manhole_attempts), none confirmed.
+  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 3U);
+  EXPECT_EQ(f.events.count("manhole_confirmed"), 0U);
+}
+
+TEST(MissionSitl, ALowBatteryEndsTheSortieAtHomeAndASecondSortieFinishesTheJob) {
+  sim::Scenario s = load("two_rooms.yaml");
+  // A pack that lasts for about one compartment: 20 % reserve of a ~2.5 min battery.
+  s.battery.capacity_mah = 1200;
+  const Flown f = fly(s, MissionConfig{});
+  EXPECT_GE(f.outcome.sorties, 2U);
+  EXPECT_GE(f.events.count("battery_reserve"), 1U);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
+  EXPECT_EQ(f.collisions, 0U);
+}
+
+TEST(MissionSitl, SameSeedSameTrajectory) {
+  // One compartment (the walled-off scenario with one attempt) twice: the digest covers every guidance tick.
+  MissionConfig config;
+  sim::Scenario s = load("walled_off.yaml");
+  const Flown a = fly(s, config);
+  const Flown b = fly(s, config);
+  EXPECT_EQ(a.digest, b.digest);
+  s.seed += 1;
+  const Flown c = fly(s, config);
+  EXPECT_NE(a.digest, c.digest);
+}
+
+}  // namespace
+}  // namespace ballast::autonomy
