@@ -26,7 +26,7 @@ option(BALLAST_BUILD_TESTS "Build the test suite and benchmarks" ON)
 # The aarch64 preset builds only what flies: rt, drivers, mission, the flight glue, ballast-fc and the
 # unit tests of those; the simulator, ground station and HIL emulators stay host programs.
 option(BALLAST_FLIGHT_ONLY "Build only the flight program, its libraries and their unit tests" OFF)
-set(BALLAST_HOST_ONLY_AREAS "sim|sitl|ground|wire")  # src/ folders and test areas left out of flight-only builds
+set(BALLAST_HOST_ONLY_AREAS "sim|sitl|ground|wire|autonomy")  # src/ folders and test areas left out of flight-only builds
 set(BALLAST_SANITIZE "" CACHE STRING "Sanitizers to enable (e.g. address,undefined or thread)")
 set(BALLAST_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Reference data (Ouster captures, TSPLIB) read by tests and benchmarks")

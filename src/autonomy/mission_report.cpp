@@ -58,7 +58,7 @@ std::array<std::uint8_t, 3> mode_colour(mission::Mode mode) {
     case mission::Mode::kExplore:
       return {30, 110, 230};
     case mission::Mode::kInspect:
-      return {20, 160, 60};
+      return {0, 0, 0};
     case mission::Mode::kTransit:
       return {150, 70, 200};
     case mission::Mode::kManholeApproach:

@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
       .value("speed-up", "X", "run at most X times faster than real time (0 = as fast as possible)", "0")
       .flag("realtime", "run at real time (the same as --speed-up 1)")
       .value("res", "M", "map voxel edge, m", "0.05")
+      .value("threads", "N", "threads the mapping task splits each scan over (same map for any N)", "2")
       .value("battery-swaps", "N", "sorties after the first when the battery reaches its reserve", "4")
       .value("max-seconds", "S", "simulated time after which the robot returns home", "3600")
       .value("resume", "DIR", "continue an interrupted mission from DIR's log (a new sortie from home)")
@@ -126,7 +127,12 @@ int main(int argc, char** argv) {
   const auto res = options.get_double("res");
   const auto swaps = options.get_int("battery-swaps");
   const auto max_seconds = options.get_double("max-seconds");
-  if (!speed_up || !res || !swaps || !max_seconds) return 2;
+  const auto threads = options.get_int("threads");
+  if (!speed_up || !res || !swaps || !max_seconds || !threads) return 2;
+  if (*threads < 1 || *threads > 16) {
+    options.error("--threads must be in [1, 16]");
+    return 2;
+  }
   if (*res < 0.02 || *res > 0.5 || *speed_up < 0.0 || *swaps < 0 || *max_seconds <= 0.0) {
     options.error("--res must be in [0.02, 0.5] m, --speed-up ≥ 0, --battery-swaps ≥ 0, --max-seconds > 0");
     return 2;
@@ -167,6 +173,7 @@ int main(int argc, char** argv) {
   sitl::HarnessOptions harness_options;
   harness_options.map_resolution_m = resolution_m;
   harness_options.simulator.imu = false;  // the lockstep stack uses the simulator's odometry
+  harness_options.mapping_threads = static_cast<std::size_t>(*threads);
   auto harness = sitl::Harness::create(scenario, harness_options);
   if (!harness.ok()) {
     options.error(harness.error().message);

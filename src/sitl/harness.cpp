@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "rt/worker_pool.hpp"
 #include "sim/lidar.hpp"
 
 namespace ballast::sitl {
@@ -26,6 +27,17 @@ const char* to_string(FlightOutcome outcome) {
 }
 
 namespace {
+
+/// The map's TaskRunner over the rt worker pool.
+class PoolRunner final : public map::TaskRunner {
+ public:
+  explicit PoolRunner(std::size_t threads) : pool_(threads) {}
+  [[nodiscard]] std::size_t concurrency() const override { return pool_.concurrency(); }
+  void run(std::size_t count, TaskFn fn, void* context) override { pool_.run(count, fn, context); }
+
+ private:
+  rt::WorkerPool pool_;
+};
 
 struct StampedBodyPose {
   TimeNs stamp_ns = 0;
@@ -114,7 +126,8 @@ struct Harness::Tasks {
       }
     }
     const std::size_t n = static_cast<std::size_t>(scan.rings) * scan.columns;
-    const map::ScanStats stats = owner->map_->integrate_points(std::span(deskewed.data(), n), sensor_end, end_ns);
+    const map::ScanStats stats =
+        owner->map_->integrate_points(std::span(deskewed.data(), n), sensor_end, end_ns, owner->map_runner_.get());
     if (stats.ok()) ++owner->scans_integrated_;
     if (scan_listener) {
       // The listener sees the deskewed scan (sensor frame at the scan's end) in the scan's own layout.
@@ -187,6 +200,7 @@ Result<std::unique_ptr<Harness>> Harness::create(const sim::Scenario& scenario, 
   auto map = map::VoxelMap::create(map_config);
   if (!map.ok()) return Error{"harness: " + map.error().message};
   h->map_ = std::make_unique<map::VoxelMap>(std::move(map.value()));
+  if (options.mapping_threads > 1) h->map_runner_ = std::make_unique<PoolRunner>(options.mapping_threads);
 
   // Sensor models for the planners, from the same sensors the simulator flies.
   auto intrinsics = sim::LidarIntrinsics::load(scenario.lidar.metadata);

@@ -28,6 +28,7 @@
 #include "mission/guidance/path_follower.hpp"
 #include "mission/map/queries.hpp"
 #include "mission/map/sensor_models.hpp"
+#include "mission/map/task_runner.hpp"
 #include "mission/map/voxel_map.hpp"
 #include "rt/clock.hpp"
 #include "rt/executive.hpp"
@@ -44,6 +45,8 @@ struct HarnessOptions {
   bool use_scenario_speed = true;         ///< take guidance.nominal_speed_mps from the scenario's mission spec
   double camera_range_m = 0.0;            ///< camera coverage range in the robot's map; 0 = the scenario's δ_max + 1 m
   TimeNs base_period_ns = 10 * kNsPerMs;  ///< executive base tick (the simulator is stepped to every tick)
+  /// Threads the mapping task splits each scan over (the map's result is the same for any count).
+  std::size_t mapping_threads = 1;
 };
 
 enum class FlightOutcome : std::uint8_t {
@@ -129,6 +132,7 @@ class Harness {
   std::unique_ptr<Tasks> tasks_;
   std::unique_ptr<rt::VirtualClock> clock_;
   std::unique_ptr<rt::Executive> executive_;
+  std::unique_ptr<map::TaskRunner> map_runner_;
   Pose odometry_pose_;
   Eigen::Vector3d odometry_velocity_ = Eigen::Vector3d::Zero();
   std::uint64_t scans_integrated_ = 0;

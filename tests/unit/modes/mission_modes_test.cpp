@@ -227,6 +227,60 @@ TEST(MissionModes, LogKeepsTheNewestTransitionsWithoutAllocating) {
   EXPECT_EQ(m.logged(3).stamp_ns, 10);
 }
 
+TEST(MissionModes, ANewSortieAfterABatteryLandingGoesBackToTheUnfinishedCompartment) {
+  MissionModes m = make(3);
+  m.handle(Event::kStart, 0);
+  m.handle(Event::kExplored, 1);
+  m.handle(Event::kInspected, 2, row(3, 0).query());  // compartment 0 done, off to 1
+  m.handle(Event::kManholeConfirmed, 3);
+  m.handle(Event::kTraversed, 4);  // in 1
+  m.handle(Event::kExplored, 5);   // 1 explored, inspection interrupted:
+  m.handle(Event::kBatteryReserve, 6);
+  m.handle(Event::kArrived, 7);
+  m.handle(Event::kLanded, 8);
+  ASSERT_TRUE(m.finished());
+  EXPECT_TRUE(m.work_left());
+  EXPECT_EQ(m.state(1), CompartmentState::kExplored);
+  // From home (compartment 0): 1 is the nearest not finished, behind its wall.
+  const Transition t = m.begin_sortie(9, row(3, 0).query());
+  EXPECT_EQ(t.from, Mode::kDone);
+  EXPECT_EQ(t.to, Mode::kManholeApproach);
+  EXPECT_EQ(m.target_compartment(), 1);
+  EXPECT_EQ(m.state(1), CompartmentState::kUnvisited);
+  EXPECT_EQ(m.state(0), CompartmentState::kInspected);
+  EXPECT_EQ(m.manholes_traversed(), 1U);
+}
+
+TEST(MissionModes, BeginSortieIsIgnoredWhenFlyingOrWhenNothingIsLeft) {
+  MissionModes m = make(1);
+  m.handle(Event::kStart, 0);
+  EXPECT_EQ(m.begin_sortie(1, {}).reason, Reason::kIgnoredEvent);  // flying
+  EXPECT_EQ(m.mode(), Mode::kExplore);
+  m.handle(Event::kExplored, 2);
+  m.handle(Event::kInspected, 3, row(1, 0).query());
+  m.handle(Event::kArrived, 4);
+  m.handle(Event::kLanded, 5);
+  ASSERT_TRUE(m.finished());
+  EXPECT_FALSE(m.work_left());
+  EXPECT_EQ(m.begin_sortie(6, row(1, 0).query()).reason, Reason::kIgnoredEvent);
+  EXPECT_TRUE(m.finished());
+}
+
+TEST(MissionModes, RestoreFromALogPutsTheMachineOnTheGroundReadyForASortie) {
+  MissionModes m = make(3);
+  const std::vector<CompartmentState> saved = {CompartmentState::kInspected, CompartmentState::kInspected,
+                                               CompartmentState::kUnvisited};
+  EXPECT_FALSE(m.restore(std::vector<CompartmentState>(2), 0));  // wrong size: refused, unchanged
+  EXPECT_EQ(m.mode(), Mode::kIdle);
+  ASSERT_TRUE(m.restore(saved, 1));
+  EXPECT_TRUE(m.finished());
+  EXPECT_EQ(m.inspected_count(), 2U);
+  EXPECT_EQ(m.manholes_traversed(), 1U);
+  const Transition t = m.begin_sortie(0, row(3, 0).query());
+  EXPECT_EQ(t.to, Mode::kManholeApproach);
+  EXPECT_EQ(m.target_compartment(), 2);
+}
+
 TEST(MissionModes, EveryModeEventAndReasonHasAName) {
   for (int i = 0; i <= static_cast<int>(Mode::kDone); ++i) EXPECT_STRNE(to_string(static_cast<Mode>(i)), "?");
   for (int i = 0; i <= static_cast<int>(Event::kLanded); ++i) EXPECT_STRNE(to_string(static_cast<Event>(i)), "?");

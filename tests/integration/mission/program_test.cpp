@@ -1,0 +1,108 @@
+// build/bin/ballast-mission end to end (issue 8): the real program on the paper's exp3 tank (three
+// compartments, two 0.6 × 1.3 m manholes) and on bad input. Host only (it spawns the program).
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <gtest/gtest.h>
+
+#include "support/paths.hpp"
+
+namespace ballast::autonomy {
+namespace {
+
+struct ProgramRun {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+ProgramRun run_mission(const std::string& arguments, const std::filesystem::path& scratch) {
+  const auto program = test::binary_dir() / "bin" / "ballast-mission";
+  EXPECT_TRUE(std::filesystem::exists(program)) << program << " is missing: build the ballast-mission target";
+  const std::string command =
+      program.string() + " " + arguments + " >" + (scratch / "stdout").string() + " 2>" + (scratch / "stderr").string();
+  const int status = std::system(command.c_str());
+  ProgramRun run;
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.out = slurp(scratch / "stdout");
+  run.err = slurp(scratch / "stderr");
+  return run;
+}
+
+TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
+  const test::TempDir dir("ballast-mission-exp3");
+  const std::filesystem::path out = dir.path() / "exp3";
+  const ProgramRun run = run_mission("--scenario exp3 --out " + out.string() + " --res 0.1 --quiet", dir.path());
+  std::printf("%s", run.out.c_str());
+  ASSERT_EQ(run.exit_code, 0) << run.err << run.out;
+  const nlohmann::json r = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_EQ(r.at("scenario"), "exp3");
+  EXPECT_TRUE(r.at("completed").get<bool>());
+  EXPECT_EQ(r.at("compartments_total"), 3);
+  EXPECT_EQ(r.at("compartments_inspected"), 3);
+  EXPECT_GE(r.at("manholes_traversed").get<int>(), 2);
+  EXPECT_TRUE(r.at("returned_home").get<bool>());
+  EXPECT_EQ(r.at("collisions"), 0);
+  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.0);
+  // The paper's λ_C for this trial is 92.48 %.
+  EXPECT_GE(r.at("lambda_C").get<double>(), 0.9248);
+  EXPECT_GE(r.at("true_coverage").get<double>(), 0.90);
+  for (const char* field : {"mission_time_s", "path_length_m", "V_E_tot_m3", "S_C_tot_m2", "rho_points_per_m2",
+                            "delta_max_m", "wall_time_s"}) {
+    EXPECT_GT(r.at(field).get<double>(), 0.0) << field;
+  }
+  EXPECT_EQ(r.at("trajectory_digest").get<std::string>().size(), 16U);
+  for (const char* file : {"report.md", "events.jsonl", "path.csv", "cameras.csv", "map.bt", "coverage.ot",
+                           "coverage.ply", "plan.png", "checkpoint/state.json"}) {
+    EXPECT_GT(std::filesystem::file_size(out / file), 100U) << file;
+  }
+  // Every line of the event log is a JSON object with a time and a kind.
+  std::ifstream events(out / "events.jsonl");
+  std::string line;
+  int manholes_confirmed = 0;
+  while (std::getline(events, line)) {
+    const nlohmann::json e = nlohmann::json::parse(line);
+    ASSERT_TRUE(e.contains("t_s") && e.contains("kind")) << line;
+    manholes_confirmed += e.at("kind") == "manhole_confirmed";
+  }
+  EXPECT_GE(manholes_confirmed, 2);
+  EXPECT_NE(slurp(out / "report.md").find("Exp 3"), std::string::npos);  // the paper's row beside ours
+}
+
+TEST(MissionProgram, ABadScenarioFileIsRefusedWithItsLineAndExitCode2) {
+  const test::TempDir dir("ballast-mission-bad");
+  {
+    std::ofstream f(dir.path() / "bad.yaml");
+    f << "name: bad\ncompartments:\n  list:\n    - {id: A, centre_m: [1, 1], size_m: [2, 2, 2]}\nmission: {}\n";
+  }
+  const ProgramRun run = run_mission(
+      "--scenario " + (dir.path() / "bad.yaml").string() + " --out " + (dir.path() / "o").string(), dir.path());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("bad.yaml:"), std::string::npos) << run.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "o" / "report.json"));
+}
+
+TEST(MissionProgram, MissingArgumentsAndAMissingCheckpointAreOneLineErrors) {
+  const test::TempDir dir("ballast-mission-args");
+  ProgramRun run = run_mission("--out " + (dir.path() / "o").string(), dir.path());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("--scenario"), std::string::npos) << run.err;
+  run = run_mission("--resume " + (dir.path() / "nothing").string(), dir.path());
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find("no checkpoint"), std::string::npos) << run.err;
+}
+
+}  // namespace
+}  // namespace ballast::autonomy
