@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -50,6 +51,10 @@ std::size_t box_voxel_capacity(const Eigen::Vector3d& size_m, double resolution_
   return n;
 }
 
+/// Below this leg speed a viewpoint is a stop instead (turn in place, then go): about where crawling the leg
+/// takes longer than braking, turning at guidance's 0.8 rad/s and accelerating again.
+constexpr double kMinFlyThroughSpeedMps = 0.25;
+
 Pose camera_pose(const Viewpoint& vp, const GviConfig& config) {
   return Pose::from_position_yaw(vp.position_enu_m, vp.yaw_rad).compose(config.body_to_camera);
 }
@@ -73,6 +78,18 @@ Status validate(const GviConfig& c) {
     return bad("min_horizontal_gradient", "in [0, 1]", c.min_horizontal_gradient);
   }
   if (c.yaws_per_point < 1) return bad("yaws_per_point", ">= 1", static_cast<double>(c.yaws_per_point));
+  if (!(c.boundary_layer_step_m > 0.0) || !std::isfinite(c.boundary_layer_step_m)) {
+    return bad("boundary_layer_step_m", "> 0", c.boundary_layer_step_m);
+  }
+  if (!(c.gain_distance_margin_m >= 0.0 && c.gain_distance_margin_m < c.delta_max_m)) {
+    return bad("gain_distance_margin_m", "in [0, delta_max_m)", c.gain_distance_margin_m);
+  }
+  if (!(c.yaw_rate_radps >= 0.0) || !std::isfinite(c.yaw_rate_radps)) {
+    return bad("yaw_rate_radps", ">= 0", c.yaw_rate_radps);
+  }
+  if (!(c.nominal_speed_mps > 0.0) || !std::isfinite(c.nominal_speed_mps)) {
+    return bad("nominal_speed_mps", "> 0", c.nominal_speed_mps);
+  }
   if (!(c.robot.size_m.array() > 0.0).all() || !c.robot.size_m.allFinite()) {
     return bad("robot.size_m", "> 0 on every axis", c.robot.size_m.minCoeff());
   }
@@ -93,15 +110,71 @@ Status validate(const GviConfig& c) {
   return {};
 }
 
+GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
+  c.delta_min_m = c.robot.half_extents_m().z() + 0.03;
+  c.boundary_layers = true;
+  c.boundary_layer_step_m = std::max(0.05, 0.5 * map_resolution_m);
+  c.yaws_per_point = 4;
+  c.grid_spacing_m = 0.35;
+  c.gain_distance_margin_m = 0.5 * std::sqrt(3.0) * map_resolution_m;
+  c.yaw_rate_radps = 0.5;
+  c.stop_at_viewpoints = false;
+  c.viewpoint_dwell_s = 0.0;
+  return c;
+}
+
 map::Aabb inspection_box(const map::Aabb& prior, const GviConfig& config) {
   map::Aabb box = prior.inflated(config.box_margin_m);
   box.max_m.z() = std::min(box.max_m.z(), config.max_height_m);
   return box;
 }
 
+map::Aabb gain_box(const map::Aabb& prior, const GviConfig& config) { return prior.inflated(config.box_margin_m); }
+
 map::Aabb esdf_region(const map::Aabb& box, const GviConfig& config) { return box.inflated(config.delta_max_m); }
 
 // ---- line 1 ---------------------------------------------------------------------------------------------
+
+namespace {
+
+/// Line 1's test of one point: Ok → the viewpoint with its heading; otherwise the stat it was rejected for.
+enum class PointVerdict : std::uint8_t { kKept, kDistance, kCollision };
+
+PointVerdict judge_point(const map::VoxelMap& map, const map::Esdf& esdf, const Eigen::Vector3d& p,
+                         const Eigen::Vector2d& centre_xy, const GviConfig& config, Viewpoint& vp) {
+  const map::Esdf::Sample d = esdf.sample(p);
+  if (!d.valid || !(d.distance_m >= config.delta_min_m && d.distance_m <= config.delta_max_m)) {
+    return PointVerdict::kDistance;
+  }
+  if (!is_free(map::box_collision(map, p, config.robot))) return PointVerdict::kCollision;
+  vp = Viewpoint{};
+  vp.position_enu_m = p;
+  vp.clearance_m = d.distance_m;
+  // The ESDF gradient points away from the nearest obstacle: the camera looks the other way.
+  const Eigen::Vector2d toward = -d.gradient.head<2>();
+  const double g = d.gradient.norm();
+  if (g > 0.0 && toward.norm() >= config.min_horizontal_gradient * g) {
+    vp.yaw_rad = std::atan2(toward.y(), toward.x());
+  } else {
+    // Nearest surface straight above or below: face the nearer walls, away from the box centre.
+    const Eigen::Vector2d outward = p.head<2>() - centre_xy;
+    vp.yaw_rad = outward.squaredNorm() > 0.0 ? std::atan2(outward.y(), outward.x()) : 0.0;
+    vp.yaw_from_gradient = false;
+  }
+  return PointVerdict::kKept;
+}
+
+void push_headings(const Viewpoint& vp, const GviConfig& config, ViewpointStats& stats, std::vector<Viewpoint>& out) {
+  if (!vp.yaw_from_gradient) ++stats.fallback_yaw;
+  out.push_back(vp);
+  for (std::int32_t k = 1; k < config.yaws_per_point; ++k) {
+    Viewpoint extra = vp;
+    extra.yaw_rad = wrap_angle_rad(vp.yaw_rad + 2.0 * std::numbers::pi * k / config.yaws_per_point);
+    out.push_back(extra);
+  }
+}
+
+}  // namespace
 
 ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
                                    const GviConfig& config, std::vector<Viewpoint>& out) {
@@ -118,40 +191,54 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
     first[k] = centre[k] - 0.5 * s * (n[k] - 1);
   }
   const Eigen::Vector2d centre_xy = centre.head<2>();
+  const auto columns = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]);
+  // Per xy column, the lowest and highest kept grid height (for the boundary layers).
+  std::vector<double> low_z(config.boundary_layers ? columns : 0, std::numeric_limits<double>::infinity());
+  std::vector<double> high_z(config.boundary_layers ? columns : 0, -std::numeric_limits<double>::infinity());
+  Viewpoint vp;
   for (std::int32_t z = 0; z < n[2]; ++z) {
     for (std::int32_t y = 0; y < n[1]; ++y) {
       for (std::int32_t x = 0; x < n[0]; ++x) {
         ++stats.grid_points;
         const Eigen::Vector3d p = first + s * Eigen::Vector3d(x, y, z);
-        const map::Esdf::Sample d = esdf.sample(p);
-        if (!d.valid || !(d.distance_m >= config.delta_min_m && d.distance_m <= config.delta_max_m)) {
-          ++stats.rejected_distance;
-          continue;
+        const PointVerdict verdict = judge_point(map, esdf, p, centre_xy, config, vp);
+        if (verdict == PointVerdict::kDistance) ++stats.rejected_distance;
+        if (verdict == PointVerdict::kCollision) ++stats.rejected_collision;
+        if (verdict != PointVerdict::kKept) continue;
+        push_headings(vp, config, stats, out);
+        if (config.boundary_layers) {
+          const std::size_t col = static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
+          low_z[col] = std::min(low_z[col], p.z());
+          high_z[col] = std::max(high_z[col], p.z());
         }
-        if (!is_free(map::box_collision(map, p, config.robot))) {
-          ++stats.rejected_collision;
-          continue;
-        }
-        Viewpoint vp;
-        vp.position_enu_m = p;
-        vp.clearance_m = d.distance_m;
-        // The ESDF gradient points away from the nearest obstacle: the camera looks the other way.
-        const Eigen::Vector2d toward = -d.gradient.head<2>();
-        const double g = d.gradient.norm();
-        if (g > 0.0 && toward.norm() >= config.min_horizontal_gradient * g) {
-          vp.yaw_rad = std::atan2(toward.y(), toward.x());
-        } else {
-          // Nearest surface straight above or below: face the nearer walls, away from the box centre.
-          const Eigen::Vector2d outward = p.head<2>() - centre_xy;
-          vp.yaw_rad = outward.squaredNorm() > 0.0 ? std::atan2(outward.y(), outward.x()) : 0.0;
-          vp.yaw_from_gradient = false;
-          ++stats.fallback_yaw;
-        }
-        out.push_back(vp);
-        for (std::int32_t k = 1; k < config.yaws_per_point; ++k) {
-          Viewpoint extra = vp;
-          extra.yaw_rad = wrap_angle_rad(vp.yaw_rad + 2.0 * std::numbers::pi * k / config.yaws_per_point);
-          out.push_back(extra);
+      }
+    }
+  }
+  if (!config.boundary_layers) return stats;
+  // Boundary layers: per column, walk down from Bⁱ's top (up from its bottom) to the first point line 1 keeps.
+  // Ceiling layer first, then the floor layer, each x fastest then y: a fixed order, so the plan is reproducible.
+  const double step = config.boundary_layer_step_m;
+  const auto steps = static_cast<std::int32_t>(std::floor(size.z() / step + 1e-9));
+  for (const int direction : {-1, +1}) {
+    for (std::int32_t y = 0; y < n[1]; ++y) {
+      for (std::int32_t x = 0; x < n[0]; ++x) {
+        const std::size_t col = static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
+        const double start_z = direction < 0 ? box.max_m.z() : box.min_m.z();
+        for (std::int32_t k = 0; k <= steps; ++k) {
+          const Eigen::Vector3d p(first.x() + s * x, first.y() + s * y, start_z + direction * step * k);
+          // Stop where the grid already has a point within half a spacing (or the other layer's side is reached).
+          if (direction < 0 && p.z() <= high_z[col] + 0.5 * s) break;
+          if (direction > 0 && p.z() >= low_z[col] - 0.5 * s) break;
+          ++stats.boundary_points_tried;
+          if (judge_point(map, esdf, p, centre_xy, config, vp) != PointVerdict::kKept) continue;
+          push_headings(vp, config, stats, out);
+          ++stats.boundary_points;
+          // A column with no grid point gets one layer point only, from the ceiling side.
+          if (direction < 0) {
+            high_z[col] = std::max(high_z[col], p.z());
+            low_z[col] = std::min(low_z[col], p.z());
+          }
+          break;
         }
       }
     }
@@ -280,7 +367,8 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
   for (std::size_t i = 0; i < viewpoints.size(); ++i) {
     scratch.members_.clear();
     if (i < active.size() && active[i] != 0 && !ibox.empty()) {
-      map::visual_gain(map, rays, camera_pose(viewpoints[i], config), config.delta_max_m, vc, scratch.visible_);
+      map::visual_gain(map, rays, camera_pose(viewpoints[i], config),
+                       config.delta_max_m - config.gain_distance_margin_m, vc, scratch.visible_);
       for (const map::VoxelIndex v : scratch.visible_.indices()) {
         const map::Index3 c = grid.unlinear(v);
         if (!ibox.contains(c)) continue;  // another compartment's surface, seen through an opening
@@ -302,13 +390,16 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
 
 // ---- line 12 --------------------------------------------------------------------------------------------
 
-Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const VertexId> selected,
-                                  std::span<const std::int32_t> node_viewpoints, const GviConfig& config,
-                                  std::vector<ShortestPaths>& trees) {
+Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
+                                  std::span<const VertexId> selected, std::span<const std::int32_t> node_viewpoints,
+                                  const GviConfig& config, std::vector<ShortestPaths>& trees) {
   VisitOrder out;
   out.selected.assign(selected.begin(), selected.end());
   out.node_viewpoints.assign(node_viewpoints.begin(), node_viewpoints.end());
   if (out.node_viewpoints.size() != selected.size()) return Error{"gvi: order_vertices needs one viewpoint per node"};
+  for (const std::int32_t vp : out.node_viewpoints) {
+    if (vp >= static_cast<std::int32_t>(viewpoints.size())) return Error{"gvi: order_vertices: no such viewpoint"};
+  }
   const std::size_t k = selected.size();
   if (k == 0) return Error{"gvi: order_vertices needs at least the robot's vertex"};
   if (trees.size() < k) trees.resize(k);
@@ -327,12 +418,33 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
       out.costs_m(j, i) = d;
     }
   }
+  if (config.yaw_rate_radps > 0.0) {
+    // Flight time: the vehicle turns while it flies, so a leg takes the longer of its distance at cruise speed
+    // and its turn at the yaw rate. Symmetric (|Δyaw| is); the robot's node costs no turn (its heading is free).
+    out.tsp_costs = tsp::RealCostMatrix(k, 0.0);
+    for (std::size_t i = 0; i < k; ++i) {
+      for (std::size_t j = i + 1; j < k; ++j) {
+        double turn_s = 0.0;
+        if (out.node_viewpoints[i] >= 0 && out.node_viewpoints[j] >= 0) {
+          const double yaw_i = viewpoints[static_cast<std::size_t>(out.node_viewpoints[i])].yaw_rad;
+          const double yaw_j = viewpoints[static_cast<std::size_t>(out.node_viewpoints[j])].yaw_rad;
+          turn_s = std::abs(wrap_angle_rad(yaw_j - yaw_i)) / config.yaw_rate_radps;
+        }
+        const double t = std::max(out.costs_m(i, j) / config.nominal_speed_mps, turn_s);
+        out.tsp_costs(i, j) = t;
+        out.tsp_costs(j, i) = t;
+      }
+    }
+  } else {
+    out.tsp_costs = out.costs_m;
+  }
   tsp::Budget budget;
   budget.time_ns = config.tsp_time_ns;
   budget.max_iterations = config.tsp_iterations;
-  const auto tour = tsp::solve_open_path(out.costs_m, 0, budget, config.seed);
+  const auto tour = tsp::solve_open_path(out.tsp_costs, 0, budget, config.seed);
   out.order = tour.order;
-  out.cost_m = tour.cost;
+  out.tsp_cost = tour.cost;
+  out.cost_m = tsp::open_path_cost(out.costs_m, out.order);
   out.tsp_iterations = tour.iterations;
   return out;
 }
@@ -340,8 +452,10 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
 // ---- line 13 --------------------------------------------------------------------------------------------
 
 Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
-                      const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config) {
+                      const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config,
+                      std::vector<std::size_t>* visit_waypoints) {
   Path path;
+  if (visit_waypoints != nullptr) visit_waypoints->clear();
   if (order.order.empty()) return path;
   const VertexId start = order.selected[static_cast<std::size_t>(order.order[0])];
   Waypoint first;
@@ -372,18 +486,44 @@ Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, st
       }
       points.resize(kept);
     }
+    const Viewpoint& vp = viewpoints[static_cast<std::size_t>(order.node_viewpoints[to_node])];
+    // The leg's speed cap: the turn from the previous viewpoint's yaw must be done on arrival.
+    // The first viewpoint is a stop (the robot's heading at the start is not the plan's), and so is one whose
+    // turn a leg this short cannot hold at a useful speed: turning in place is then quicker than crawling.
+    const std::int32_t from_vp = order.node_viewpoints[from];
+    bool must_stop = config.stop_at_viewpoints || t + 2 == order.order.size() || from_vp < 0;
+    double max_speed_mps = 0.0;
+    if (!must_stop && config.yaw_rate_radps > 0.0) {
+      double leg_m = 0.0;
+      for (std::size_t p = 1; p < points.size(); ++p) leg_m += (points[p] - points[p - 1]).norm();
+      const double turn_rad =
+          std::abs(wrap_angle_rad(vp.yaw_rad - viewpoints[static_cast<std::size_t>(from_vp)].yaw_rad));
+      const double v = turn_rad > 1e-9 ? leg_m * config.yaw_rate_radps / turn_rad : config.nominal_speed_mps;
+      if (v < kMinFlyThroughSpeedMps) {
+        must_stop = true;
+      } else if (v < config.nominal_speed_mps) {
+        max_speed_mps = v;
+      }
+    } else if (!must_stop) {
+      // No yaw rate to plan with: fly through only where the heading does not change.
+      must_stop = std::abs(wrap_angle_rad(vp.yaw_rad - viewpoints[static_cast<std::size_t>(from_vp)].yaw_rad)) > 1e-9;
+    }
     for (std::size_t p = 1; p + 1 < points.size(); ++p) {
       Waypoint w;
       w.position_enu_m = points[p];
+      w.yaw_rad = vp.yaw_rad;  // turn towards the next viewpoint's heading along the whole leg
+      w.yaw_mode = YawMode::kFixed;
+      w.max_speed_mps = max_speed_mps;
       path.push_back(w);
     }
-    const Viewpoint& vp = viewpoints[static_cast<std::size_t>(order.node_viewpoints[to_node])];
     Waypoint stop;
     stop.position_enu_m = points.back();
     stop.yaw_rad = vp.yaw_rad;
     stop.yaw_mode = YawMode::kFixed;
-    stop.stop = true;
-    stop.dwell_s = config.viewpoint_dwell_s;
+    stop.max_speed_mps = max_speed_mps;
+    stop.stop = must_stop;
+    stop.dwell_s = stop.stop ? config.viewpoint_dwell_s : 0.0;
+    if (visit_waypoints != nullptr) visit_waypoints->push_back(path.size());
     path.push_back(stop);
   }
   return path;
@@ -470,7 +610,7 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
     return Error{"gvi: the robot's position cannot be joined to the graph (its box is not free, or no free edge)"};
   }
 
-  compute_visual_gains(map, rays, vc, box, viewpoints_, reachable_, config_, gain_scratch_, gains_, &element_voxels_);
+  compute_visual_gains(map, rays, vc, gain_box(prior, config_), viewpoints_, reachable_, config_, gain_scratch_, gains_, &element_voxels_);
   lap(GviStage::kGains);
   const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
   lap(GviStage::kCover);
@@ -490,11 +630,11 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
     selected.push_back(graph_.vertex_of_viewpoint(vp));
     node_viewpoints.push_back(vp);
   }
-  auto order = order_vertices(graph_, selected, node_viewpoints, config_, trees_);
+  auto order = order_vertices(graph_, viewpoints_, selected, node_viewpoints, config_, trees_);
   if (!order.ok()) return order.error();
   plan.order = std::move(order).value();
   lap(GviStage::kOrder);
-  plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_);
+  plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_, &plan.visit_waypoints);
   lap(GviStage::kPath);
   for (std::size_t t = 1; t < plan.order.order.size(); ++t) {
     plan.visit_viewpoints.push_back(plan.order.node_viewpoints[static_cast<std::size_t>(plan.order.order[t])]);

@@ -58,21 +58,54 @@ struct GviConfig {
   /// ≥ 1: headings per grid point: the ESDF one and yaws_per_point − 1 more evenly around it (1 = the paper).
   /// More headings see structure that does not face the nearest surface (webs, brackets, corners).
   std::int32_t yaws_per_point = 1;
+  /// Adds, per xy column of the grid, a viewpoint at the highest and at the lowest height where line 1's
+  /// rules hold (searched in `boundary_layer_step_m` steps), unless a grid point of that column is already
+  /// within half a spacing of it. Why: with the camera's ±32° vertical field (Blackfly S, pitch 0) a ceiling
+  /// plate is visible within δ_max only from less than δ_max·sin 32° ≈ 0.66 m below it, and the centred grid
+  /// puts its top layer anywhere in the last spacing under the highest free height (same for the upper faces
+  /// of floor structure).
+  bool boundary_layers = false;
+  double boundary_layer_step_m = 0.05;  ///< > 0: search step of the boundary layers (one voxel is plenty)
   map::RobotBox robot;  ///< the robot's box plus margin, for vertices, edges and shortcuts
   Pose body_to_camera;  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
   // ── lines 2–3: graph ──
   double edge_range_m = 1.0;                  ///< > 0: ρ, longest straight edge
   std::int32_t max_extension_samples = 1500;  ///< ≥ 0: random samples extendGraph may draw
   std::uint64_t seed = 1;                     ///< extendGraph's samples and the TSP
+  // ── line 4: gains ──
+  /// [0, δ_max): gains count (and "already seen" means) within δ_max − this. The map judges distance at the
+  /// voxel centre, the inspection at the surface itself: a voxel seen at δ_max from its centre holds surface
+  /// up to half a voxel diagonal farther away. 0 = the paper.
+  double gain_distance_margin_m = 0.0;
   // ── lines 5–10: greedy cover ──
   std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
   // ── line 12: ordering ──
+  /// ≥ 0: yaw rate the plan counts on (rad/s). > 0: the TSP orders by flight time, the cost of a pair being
+  /// max(d / nominal_speed, |Δyaw| / yaw_rate) (the vehicle turns while it flies), and each leg's speed is
+  /// capped so the turn to the next viewpoint's yaw ends before it is reached. Keep it below guidance's
+  /// max_yaw_rate_radps (0.8): the vehicle's yaw lags its setpoint (PX4 MC_YAW_P 2.8 → ≈ 0.36 s).
+  /// 0 = order by distance (the paper).
+  double yaw_rate_radps = 0.0;
+  double nominal_speed_mps = 1.0;      ///< > 0: guidance's cruise speed, for the flight-time cost
   std::int64_t tsp_iterations = 2000;  ///< ≥ 0: perturbation rounds (binding: reproducible order)
   TimeNs tsp_time_ns = 5 * kNsPerS;    ///< > 0: safety limit on the solver's wall time
   // ── line 13: path ──
-  bool shortcut = true;            ///< straighten each leg between viewpoints where the swept box stays free
-  double viewpoint_dwell_s = 0.3;  ///< ≥ 0: hold at each viewpoint (≥ one camera period, so a frame is taken there)
+  bool shortcut = true;  ///< straighten each leg between viewpoints where the swept box stays free
+  /// true: every viewpoint is a stop (reach position and yaw, dwell) — the paper. false: viewpoints are flown
+  /// through at speed with their yaw already reached (yaw_rate_radps caps the leg's speed for that; guidance
+  /// slows for corners): at 1 m/s and 10 camera frames/s a frame is taken within 5 cm of every viewpoint, and
+  /// a stop costs ≈ 1 s of braking and accelerating. The path's last viewpoint is always a stop.
+  bool stop_at_viewpoints = true;
+  double viewpoint_dwell_s = 0.3;  ///< ≥ 0: hold at each stop (≥ one camera period, so a frame is taken there)
 };
+
+/// The settings the mission flies GVI with (docs/planning.md, "GVI: the mission settings"; measured with
+/// `ballast-bench gvi_flight`), applied to `c`, whose scenario and vehicle fields (δ_max, max_height_m, robot,
+/// body_to_camera, nominal_speed_mps) the caller has set: δ_min just above the robot box's half height (a
+/// ceiling plate is visible only from within δ_max·sin 32° ≈ 0.66 m below it), boundary layers, 4 headings per
+/// point on a 0.35 m grid, a gain distance margin of half a voxel diagonal of `map_resolution_m`, flight-time
+/// ordering at 0.5 rad/s and viewpoints flown through.
+GviConfig with_mission_settings(GviConfig c, double map_resolution_m);
 
 /// Ok, or the first bad field with its value and the rule ("gvi.grid_spacing_m must be > 0, got 0").
 Status validate(const GviConfig& config);
@@ -87,6 +120,10 @@ struct Viewpoint {
 /// Bⁱ: `prior` enlarged by box_margin_m on every side, its top clipped to max_height_m.
 map::Aabb inspection_box(const map::Aabb& prior, const GviConfig& config);
 
+/// The box whose V_C voxels count in the gains: `prior` enlarged by box_margin_m, *not* clipped to the height
+/// cap — surfaces above the cap that the camera reaches from under it are still to be inspected.
+map::Aabb gain_box(const map::Aabb& prior, const GviConfig& config);
+
 /// The ESDF region GVI needs: Bⁱ grown by δ_max (so obstacles just outside Bⁱ count) and clipped to the map.
 map::Aabb esdf_region(const map::Aabb& box, const GviConfig& config);
 
@@ -95,10 +132,13 @@ struct ViewpointStats {
   std::uint32_t rejected_distance = 0;   ///< ESDF distance outside [δ_min, δ_max] (or outside the ESDF box)
   std::uint32_t rejected_collision = 0;  ///< robot box not free (occupied, unknown or outside the map)
   std::uint32_t fallback_yaw = 0;        ///< kept, heading from the fallback rule
+  std::uint32_t boundary_points_tried = 0;  ///< boundary-layer heights tested
+  std::uint32_t boundary_points = 0;        ///< boundary-layer points kept (each with yaws_per_point headings)
 };
 
 /// Line 1. Appends to `out` (cleared first) the grid points of `box` — centred, `grid_spacing_m` apart, x fastest
-/// then y then z — whose ESDF distance is in [δ_min, δ_max] and whose robot box is free (unknown is not free).
+/// then y then z — whose ESDF distance is in [δ_min, δ_max] and whose robot box is free (unknown is not free),
+/// then, with boundary_layers, the ceiling-layer and floor-layer points (same rules; see GviConfig).
 /// Precondition: `esdf` was computed on `map` over a region holding `box` (esdf_region()).
 ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
                                    const GviConfig& config, std::vector<Viewpoint>& out);
@@ -142,7 +182,7 @@ class GainScratch {
   std::vector<std::uint32_t> members_;
 };
 
-/// Line 4. Set i of `out` = the V_C voxels inside `box` that viewpoint i's camera (body pose ∘ body_to_camera)
+/// Line 4. Set i of `out` = the V_C voxels inside `box` (gain_box()) that viewpoint i's camera (body pose ∘ body_to_camera)
 /// sees unseen-within-δ_max (map::visual_gain), as dense element ids; viewpoints with active[i] == 0 get an
 /// empty set. `element_voxels` (optional) receives element id → map voxel. Fails only through the
 /// preconditions: the scratch fits the map, the box fits the scratch (asserted in debug builds).
@@ -155,24 +195,34 @@ struct VisitOrder {
   std::vector<VertexId> selected;             ///< the TSP's nodes: [0] the robot, then the chosen viewpoints' vertices
   std::vector<std::int32_t> node_viewpoints;  ///< per node, its viewpoint index (-1 for the robot)
   tsp::RealCostMatrix costs_m;                ///< shortest-path lengths between `selected` (symmetric)
-  std::vector<tsp::Node> order;               ///< visiting order over `selected`, order[0] == 0
-  double cost_m = 0.0;                        ///< open-path cost of `order`
+  /// The matrix the TSP solved: costs_m, or with yaw_rate_radps > 0 the flight-time cost (s) of each pair.
+  tsp::RealCostMatrix tsp_costs;
+  std::vector<tsp::Node> order;  ///< visiting order over `selected`, order[0] == 0
+  double cost_m = 0.0;           ///< open-path length of `order` over costs_m
+  double tsp_cost = 0.0;         ///< open-path cost of `order` over tsp_costs
   std::int64_t tsp_iterations = 0;
 };
 
 /// Line 12. Runs Dijkstra from each selected vertex (`trees` receives one tree per node of `selected`, in that
 /// order), fills the cost matrix and solves the open-path TSP from node 0. `node_viewpoints` gives each node's
-/// viewpoint (-1 for the robot). Two viewpoints on one vertex cost 0 between them. Fails if a selected vertex
-/// cannot be reached from the robot. Precondition: selected[0] is the robot's vertex.
-Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const VertexId> selected,
-                                  std::span<const std::int32_t> node_viewpoints, const GviConfig& config,
-                                  std::vector<ShortestPaths>& trees);
+/// viewpoint in `viewpoints` (-1 for the robot). Two viewpoints on one vertex cost 0 between them (plus their
+/// turn when yaw_rate_radps > 0; the robot's node costs no turn). Fails if a selected vertex cannot be reached
+/// from the robot. Precondition: selected[0] is the robot's vertex.
+Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
+                                  std::span<const VertexId> selected, std::span<const std::int32_t> node_viewpoints,
+                                  const GviConfig& config, std::vector<ShortestPaths>& trees);
 
 /// Line 13. The path: the robot's position, then for each leg the shortest path's vertices to the next
-/// viewpoint (shortcut if enabled); each viewpoint is a stop with YawMode::kFixed, its yaw and viewpoint_dwell_s.
-/// Without shortcutting its length equals order.cost_m (up to rounding).
+/// viewpoint (shortcut if enabled). Every waypoint of a leg has YawMode::kFixed with the yaw of the viewpoint
+/// the leg ends at, so the turn happens along the whole leg; with yaw_rate_radps > 0 each waypoint of a leg
+/// carries max_speed_mps = min(nominal, leg length · yaw_rate / |Δyaw|) so the turn is done on arrival.
+/// Viewpoints are stops with viewpoint_dwell_s when stop_at_viewpoints; otherwise they are flown through,
+/// except the first (the robot's start heading is not known to the plan), the last, and one whose leg is too
+/// short to turn at ≥ 0.25 m/s (without yaw_rate_radps: every one whose yaw differs from the previous). Without shortcutting its length equals order.cost_m (up to rounding).
+/// `visit_waypoints` (optional) receives, per leg, the path index of the viewpoint it ends at.
 Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
-                      const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config);
+                      const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config,
+                      std::vector<std::size_t>* visit_waypoints = nullptr);
 
 /// Stages of GviPlanner::plan, for GviStats::stage_ns.
 enum class GviStage : std::uint8_t { kEsdf, kViewpoints, kGraph, kExtend, kGains, kCover, kOrder, kPath, kCount };
@@ -197,6 +247,7 @@ struct GviPlan {
   Path path;                                   ///< empty when nothing is left to inspect
   VisitOrder order;                            ///< the TSP instance and its solution
   std::vector<std::int32_t> visit_viewpoints;  ///< viewpoint indices in visiting order
+  std::vector<std::size_t> visit_waypoints;    ///< per visit, the index of its waypoint in `path`
   GviStats stats;
 };
 

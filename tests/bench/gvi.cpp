@@ -18,6 +18,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/bench_registry.hpp"
@@ -169,38 +170,45 @@ int run_gvi_bench(const std::vector<std::string>& args) {
     const double floor_z = prior.min_m.z();
     vc.exclude_z_band(floor_z - 10.0, floor_z + 1.5 * o.resolution_m);
   }
-  auto planner =
-      mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), rays->directions_camera().size(), config);
-  if (!planner.ok()) return fail(planner.error().message);
-  planner->set_clock(steady_now_ns);
   const Eigen::Vector3d start = scenario->mission.start_position_m;
-
-  std::vector<std::pair<double, mission::GviPlan>> runs;
-  for (int r = 0; r < o.repeat; ++r) {
-    const auto t0 = Clock::now();
-    auto plan = planner->plan(voxel_map, *rays, vc, prior, start);
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (!plan.ok()) return fail(plan.error().message);
-    runs.emplace_back(ms, std::move(plan).value());
+  // Two settings: Algorithm 1 with the paper's choices (GviConfig's defaults) and the mission's
+  // (mission::with_mission_settings: more headings, boundary layers, flight-time order).
+  mission::GviConfig mission_config = config;
+  mission_config.nominal_speed_mps = scenario->mission.nominal_speed_mps;
+  mission_config = mission::with_mission_settings(mission_config, o.resolution_m);
+  for (const auto& [config_name, planner_config] :
+       {std::pair<const char*, mission::GviConfig>{"paper", config}, {"mission", mission_config}}) {
+    auto planner =
+        mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), rays->directions_camera().size(), planner_config);
+    if (!planner.ok()) return fail(planner.error().message);
+    planner->set_clock(steady_now_ns);
+    std::vector<std::pair<double, mission::GviPlan>> runs;
+    for (int r = 0; r < o.repeat; ++r) {
+      const auto t0 = Clock::now();
+      auto plan = planner->plan(voxel_map, *rays, vc, prior, start);
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      if (!plan.ok()) return fail(plan.error().message);
+      runs.emplace_back(ms, std::move(plan).value());
+    }
+    std::sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    const auto& [ms, plan] = runs[runs.size() / 2];
+    const double nn_m = nearest_neighbour_cost(plan.order.costs_m);
+    std::string stages;
+    for (std::size_t s = 0; s < plan.stats.stage_ns.size(); ++s) {
+      stages += std::string(s ? "," : "") + "\"" + mission::to_string(static_cast<mission::GviStage>(s)) +
+                "\":" + num(1e-6 * static_cast<double>(plan.stats.stage_ns[s]), 1);
+    }
+    std::cout << "{\"bench\":\"gvi_plan\",\"config\":\"" << config_name << "\",\"scenario\":\"" << o.scenario
+              << "\",\"compartment\":\"" << o.compartment << "\",\"resolution_m\":" << num(o.resolution_m, 3)
+              << ",\"viewpoints\":" << plan.stats.viewpoints << ",\"reachable\":"
+              << plan.stats.viewpoints - static_cast<std::uint32_t>(plan.stats.extension.viewpoints_unreachable)
+              << ",\"graph_vertices\":" << plan.stats.graph_vertices << ",\"graph_edges\":" << plan.stats.graph_edges
+              << ",\"coverable_voxels\":" << plan.stats.coverable_voxels
+              << ",\"covered_voxels\":" << plan.stats.covered_voxels << ",\"selected\":" << plan.stats.selected
+              << ",\"path_m\":" << num(plan.stats.path_m, 2) << ",\"tour_m\":" << num(plan.order.cost_m, 2)
+              << ",\"nn_path_m\":" << num(nn_m, 2) << ",\"nn_over_tour\":" << num(nn_m / plan.order.cost_m, 3)
+              << ",\"ms\":" << num(ms, 1) << ",\"stages_ms\":{" << stages << "}}\n";
   }
-  std::sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  const auto& [ms, plan] = runs[runs.size() / 2];
-  const double nn_m = nearest_neighbour_cost(plan.order.costs_m);
-  std::string stages;
-  for (std::size_t s = 0; s < plan.stats.stage_ns.size(); ++s) {
-    stages += std::string(s ? "," : "") + "\"" + mission::to_string(static_cast<mission::GviStage>(s)) +
-              "\":" + num(1e-6 * static_cast<double>(plan.stats.stage_ns[s]), 1);
-  }
-  std::cout << "{\"bench\":\"gvi_plan\",\"scenario\":\"" << o.scenario << "\",\"compartment\":\"" << o.compartment
-            << "\",\"resolution_m\":" << num(o.resolution_m, 3) << ",\"viewpoints\":" << plan.stats.viewpoints
-            << ",\"reachable\":"
-            << plan.stats.viewpoints - static_cast<std::uint32_t>(plan.stats.extension.viewpoints_unreachable)
-            << ",\"graph_vertices\":" << plan.stats.graph_vertices << ",\"graph_edges\":" << plan.stats.graph_edges
-            << ",\"coverable_voxels\":" << plan.stats.coverable_voxels
-            << ",\"covered_voxels\":" << plan.stats.covered_voxels << ",\"selected\":" << plan.stats.selected
-            << ",\"path_m\":" << num(plan.stats.path_m, 2) << ",\"tour_m\":" << num(plan.order.cost_m, 2)
-            << ",\"nn_path_m\":" << num(nn_m, 2) << ",\"nn_over_tour\":" << num(nn_m / plan.order.cost_m, 3)
-            << ",\"ms\":" << num(ms, 1) << ",\"stages_ms\":{" << stages << "}}\n";
   return 0;
 }
 

@@ -140,6 +140,51 @@ TEST(GviViewpoints, ExtraHeadingsShareTheirPointsGraphVertex) {
   }
 }
 
+TEST(GviViewpoints, BoundaryLayersPutAViewpointJustUnderTheCeilingAndAboveTheFloor) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  GviConfig c = test::room_gvi_config();
+  c.delta_min_m = 0.25;
+  c.grid_spacing_m = 0.6;  // grid heights 0, 0.6, … 3.0: the top kept layer (2.4) is 0.35 m under the limit
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> grid_only;
+  generate_viewpoints(m, esdf, box, c, grid_only);
+  c.boundary_layers = true;
+  std::vector<Viewpoint> vps;
+  const ViewpointStats stats = generate_viewpoints(m, esdf, box, c, vps);
+  ASSERT_GT(stats.boundary_points, 0U);
+  EXPECT_EQ(vps.size(), grid_only.size() + stats.boundary_points);
+  // The grid's points come first, unchanged.
+  for (std::size_t i = 0; i < grid_only.size(); ++i) EXPECT_EQ(vps[i].position_enu_m, grid_only[i].position_enu_m);
+  double grid_top = -1e9;
+  double grid_bottom = 1e9;
+  for (const Viewpoint& vp : grid_only) {
+    grid_top = std::max(grid_top, vp.position_enu_m.z());
+    grid_bottom = std::min(grid_bottom, vp.position_enu_m.z());
+  }
+  // The highest a viewpoint can be: the robot box with its margin under the ceiling (z = 3.0), and at δ_min
+  // from it (the ESDF measures to voxel centres: within a voxel); the lowest likewise over the floor (z = 0).
+  const double top_limit = 3.0 - std::max(c.robot.half_extents_m().z(), c.delta_min_m);
+  const double bottom_limit = std::max(c.robot.half_extents_m().z(), c.delta_min_m);
+  double top = -1e9;
+  double bottom = 1e9;
+  for (std::size_t i = grid_only.size(); i < vps.size(); ++i) {
+    const Viewpoint& vp = vps[i];
+    EXPECT_GE(vp.clearance_m, c.delta_min_m);
+    EXPECT_LE(vp.clearance_m, c.delta_max_m);
+    EXPECT_EQ(map::box_collision(m, vp.position_enu_m, c.robot), map::CollisionStatus::kFree);
+    top = std::max(top, vp.position_enu_m.z());
+    bottom = std::min(bottom, vp.position_enu_m.z());
+  }
+  EXPECT_GT(top, grid_top + 0.5 * c.grid_spacing_m - 1e-9);
+  EXPECT_LE(top, top_limit + kRes);
+  EXPECT_GE(top, top_limit - c.boundary_layer_step_m - kRes);
+  EXPECT_LT(bottom, grid_bottom - 0.5 * c.grid_spacing_m + 1e-9);
+  EXPECT_GE(bottom, bottom_limit - kRes);
+  EXPECT_LE(bottom, bottom_limit + c.boundary_layer_step_m + kRes);
+}
+
 // ---- lines 2–3 ------------------------------------------------------------------------------------------
 
 /// The room split by a 0.2 m wall at x = 2.0 … 2.2 with a 1.2 × 1.2 m door centred at y = 2, z = 1.5.
@@ -408,6 +453,124 @@ TEST(GviPlan, TspOrderIsShorterThanTheGreedySelectionOrder) {
   EXPECT_LT(p.order.cost_m, tsp::open_path_cost(p.order.costs_m, selection_order));
 }
 
+TEST(GviPlan, FlyThroughViewpointsKeepTheirYawAndEachLegHasTimeToTurn) {
+  GviConfig c = test::room_gvi_config();
+  c.stop_at_viewpoints = false;
+  c.yaw_rate_radps = 0.5;
+  c.nominal_speed_mps = 1.0;
+  c.yaws_per_point = 2;
+  const RoomPlan r = plan_room(c);
+  const GviPlan& p = r.plan;
+  ASSERT_GT(p.visit_viewpoints.size(), 5U);
+  ASSERT_EQ(p.visit_waypoints.size(), p.visit_viewpoints.size());
+  ASSERT_EQ(p.visit_waypoints.back(), p.path.size() - 1);
+  std::size_t stops = 0;
+  std::size_t flown_through = 0;
+  std::size_t leg_start = 1;
+  for (std::size_t k = 0; k < p.visit_viewpoints.size(); ++k) {
+    const Viewpoint& vp = r.planner.viewpoints()[static_cast<std::size_t>(p.visit_viewpoints[k])];
+    const std::size_t end = p.visit_waypoints[k];
+    ASSERT_GE(end, leg_start);
+    const Waypoint& at = p.path[end];
+    EXPECT_EQ(at.position_enu_m, vp.position_enu_m);
+    double leg_m = 0.0;
+    for (std::size_t i = leg_start; i <= end; ++i) {
+      leg_m += (p.path[i].position_enu_m - p.path[i - 1].position_enu_m).norm();
+      EXPECT_EQ(p.path[i].yaw_mode, YawMode::kFixed);
+      EXPECT_EQ(p.path[i].yaw_rad, vp.yaw_rad);  // the whole leg turns towards the viewpoint's heading
+      EXPECT_EQ(p.path[i].max_speed_mps, at.max_speed_mps);
+      EXPECT_EQ(p.path[i].stop, i == end && at.stop);
+    }
+    if (at.stop) {
+      ++stops;
+    } else {
+      ++flown_through;
+      // At the leg's speed cap (0 = nominal) the turn from the previous heading is done on arrival.
+      const Viewpoint& before = r.planner.viewpoints()[static_cast<std::size_t>(p.visit_viewpoints[k - 1])];
+      const double v = at.max_speed_mps > 0.0 ? at.max_speed_mps : c.nominal_speed_mps;
+      EXPECT_LE(v, c.nominal_speed_mps);
+      EXPECT_GE(leg_m / v + 1e-9, angle_between(vp.yaw_rad, before.yaw_rad) / c.yaw_rate_radps) << "leg " << k;
+    }
+    leg_start = end + 1;
+  }
+  EXPECT_TRUE(p.path[p.visit_waypoints.front()].stop);  // the first viewpoint is a stop (start heading unknown)
+  EXPECT_TRUE(p.path.back().stop);  // the last viewpoint is always a stop
+  EXPECT_GT(flown_through, stops);
+}
+
+TEST(GviPlan, YawAwareOrderCostsTheLongerOfFlyingAndTurning) {
+  GviConfig c = test::room_gvi_config();
+  c.yaw_rate_radps = 0.5;
+  c.nominal_speed_mps = 0.8;
+  c.yaws_per_point = 2;
+  const RoomPlan r = plan_room(c);
+  const VisitOrder& o = r.plan.order;
+  ASSERT_GT(o.selected.size(), 5U);
+  for (std::size_t i = 0; i < o.selected.size(); ++i) {
+    for (std::size_t j = 0; j < o.selected.size(); ++j) {
+      if (i == j) continue;
+      double turn_s = 0.0;
+      if (o.node_viewpoints[i] >= 0 && o.node_viewpoints[j] >= 0) {
+        turn_s = angle_between(r.planner.viewpoints()[static_cast<std::size_t>(o.node_viewpoints[i])].yaw_rad,
+                               r.planner.viewpoints()[static_cast<std::size_t>(o.node_viewpoints[j])].yaw_rad) /
+                 c.yaw_rate_radps;
+      }
+      EXPECT_DOUBLE_EQ(o.tsp_costs(i, j), std::max(o.costs_m(i, j) / c.nominal_speed_mps, turn_s));
+    }
+  }
+  EXPECT_DOUBLE_EQ(o.tsp_cost, tsp::open_path_cost(o.tsp_costs, o.order));
+  EXPECT_DOUBLE_EQ(o.cost_m, tsp::open_path_cost(o.costs_m, o.order));
+  // Against the distance order of the same selection, priced the same way: no slower.
+  GviConfig by_distance = c;
+  by_distance.yaw_rate_radps = 0.0;
+  const RoomPlan d = plan_room(by_distance);
+  ASSERT_EQ(d.plan.order.selected, o.selected);
+  EXPECT_LE(o.tsp_cost, tsp::open_path_cost(o.tsp_costs, d.plan.order.order) + 1e-9);
+}
+
+TEST(GviPlan, SurfacesAboveTheHeightCapStillCountInTheGains) {
+  GviConfig c = test::room_gvi_config();
+  c.max_height_m = 1.6;
+  const RoomPlan r = plan_room(c);
+  ASSERT_GT(r.plan.stats.selected, 0U);
+  std::size_t above = 0;
+  for (const map::VoxelIndex v : r.planner.gain_voxels()) above += r.map.grid().center_of(v).z() > 1.6 ? 1U : 0U;
+  EXPECT_GT(above, 100U);  // the walls up to ≈ 1.6 + δ_max·sin 32°
+  for (const Waypoint& w : r.plan.path) {
+    if (&w != &r.plan.path.front()) {
+      EXPECT_LE(w.position_enu_m.z(), 1.6);
+    }
+  }
+}
+
+TEST(GviPlan, GainDistanceMarginKeepsVoxelsSeenNearDeltaMaxInTheResidual) {
+  GviConfig c = test::room_gvi_config();
+  RoomPlan r = plan_room(c);
+  // The camera sees from every selected viewpoint, recording each voxel's distance.
+  map::CameraModel within_delta = r.rays.model();
+  within_delta.max_range_m = c.delta_max_m;
+  auto seeing = map::CameraRays::create(within_delta);
+  ASSERT_TRUE(seeing.ok());
+  for (const std::int32_t i : r.plan.visit_viewpoints) {
+    const Viewpoint& vp = r.planner.viewpoints()[static_cast<std::size_t>(i)];
+    map::update_camera_coverage(r.map, *seeing,
+                                Pose::from_position_yaw(vp.position_enu_m, vp.yaw_rad).compose(c.body_to_camera));
+  }
+  const auto plain = r.planner.plan(r.map, r.rays, test::all_but_floor(), kRoom, {1.0, 1.0, 1.2});
+  ASSERT_TRUE(plain.ok());
+  c.gain_distance_margin_m = 0.2;
+  auto margin_planner = GviPlanner::create(r.map.grid(), kRoom.size_m(), r.rays.directions_camera().size(), c);
+  ASSERT_TRUE(margin_planner.ok());
+  const auto with_margin = margin_planner->plan(r.map, r.rays, test::all_but_floor(), kRoom, {1.0, 1.0, 1.2});
+  ASSERT_TRUE(with_margin.ok());
+  // Voxels seen only from between δ_max − 0.2 and δ_max are still to do with the margin.
+  EXPECT_GT(with_margin->stats.coverable_voxels, plain->stats.coverable_voxels + 20);
+  for (const map::VoxelIndex v : margin_planner->gain_voxels()) {
+    EXPECT_TRUE(r.map.view_distance_mm(v) == map::VoxelMap::kUnseenMm ||
+                r.map.view_distance_mm(v) > 1000.0 * (c.delta_max_m - c.gain_distance_margin_m));
+  }
+}
+
 TEST(GviPlan, RefusesBadInputsWithAReason) {
   GviConfig c = test::room_gvi_config();
   c.grid_spacing_m = 0.0;
@@ -417,6 +580,12 @@ TEST(GviPlan, RefusesBadInputsWithAReason) {
   c = test::room_gvi_config();
   c.delta_max_m = 0.4;
   EXPECT_NE(validate(c).error().message.find("gvi.delta_max_m"), std::string::npos);
+  c = test::room_gvi_config();
+  c.gain_distance_margin_m = c.delta_max_m;
+  EXPECT_NE(validate(c).error().message.find("gvi.gain_distance_margin_m"), std::string::npos);
+  c = test::room_gvi_config();
+  c.yaw_rate_radps = -1.0;
+  EXPECT_NE(validate(c).error().message.find("gvi.yaw_rate_radps"), std::string::npos);
 
   map::VoxelMap m = make_map(room_config(kRes));
   paint_world(m, room_world());

@@ -1,0 +1,150 @@
+// ballast-bench gvi_flight — the GVI coverage / flight-time trade-off, measured in the lockstep simulator on
+// ground truth (issue 7): for each variant of the planner's settings, a fresh harness on the scenario, the same
+// scripted survey of the compartment, then GVI passes (plan on the robot's map, fly, plan the residual, fly ...)
+// exactly as tests/integration/inspect does. One JSON line per variant and pass count:
+//   {"bench":"gvi_flight","variant":…,"passes":…,"selected":…,"stops":…,"path_m":…,"flight_s":…,"coverage":…}
+// flight_s is simulated time (what the mission budget counts), coverage the share of the compartment's
+// inspectable V_C seen within δ_max. The baseline is the variant "paper" (every viewpoint a stop, one heading,
+// distance-ordered), measured in the same run.
+//
+//   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
+//                                      [--columns 512] [--passes 2] [--variant NAME]...
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "bench/bench_registry.hpp"
+#include "integration/inspect/gvi_flight.hpp"
+
+namespace ballast::bench {
+namespace {
+
+struct Variant {
+  const char* name;
+  const char* summary;
+  void (*apply)(mission::GviConfig&);
+};
+
+// The mission configuration (test::gvi::mission_config) is the reference point; each variant changes it.
+const Variant kVariants[] = {
+    {"paper", "one ESDF heading per point, δ_min from the scenario, every viewpoint a stop with 0.3 s dwell",
+     [](mission::GviConfig& c) {
+       mission::GviConfig paper;
+       paper.max_height_m = c.max_height_m;
+       paper.delta_max_m = c.delta_max_m;
+       paper.robot = c.robot;
+       paper.body_to_camera = c.body_to_camera;
+       c = paper;
+     }},
+    {"stops", "the previous test configuration: 4 headings, 0.3 m grid, δ_min 0.25, stops, no boundary layers",
+     [](mission::GviConfig& c) {
+       c.boundary_layers = false;
+       c.grid_spacing_m = 0.3;
+       c.gain_distance_margin_m = 0.0;
+       c.yaw_rate_radps = 0.0;
+       c.stop_at_viewpoints = true;
+     }},
+    {"mission", "the recommended configuration", [](mission::GviConfig&) {}},
+    {"no_boundary", "mission without the boundary layers", [](mission::GviConfig& c) { c.boundary_layers = false; }},
+    {"no_margin", "mission without the gain distance margin",
+     [](mission::GviConfig& c) { c.gain_distance_margin_m = 0.0; }},
+    {"distance_order", "mission ordered by distance (yaw_rate_radps 0: a stop wherever the yaw changes)",
+     [](mission::GviConfig& c) { c.yaw_rate_radps = 0.0; }},
+    {"grid_0.5", "mission on a 0.5 m grid", [](mission::GviConfig& c) { c.grid_spacing_m = 0.5; }},
+    {"min_gain_20", "mission with Γ_v,min = 20 voxels", [](mission::GviConfig& c) { c.min_gain_voxels = 20; }},
+};
+
+int fail(const std::string& message) {
+  std::cerr << "gvi_flight bench: " << message << "\n";
+  return 1;
+}
+
+int run_gvi_flight_bench(const std::vector<std::string>& args) {
+  std::string scenario_name = "sim18";
+  std::string compartment = "K1";
+  double resolution_m = 0.1;
+  int columns = 512;
+  int passes = 2;
+  std::vector<std::string> wanted;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    if (a == "--scenario" && has_value) {
+      scenario_name = args[++i];
+    } else if (a == "--compartment" && has_value) {
+      compartment = args[++i];
+    } else if (a == "--resolution" && has_value) {
+      resolution_m = std::stod(args[++i]);
+    } else if (a == "--columns" && has_value) {
+      columns = std::stoi(args[++i]);
+    } else if (a == "--passes" && has_value) {
+      passes = std::max(1, std::stoi(args[++i]));
+    } else if (a == "--variant" && has_value) {
+      wanted.push_back(args[++i]);
+    } else {
+      return fail("unknown or incomplete argument '" + a +
+                  "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --variant NAME)");
+    }
+  }
+  auto loaded = sim::load_scenario(sim::resolve_scenario(scenario_name));
+  if (!loaded.ok()) return fail(loaded.error().message);
+  sim::Scenario scenario = loaded.value();
+  scenario.lidar.columns = static_cast<std::uint32_t>(columns);
+  const auto index = scenario.find(compartment);
+  if (!index) return fail("no compartment '" + compartment + "' in " + scenario_name);
+  // The survey: a loop at 30–70 % of the compartment's box, rising, like the flight tests'.
+  const sim::Aabb in = scenario.compartments[*index].interior;
+  auto at = [&](double fx, double fy, double z) {
+    return Eigen::Vector3d(in.min.x() + fx * in.size().x(), in.min.y() + fy * in.size().y(), z);
+  };
+  const double z0 = in.min.z();
+  const mission::Path loop =
+      test::gvi::polyline({at(0.3, 0.34, z0 + 1.2), at(0.7, 0.34, z0 + 1.6), at(0.7, 0.66, z0 + 2.0),
+                           at(0.3, 0.66, z0 + 1.6), at(0.3, 0.5, z0 + 1.4)});
+  for (const Variant& v : kVariants) {
+    if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), v.name) == wanted.end()) continue;
+    sitl::HarnessOptions options;
+    options.map_resolution_m = resolution_m;
+    options.simulator.imu = false;
+    auto h = sitl::Harness::create(scenario, options);
+    if (!h.ok()) return fail(h.error().message);
+    sitl::Harness& harness = **h;
+    harness.hover(kNsPerS);
+    const sitl::FlightResult s = harness.fly(loop, 60 * kNsPerS);
+    if (s.outcome != sitl::FlightOutcome::kCompleted) return fail(std::string("survey: ") + to_string(s.outcome));
+    mission::GviConfig config = test::gvi::mission_config(harness);
+    v.apply(config);
+    const test::gvi::Inspection r = test::gvi::inspect(harness, *index, config, passes);
+    test::gvi::print(harness, compartment, r);
+    double path_m = 0.0;
+    double flight_s = 0.0;
+    std::uint32_t selected = 0;
+    std::size_t stops = 0;
+    for (std::size_t p = 0; p < r.passes.size(); ++p) {
+      const test::gvi::Pass& pass = r.passes[p];
+      if (!pass.planned) return fail(v.name + std::string(": ") + pass.error);
+      path_m += pass.stats.path_m;
+      flight_s += 1e-9 * static_cast<double>(pass.flight.duration_ns);
+      selected += pass.stats.selected;
+      stops += pass.stops;
+      char line[512];
+      std::snprintf(line, sizeof line,
+                    "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
+                    "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
+                    "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f}",
+                    scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
+                    flight_s, pass.after.ratio(), r.collisions, pass.planning_ms);
+      std::cout << line << "\n" << std::flush;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+BALLAST_BENCH_SUITE(gvi_flight, "GVI coverage vs simulated flight time per planner variant (lockstep SITL)",
+                    run_gvi_flight_bench);
+
+}  // namespace ballast::bench

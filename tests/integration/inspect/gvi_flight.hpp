@@ -1,0 +1,210 @@
+#pragma once
+// Shared by the GVI flight tests (tests/integration/inspect) and the trade-off bench (ballast-bench gvi_flight):
+// survey a compartment, plan Algorithm 1 on the robot's own map, fly it in the lockstep simulator, plan the
+// residual on the updated map and fly that, measuring the camera's ground-truth coverage after every pass.
+// No GoogleTest here: results are returned, the callers assert or print them.
+//
+// Ground truth (src/sim/ground_truth.hpp): a surface sample is *inspectable* when some pose of a 0.25 m grid
+// (inside a compartment, under the scenario's height cap, the axis-aligned robot box 0.1 m clear of the world)
+// sees it within δ_max, unoccluded, with the elevation of the ray inside the camera's vertical field of view
+// (yaw free). The coverage here is restricted to one compartment: V_C samples whose free side (2 mm off the
+// face along its normal) lies in the compartment's interior, inspectable, and seen by the real camera frustum
+// (85° × 64°, 10 frames/s, true triangles for occlusion) within δ_max.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <initializer_list>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "mission/explore/path_ops.hpp"
+#include "mission/inspect/gvi_planner.hpp"
+#include "sim/ground_truth.hpp"
+#include "sim/scenario.hpp"
+#include "sitl/harness.hpp"
+
+namespace ballast::test::gvi {
+
+struct Coverage {
+  double inspectable_m2 = 0.0;
+  double seen_m2 = 0.0;
+  std::array<double, sim::kLabelCount> missed_m2{};  ///< inspectable but not seen, per label
+  double missed_above_cap_m2 = 0.0;                  ///< ... of it on surfaces above the height cap
+  [[nodiscard]] double ratio() const { return inspectable_m2 > 0.0 ? seen_m2 / inspectable_m2 : 0.0; }
+};
+
+inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t compartment) {
+  const sim::Aabb& interior = sim.scenario().compartments[compartment].interior;
+  const double cap_m = sim.scenario().mission.max_flight_height_m;
+  const auto& samples = sim.samples().samples();
+  const auto& inspectable = sim.inspectable().inspectable;
+  const auto& seen = sim.seen_distance_m();
+  Coverage c;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const sim::SurfaceSample& s = samples[i];
+    if (!s.in_vc || inspectable[i] == 0) continue;
+    const Eigen::Vector3d free_side = (s.position_m + 0.002f * s.normal).cast<double>();
+    if (!interior.contains(free_side)) continue;
+    const auto a = static_cast<double>(s.area_m2);
+    c.inspectable_m2 += a;
+    if (std::isfinite(seen[i])) {
+      c.seen_m2 += a;
+    } else {
+      c.missed_m2[static_cast<std::size_t>(s.label)] += a;
+      if (static_cast<double>(s.position_m.z()) > cap_m) c.missed_above_cap_m2 += a;
+    }
+  }
+  return c;
+}
+
+inline std::string missed_by_label(const Coverage& c) {
+  std::string out;
+  for (std::size_t l = 0; l < sim::kLabelCount; ++l) {
+    if (c.missed_m2[l] <= 0.0) continue;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s%s %.3f", out.empty() ? "" : ", ", sim::label_name(static_cast<sim::Label>(l)),
+                  c.missed_m2[l]);
+    out += buf;
+  }
+  return out.empty() ? "nothing" : out;
+}
+
+/// The GVI settings the mission uses (docs/planning.md "GVI: the recommended configuration"), from the
+/// scenario's mission spec and the harness's robot, camera and guidance.
+inline mission::GviConfig mission_config(const sitl::Harness& h) {
+  const sim::MissionSpec& m = h.scenario().mission;
+  mission::GviConfig c;
+  c.delta_max_m = m.delta_max_m;
+  c.max_height_m = m.max_flight_height_m;
+  c.robot = h.robot_box();
+  c.body_to_camera = h.body_to_camera();
+  c.nominal_speed_mps = m.nominal_speed_mps;
+  return mission::with_mission_settings(c, h.map().grid().resolution_m());
+}
+
+/// V_C in the robot's map: every occupied voxel but the floor's (mission.inspect_floor false), the floor being
+/// where the blueprint puts it.
+inline map::SurfaceFilter vc_filter(const sitl::Harness& h, const map::Aabb& prior) {
+  map::SurfaceFilter f;
+  if (!h.scenario().mission.inspect_floor) {
+    f.exclude_z_band(prior.min_m.z() - 10.0, prior.min_m.z() + 1.5 * h.map().grid().resolution_m());
+  }
+  return f;
+}
+
+inline mission::Path polyline(std::initializer_list<Eigen::Vector3d> points) {
+  mission::Path p;
+  for (const Eigen::Vector3d& q : points) {
+    mission::Waypoint w;
+    w.position_enu_m = q;
+    p.push_back(w);
+  }
+  return p;
+}
+
+inline map::Aabb prior_of(const sitl::Harness& h, std::size_t compartment) {
+  const sim::Blueprint blueprint = h.blueprint();
+  const sim::BlueprintCompartment& bc = blueprint.compartments[compartment];
+  return map::Aabb::from_center_size(bc.centre_m, bc.size_m);
+}
+
+struct Pass {
+  bool planned = false;
+  std::string error;  ///< the planner's, when not planned
+  mission::GviStats stats;
+  std::size_t waypoints = 0;
+  std::size_t stops = 0;
+  double max_waypoint_z_m = -std::numeric_limits<double>::infinity();
+  bool free_when_planned = true;  ///< every segment of the path passed the swept-box check on the map
+  double planning_ms = 0.0;
+  sitl::FlightResult flight;
+  Coverage after;
+};
+
+struct Inspection {
+  Coverage before;  ///< after the survey, before GVI
+  std::vector<Pass> passes;
+  std::size_t collisions = 0;
+  [[nodiscard]] double flight_s() const {
+    double s = 0.0;
+    for (const Pass& p : passes) s += 1e-9 * static_cast<double>(p.flight.duration_ns);
+    return s;
+  }
+  [[nodiscard]] double path_m() const {
+    double m = 0.0;
+    for (const Pass& p : passes) m += p.stats.path_m;
+    return m;
+  }
+  [[nodiscard]] const Coverage& final_coverage() const { return passes.empty() ? before : passes.back().after; }
+};
+
+/// GVI of compartment `index`: up to `max_passes` plans on the robot's map, each flown at once; a pass after the
+/// first plans only the residual (the map's camera coverage holds what the earlier flights saw), and the loop
+/// ends early when a plan comes back empty (nothing left worth a viewpoint) or a flight fails.
+inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::GviConfig& config, int max_passes) {
+  Inspection out;
+  out.before = compartment_coverage(h.simulator(), index);
+  const map::Aabb prior = prior_of(h, index);
+  auto planner =
+      mission::GviPlanner::create(h.map().grid(), prior.size_m(), h.camera_rays().directions_camera().size(), config);
+  if (!planner.ok()) {
+    Pass p;
+    p.error = planner.error().message;
+    out.passes.push_back(p);
+    return out;
+  }
+  for (int pass = 0; pass < max_passes; ++pass) {
+    Pass p;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto plan = planner->plan(h.map(), h.camera_rays(), vc_filter(h, prior), prior, h.pose().position);
+    p.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (!plan.ok()) {
+      p.error = plan.error().message;
+      out.passes.push_back(p);
+      break;
+    }
+    p.planned = true;
+    p.stats = plan->stats;
+    if (plan->path.empty()) break;  // nothing left to see: no pass
+    std::vector<Eigen::Vector3d> poly;
+    for (const mission::Waypoint& w : plan->path) {
+      poly.push_back(w.position_enu_m);
+      p.max_waypoint_z_m = std::max(p.max_waypoint_z_m, w.position_enu_m.z());
+      p.stops += w.stop ? 1U : 0U;
+    }
+    p.waypoints = plan->path.size();
+    p.free_when_planned = mission::polyline_free(h.map(), config.robot, poly);
+    p.flight = h.fly(plan->path, 600 * kNsPerS);
+    p.after = compartment_coverage(h.simulator(), index);
+    out.passes.push_back(p);
+    if (p.flight.outcome != sitl::FlightOutcome::kCompleted) break;
+  }
+  out.collisions = h.collisions();
+  return out;
+}
+
+inline void print(const sitl::Harness& h, const std::string& compartment, const Inspection& r) {
+  std::printf("[ gvi ] %s %s: coverage of the inspectable V_C after the survey %.2f %% (%.2f m2 inspectable)\n",
+              h.scenario().name.c_str(), compartment.c_str(), 100.0 * r.before.ratio(), r.before.inspectable_m2);
+  for (std::size_t i = 0; i < r.passes.size(); ++i) {
+    const Pass& p = r.passes[i];
+    if (!p.planned) {
+      std::printf("[ gvi ]   pass %zu: no plan (%s)\n", i + 1, p.error.c_str());
+      continue;
+    }
+    std::printf(
+        "[ gvi ]   pass %zu: viewpoints %u (+%u boundary, unreachable %d), graph %u/%u, selected %u, path %.1f m, "
+        "%zu stops, plan %.0f ms, flight %.1f s (%s), coverage %.2f %%, missed m2: %s (%.3f above the cap)\n",
+        i + 1, p.stats.viewpoints, p.stats.viewpoint.boundary_points, p.stats.extension.viewpoints_unreachable,
+        p.stats.graph_vertices, p.stats.graph_edges, p.stats.selected, p.stats.path_m, p.stops, p.planning_ms,
+        1e-9 * static_cast<double>(p.flight.duration_ns), sitl::to_string(p.flight.outcome), 100.0 * p.after.ratio(),
+        missed_by_label(p.after).c_str(), p.after.missed_above_cap_m2);
+  }
+  std::printf("[ gvi ]   total: %zu passes, path %.1f m, GVI flight %.1f s, coverage %.2f %%, collisions %zu\n",
+              r.passes.size(), r.path_m(), r.flight_s(), 100.0 * r.final_coverage().ratio(), r.collisions);
+}
+
+}  // namespace ballast::test::gvi
