@@ -117,7 +117,10 @@ GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
   c.yaws_per_point = 4;
   c.grid_spacing_m = 0.35;
   c.gain_distance_margin_m = 0.5 * std::sqrt(3.0) * map_resolution_m;
-  c.yaw_rate_radps = 0.5;
+  // Γ_v,min as an area: 0.05 m² of surface (20 voxels at 0.05 m): the long tail of viewpoints that add a few
+  // voxels each costs more flight than it buys coverage; the residual pass picks up what is left.
+  c.min_gain_voxels = static_cast<std::uint32_t>(std::ceil(0.05 / (map_resolution_m * map_resolution_m) - 1e-9));
+  c.yaw_rate_radps = 0.7;
   c.stop_at_viewpoints = false;
   c.viewpoint_dwell_s = 0.0;
   return c;
@@ -207,7 +210,8 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
         if (verdict != PointVerdict::kKept) continue;
         push_headings(vp, config, stats, out);
         if (config.boundary_layers) {
-          const std::size_t col = static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
+          const std::size_t col =
+              static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
           low_z[col] = std::min(low_z[col], p.z());
           high_z[col] = std::max(high_z[col], p.z());
         }
@@ -222,7 +226,8 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
   for (const int direction : {-1, +1}) {
     for (std::int32_t y = 0; y < n[1]; ++y) {
       for (std::int32_t x = 0; x < n[0]; ++x) {
-        const std::size_t col = static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
+        const std::size_t col =
+            static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
         const double start_z = direction < 0 ? box.max_m.z() : box.min_m.z();
         for (std::int32_t k = 0; k <= steps; ++k) {
           const Eigen::Vector3d p(first.x() + s * x, first.y() + s * y, start_z + direction * step * k);
@@ -269,6 +274,18 @@ VertexId build_graph(const map::VoxelMap& map, std::span<const Viewpoint> viewpo
       const Eigen::Vector3d& pb = graph.position(b);
       if ((pa - pb).squaredNorm() > rho_sq) continue;
       if (is_free(map::segment_collision(map, pa, pb, config.robot))) graph.add_edge(a, b);
+    }
+  }
+  if (graph.edges(robot).empty()) {
+    // After a flight the robot may stand within its margin of a surface (tracking error at the last viewpoint):
+    // its own edges may then leave with the bare box, away into space where the margin holds again (the far end
+    // is a viewpoint, free with the margin).
+    map::RobotBox bare = config.robot;
+    bare.margin_m = 0.0;
+    for (VertexId b = 1; b < n; ++b) {
+      const Eigen::Vector3d& pb = graph.position(b);
+      if ((robot_position_enu_m - pb).squaredNorm() > rho_sq) continue;
+      if (is_free(map::segment_collision(map, robot_position_enu_m, pb, bare))) graph.add_edge(robot, b);
     }
   }
   return robot;
@@ -610,7 +627,8 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
     return Error{"gvi: the robot's position cannot be joined to the graph (its box is not free, or no free edge)"};
   }
 
-  compute_visual_gains(map, rays, vc, gain_box(prior, config_), viewpoints_, reachable_, config_, gain_scratch_, gains_, &element_voxels_);
+  compute_visual_gains(map, rays, vc, gain_box(prior, config_), viewpoints_, reachable_, config_, gain_scratch_, gains_,
+                       &element_voxels_);
   lap(GviStage::kGains);
   const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
   lap(GviStage::kCover);

@@ -66,8 +66,8 @@ struct GviConfig {
   /// of floor structure).
   bool boundary_layers = false;
   double boundary_layer_step_m = 0.05;  ///< > 0: search step of the boundary layers (one voxel is plenty)
-  map::RobotBox robot;  ///< the robot's box plus margin, for vertices, edges and shortcuts
-  Pose body_to_camera;  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
+  map::RobotBox robot;                  ///< the robot's box plus margin, for vertices, edges and shortcuts
+  Pose body_to_camera;                  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
   // ── lines 2–3: graph ──
   double edge_range_m = 1.0;                  ///< > 0: ρ, longest straight edge
   std::int32_t max_extension_samples = 1500;  ///< ≥ 0: random samples extendGraph may draw
@@ -103,8 +103,10 @@ struct GviConfig {
 /// `ballast-bench gvi_flight`), applied to `c`, whose scenario and vehicle fields (δ_max, max_height_m, robot,
 /// body_to_camera, nominal_speed_mps) the caller has set: δ_min just above the robot box's half height (a
 /// ceiling plate is visible only from within δ_max·sin 32° ≈ 0.66 m below it), boundary layers, 4 headings per
-/// point on a 0.35 m grid, a gain distance margin of half a voxel diagonal of `map_resolution_m`, flight-time
-/// ordering at 0.5 rad/s and viewpoints flown through.
+/// point on a 0.35 m grid, a gain distance margin of half a voxel diagonal of `map_resolution_m`, Γ_v,min =
+/// 0.05 m² of surface in voxels, flight-time ordering at 0.7 rad/s and viewpoints flown through. The camera
+/// rays passed to plan() may be coarser than the coverage model's: one ray per 12 px of the 720 × 540 model
+/// (1.4°, ≈ 3 cm apart at δ_max) still resolves 0.05 m voxels, at under half the gain cost of 8 px.
 GviConfig with_mission_settings(GviConfig c, double map_resolution_m);
 
 /// Ok, or the first bad field with its value and the rule ("gvi.grid_spacing_m must be > 0, got 0").
@@ -129,9 +131,9 @@ map::Aabb esdf_region(const map::Aabb& box, const GviConfig& config);
 
 struct ViewpointStats {
   std::uint32_t grid_points = 0;
-  std::uint32_t rejected_distance = 0;   ///< ESDF distance outside [δ_min, δ_max] (or outside the ESDF box)
-  std::uint32_t rejected_collision = 0;  ///< robot box not free (occupied, unknown or outside the map)
-  std::uint32_t fallback_yaw = 0;        ///< kept, heading from the fallback rule
+  std::uint32_t rejected_distance = 0;      ///< ESDF distance outside [δ_min, δ_max] (or outside the ESDF box)
+  std::uint32_t rejected_collision = 0;     ///< robot box not free (occupied, unknown or outside the map)
+  std::uint32_t fallback_yaw = 0;           ///< kept, heading from the fallback rule
   std::uint32_t boundary_points_tried = 0;  ///< boundary-layer heights tested
   std::uint32_t boundary_points = 0;        ///< boundary-layer points kept (each with yaws_per_point headings)
 };
@@ -145,8 +147,9 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
 
 /// Line 2. Rebuilds `graph`: vertex 0 is the robot at `robot_position_enu_m`, then one vertex per viewpoint
 /// position (consecutive viewpoints at the same position — the headings of one grid point — share it; see
-/// InspectionGraph::vertex_of_viewpoint); every pair within ρ whose swept robot box is free is joined.
-/// Returns the robot's vertex (0).
+/// InspectionGraph::vertex_of_viewpoint); every pair within ρ whose swept robot box is free is joined. When no
+/// edge leaves the robot's vertex that way (it stands within its margin of a surface), its edges are checked
+/// with the bare box instead. Returns the robot's vertex (0).
 VertexId build_graph(const map::VoxelMap& map, std::span<const Viewpoint> viewpoints,
                      const Eigen::Vector3d& robot_position_enu_m, const GviConfig& config, InspectionGraph& graph);
 
@@ -182,10 +185,10 @@ class GainScratch {
   std::vector<std::uint32_t> members_;
 };
 
-/// Line 4. Set i of `out` = the V_C voxels inside `box` (gain_box()) that viewpoint i's camera (body pose ∘ body_to_camera)
-/// sees unseen-within-δ_max (map::visual_gain), as dense element ids; viewpoints with active[i] == 0 get an
-/// empty set. `element_voxels` (optional) receives element id → map voxel. Fails only through the
-/// preconditions: the scratch fits the map, the box fits the scratch (asserted in debug builds).
+/// Line 4. Set i of `out` = the V_C voxels inside `box` (gain_box()) that viewpoint i's camera (body pose ∘
+/// body_to_camera) sees unseen-within-δ_max (map::visual_gain), as dense element ids; viewpoints with active[i] == 0
+/// get an empty set. `element_voxels` (optional) receives element id → map voxel. Fails only through the preconditions:
+/// the scratch fits the map, the box fits the scratch (asserted in debug builds).
 void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
                           const map::Aabb& box, std::span<const Viewpoint> viewpoints,
                           std::span<const std::uint8_t> active, const GviConfig& config, GainScratch& scratch,
@@ -218,8 +221,9 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
 /// carries max_speed_mps = min(nominal, leg length · yaw_rate / |Δyaw|) so the turn is done on arrival.
 /// Viewpoints are stops with viewpoint_dwell_s when stop_at_viewpoints; otherwise they are flown through,
 /// except the first (the robot's start heading is not known to the plan), the last, and one whose leg is too
-/// short to turn at ≥ 0.25 m/s (without yaw_rate_radps: every one whose yaw differs from the previous). Without shortcutting its length equals order.cost_m (up to rounding).
-/// `visit_waypoints` (optional) receives, per leg, the path index of the viewpoint it ends at.
+/// short to turn at ≥ 0.25 m/s (without yaw_rate_radps: every one whose yaw differs from the previous). Without
+/// shortcutting its length equals order.cost_m (up to rounding). `visit_waypoints` (optional) receives, per leg, the
+/// path index of the viewpoint it ends at.
 Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
                       const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config,
                       std::vector<std::size_t>* visit_waypoints = nullptr);

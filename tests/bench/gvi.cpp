@@ -176,16 +176,21 @@ int run_gvi_bench(const std::vector<std::string>& args) {
   mission::GviConfig mission_config = config;
   mission_config.nominal_speed_mps = scenario->mission.nominal_speed_mps;
   mission_config = mission::with_mission_settings(mission_config, o.resolution_m);
+  map::CameraModel coarse = camera;
+  coarse.pixel_step_px = 12;  // the mission's gain rays (with_mission_settings)
+  auto coarse_rays = map::CameraRays::create(coarse);
+  if (!coarse_rays.ok()) return fail(coarse_rays.error().message);
   for (const auto& [config_name, planner_config] :
        {std::pair<const char*, mission::GviConfig>{"paper", config}, {"mission", mission_config}}) {
-    auto planner =
-        mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), rays->directions_camera().size(), planner_config);
+    const map::CameraRays& plan_rays = std::string(config_name) == "paper" ? *rays : *coarse_rays;
+    auto planner = mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), plan_rays.directions_camera().size(),
+                                               planner_config);
     if (!planner.ok()) return fail(planner.error().message);
     planner->set_clock(steady_now_ns);
     std::vector<std::pair<double, mission::GviPlan>> runs;
     for (int r = 0; r < o.repeat; ++r) {
       const auto t0 = Clock::now();
-      auto plan = planner->plan(voxel_map, *rays, vc, prior, start);
+      auto plan = planner->plan(voxel_map, plan_rays, vc, prior, start);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       if (!plan.ok()) return fail(plan.error().message);
       runs.emplace_back(ms, std::move(plan).value());

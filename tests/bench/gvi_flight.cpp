@@ -9,6 +9,8 @@
 //
 //   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
 //                                      [--columns 512] [--passes 2] [--variant NAME]...
+#include "integration/inspect/gvi_flight.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -16,7 +18,6 @@
 #include <vector>
 
 #include "bench/bench_registry.hpp"
-#include "integration/inspect/gvi_flight.hpp"
 
 namespace ballast::bench {
 namespace {
@@ -53,7 +54,9 @@ const Variant kVariants[] = {
     {"distance_order", "mission ordered by distance (yaw_rate_radps 0: a stop wherever the yaw changes)",
      [](mission::GviConfig& c) { c.yaw_rate_radps = 0.0; }},
     {"grid_0.5", "mission on a 0.5 m grid", [](mission::GviConfig& c) { c.grid_spacing_m = 0.5; }},
-    {"min_gain_20", "mission with Γ_v,min = 20 voxels", [](mission::GviConfig& c) { c.min_gain_voxels = 20; }},
+    {"one_heading", "mission with one (ESDF) heading per point", [](mission::GviConfig& c) { c.yaws_per_point = 1; }},
+    {"two_headings", "mission with two headings per point", [](mission::GviConfig& c) { c.yaws_per_point = 2; }},
+    {"min_gain_x4", "mission with 4 × Γ_v,min", [](mission::GviConfig& c) { c.min_gain_voxels *= 4; }},
 };
 
 int fail(const std::string& message) {

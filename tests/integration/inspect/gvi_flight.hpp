@@ -144,12 +144,19 @@ struct Inspection {
 /// GVI of compartment `index`: up to `max_passes` plans on the robot's map, each flown at once; a pass after the
 /// first plans only the residual (the map's camera coverage holds what the earlier flights saw), and the loop
 /// ends early when a plan comes back empty (nothing left worth a viewpoint) or a flight fails.
+/// The camera model of the harness with one ray every 12 px for the planner's gains (see with_mission_settings).
+inline map::CameraRays gain_rays(const sitl::Harness& h) {
+  map::CameraModel model = h.camera_rays().model();
+  model.pixel_step_px = 12;
+  return map::CameraRays::create(model).value();
+}
+
 inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::GviConfig& config, int max_passes) {
   Inspection out;
+  const map::CameraRays rays = gain_rays(h);
   out.before = compartment_coverage(h.simulator(), index);
   const map::Aabb prior = prior_of(h, index);
-  auto planner =
-      mission::GviPlanner::create(h.map().grid(), prior.size_m(), h.camera_rays().directions_camera().size(), config);
+  auto planner = mission::GviPlanner::create(h.map().grid(), prior.size_m(), rays.directions_camera().size(), config);
   if (!planner.ok()) {
     Pass p;
     p.error = planner.error().message;
@@ -159,7 +166,7 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
   for (int pass = 0; pass < max_passes; ++pass) {
     Pass p;
     const auto t0 = std::chrono::steady_clock::now();
-    auto plan = planner->plan(h.map(), h.camera_rays(), vc_filter(h, prior), prior, h.pose().position);
+    auto plan = planner->plan(h.map(), rays, vc_filter(h, prior), prior, h.pose().position);
     p.planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!plan.ok()) {
       p.error = plan.error().message;

@@ -494,7 +494,7 @@ TEST(GviPlan, FlyThroughViewpointsKeepTheirYawAndEachLegHasTimeToTurn) {
     leg_start = end + 1;
   }
   EXPECT_TRUE(p.path[p.visit_waypoints.front()].stop);  // the first viewpoint is a stop (start heading unknown)
-  EXPECT_TRUE(p.path.back().stop);  // the last viewpoint is always a stop
+  EXPECT_TRUE(p.path.back().stop);                      // the last viewpoint is always a stop
   EXPECT_GT(flown_through, stops);
 }
 
