@@ -94,12 +94,12 @@ struct GviConfig {
   /// true: every viewpoint is a stop (reach position and yaw, dwell) — the paper. false: viewpoints are flown
   /// through at speed with their yaw already reached (yaw_rate_radps caps the leg's speed for that; guidance
   /// slows for corners): at 1 m/s and 10 camera frames/s a frame is taken within 5 cm of every viewpoint, and
-  /// a stop costs ≈ 1 s of braking and accelerating. The path's last viewpoint is always a stop.
+  /// a stop costs ≈ 1 s of braking and accelerating. The first and the last viewpoint are always stops.
   bool stop_at_viewpoints = true;
   double viewpoint_dwell_s = 0.3;  ///< ≥ 0: hold at each stop (≥ one camera period, so a frame is taken there)
 };
 
-/// The settings the mission flies GVI with (docs/planning.md, "GVI: the mission settings"; measured with
+/// The settings the mission flies GVI with (docs/planning.md, GVI "Parameters"; measured with
 /// `ballast-bench gvi_flight`), applied to `c`, whose scenario and vehicle fields (δ_max, max_height_m, robot,
 /// body_to_camera, nominal_speed_mps) the caller has set: δ_min just above the robot box's half height (a
 /// ceiling plate is visible only from within δ_max·sin 32° ≈ 0.66 m below it), boundary layers, 4 headings per

@@ -72,7 +72,7 @@ inline std::string missed_by_label(const Coverage& c) {
   return out.empty() ? "nothing" : out;
 }
 
-/// The GVI settings the mission uses (docs/planning.md "GVI: the recommended configuration"), from the
+/// The GVI settings the mission uses (docs/planning.md, GVI "Parameters"), from the
 /// scenario's mission spec and the harness's robot, camera and guidance.
 inline mission::GviConfig mission_config(const sitl::Harness& h) {
   const sim::MissionSpec& m = h.scenario().mission;
