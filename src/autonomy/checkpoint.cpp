@@ -87,6 +87,8 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
     q["width_axis"] = {o.width_axis_enu.x(), o.width_axis_enu.y(), o.width_axis_enu.z()};
     q["width_m"] = o.width_m;
     q["height_m"] = o.height_m;
+    q["open"] = p.open;
+    q["through"] = nlohmann::json::array();
     for (const auto& w : p.through) {
       q["through"].push_back({w.position_enu.x(), w.position_enu.y(), w.position_enu.z(), w.yaw_rad, w.speed_mps});
     }
@@ -172,6 +174,7 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       p.opening.width_axis_enu = v3(q.at("width_axis"));
       p.opening.width_m = q.at("width_m").get<double>();
       p.opening.height_m = q.at("height_m").get<double>();
+      p.open = q.value("open", false);
       for (const auto& w : q.at("through")) {
         p.through.push_back({v3(w), w.at(3).get<double>(), w.at(4).get<double>()});
       }

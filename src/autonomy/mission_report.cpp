@@ -137,9 +137,10 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
                quoted(c.id).c_str(), quoted(c.state).c_str(), c.true_coverage, c.inspectable_m2, c.seconds);
   }
   out << "\n  ],\n  \"manholes\": [";
-  for (std::size_t i = 0; i < r.passages.size(); ++i) {
+  for (std::size_t i = 0, n = 0; i < r.passages.size(); ++i) {
     const Passage& p = r.passages[i];
-    out << (i ? ",\n" : "\n")
+    if (p.open) continue;
+    out << (n++ ? ",\n" : "\n")
         << fmt("    {\"from\": %s, \"to\": %s, \"centre\": [%.3f, %.3f, %.3f], \"width_m\": %.3f, \"height_m\": %.3f}",
                quoted(r.compartment_ids[p.from]).c_str(), quoted(r.compartment_ids[p.to]).c_str(),
                p.opening.centre_enu.x(), p.opening.centre_enu.y(), p.opening.centre_enu.z(), p.opening.width_m,
@@ -206,6 +207,7 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
   }
   out << "\n## Manholes traversed\n\n| from | to | centre (m) | width × height (m) |\n|---|---|---|---|\n";
   for (const Passage& p : r.passages) {
+    if (p.open) continue;
     out << fmt("| %s | %s | (%.2f, %.2f, %.2f) | %.2f × %.2f |\n", r.compartment_ids[p.from].c_str(),
                r.compartment_ids[p.to].c_str(), p.opening.centre_enu.x(), p.opening.centre_enu.y(),
                p.opening.centre_enu.z(), p.opening.width_m, p.opening.height_m);
@@ -299,6 +301,7 @@ Status write_mission_png(const std::filesystem::path& file, const sim::Simulator
   }
   int k = 0;
   for (const Passage& p : report.passages) {
+    if (p.open) continue;
     overlay.markers.push_back({p.opening.centre_enu.head<2>(), fmt("%d", ++k), {220, 0, 0}});
   }
   overlay.legend_title = "mission";

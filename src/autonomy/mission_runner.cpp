@@ -146,7 +146,16 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   r->config_.gvi.max_height_m = scenario.mission.max_flight_height_m;
   r->config_.gvi.robot = harness.robot_box();
   r->config_.gvi.body_to_camera = harness.body_to_camera();
+  r->config_.gvi.nominal_speed_mps = scenario.mission.nominal_speed_mps;
+  if (!config.gvi_as_given) {
+    r->config_.gvi = mission::with_mission_settings(r->config_.gvi, harness.map().grid().resolution_m());
+  }
   if (Status s = mission::validate(r->config_.gvi); !s.ok()) return Error{"mission: " + s.error().message};
+  map::CameraModel gain_camera = harness.camera_rays().model();
+  gain_camera.pixel_step_px = config.gvi_gain_pixel_step;
+  auto gvi_rays = map::CameraRays::create(gain_camera);
+  if (!gvi_rays.ok()) return Error{"mission: " + gvi_rays.error().message};
+  r->gvi_rays_ = std::make_unique<map::CameraRays>(std::move(gvi_rays.value()));
 
   // Manhole detector on the simulated OS0's own beam geometry.
   auto intrinsics = sim::LidarIntrinsics::load(scenario.lidar.metadata);
@@ -288,6 +297,21 @@ double MissionRunner::passage_route_cost_m(std::size_t from, std::size_t to) con
   return cost;
 }
 
+bool MissionRunner::wide_route(std::span<const mission::Waypoint> route) const {
+  // A route the global graph found into another compartment may thread a manhole that happens to be a few
+  // voxels wider than the robot box: that is for the slow, centred traversal, not a transit at cruise speed.
+  // A transit route keeps `transit_clearance_m` around the robot box everywhere (a large opening does).
+  map::RobotBox wide = h_.robot_box();
+  wide.margin_m = config_.transit_clearance_m;
+  for (std::size_t i = 1; i < route.size(); ++i) {
+    if (map::segment_collision(h_.map(), route[i - 1].position_enu_m, route[i].position_enu_m, wide) !=
+        map::CollisionStatus::kFree) {
+      return false;
+    }
+  }
+  return true;
+}
+
 mission::NextCompartmentQuery MissionRunner::next_query() {
   std::vector<double>& graph_m = graph_m_;
   std::vector<double>& straight_m = straight_m_;
@@ -309,7 +333,8 @@ mission::NextCompartmentQuery MissionRunner::next_query() {
     // Through mapped free space (large openings): a route into the box, well inside it.
     if (std::none_of(passages_.begin(), passages_.end(), [c](const Passage& p) { return p.to == c; })) {
       const map::Aabb inner = priors_[c].inflated(-0.4);
-      if (inner.valid() && global_->plan_to_box(h_.map(), here, inner, max_height_m_) == mission::RouteStatus::kOk) {
+      if (inner.valid() && global_->plan_to_box(h_.map(), here, inner, max_height_m_) == mission::RouteStatus::kOk &&
+          wide_route(global_->route())) {
         graph_m[c] = global_->route_length_m();
       }
     }
@@ -370,6 +395,17 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
 }
 
 bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
+  if (passage.open) {  // a large opening: the global graph through mapped free space
+    const std::size_t to = reverse ? passage.from : passage.to;
+    const map::Aabb inner = priors_[to].inflated(-0.4);
+    if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) != mission::RouteStatus::kOk) {
+      return false;
+    }
+    const mission::Path route = global_->route();
+    if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) return false;
+    physical_ = to;
+    return true;
+  }
   std::vector<mission::TraversalWaypoint> w = passage.through;
   if (reverse) {
     std::reverse(w.begin(), w.end());
@@ -490,7 +526,7 @@ mission::Event MissionRunner::inspect() {
   const TimeNs start_ns = h_.now_ns();
   const map::Aabb& prior = priors_[c];
   auto planner = mission::GviPlanner::create(h_.map().grid(), prior.max_m - prior.min_m,
-                                             h_.camera_rays().directions_camera().size(), config_.gvi);
+                                             gvi_rays_->directions_camera().size(), config_.gvi);
   if (!planner.ok()) {
     emit("inspection_failed", ids_[c] + ": " + planner.error().message);
     return mission::Event::kInspectionFailed;
@@ -502,7 +538,7 @@ mission::Event MissionRunner::inspect() {
   bool any = false;
   for (std::uint32_t pass = 0; pass < config_.gvi_passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
-    auto plan = planner->plan(h_.map(), h_.camera_rays(), vc, prior, h_.pose().position);
+    auto plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
     if (!plan.ok()) {
       emit("gvi_plan_failed", ids_[c] + ": " + plan.error().message);
       if (!any) return mission::Event::kInspectionFailed;
@@ -532,14 +568,22 @@ mission::Event MissionRunner::inspect() {
 mission::Event MissionRunner::transit() {
   const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
   if (battery_low()) return mission::Event::kBatteryReserve;
+  if (target == physical_) return mission::Event::kArrived;  // a new sortie resuming where it is
   const map::Aabb inner = priors_[target].inflated(-0.4);
-  if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) != mission::RouteStatus::kOk) {
+  if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) != mission::RouteStatus::kOk ||
+      !wide_route(global_->route())) {
     return mission::Event::kNoPath;
   }
   const mission::Path route = global_->route();
   if (!fly_route(route, config_.transit_timeout_s, "transit")) {
     return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
   }
+  // The way back is the same open space: kept as a passage without a through path.
+  Passage open;
+  open.from = physical_;
+  open.to = target;
+  open.open = true;
+  passages_.push_back(std::move(open));
   physical_ = target;
   return mission::Event::kArrived;
 }
@@ -550,7 +594,7 @@ mission::Event MissionRunner::approach_manhole() {
   if (battery_low()) return mission::Event::kBatteryReserve;
   // A passage into the target is known from an earlier sortie: fly to its side and take it.
   for (const Passage& p : passages_) {
-    if (p.to != target) continue;
+    if (p.to != target || p.open) continue;
     if (!fly_to_compartment(p.from)) return mission::Event::kNoPath;
     chosen_opening_ = p.opening;
     return mission::Event::kManholeConfirmed;
@@ -637,7 +681,7 @@ mission::Event MissionRunner::traverse_manhole() {
   const std::size_t from = physical_;
   // A known passage is flown as it was the first time.
   for (const Passage& p : passages_) {
-    if (p.to == target && p.from == physical_) {
+    if (p.to == target && p.from == physical_ && !p.open) {
       if (!fly_passage(p, false)) return mission::Event::kTraversalAborted;
       return mission::Event::kTraversed;
     }
@@ -730,7 +774,7 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
                             std::vector<double> compartment_seconds, std::uint32_t sorties, TimeNs mission_time_ns) {
   if (states.size() != priors_.size() || compartment_seconds.size() != priors_.size()) return false;
   for (const Passage& p : passages) {
-    if (p.from >= priors_.size() || p.to >= priors_.size() || p.through.empty()) return false;
+    if (p.from >= priors_.size() || p.to >= priors_.size() || (!p.open && p.through.empty())) return false;
   }
   if (!modes_.restore(states, manholes_traversed)) return false;
   traversal_aborts_ = traversal_aborts;
@@ -838,7 +882,9 @@ MissionOutcome MissionRunner::run() {
     if (modes_.state(c) == mission::CompartmentState::kUnreachable) ++out.compartments_unreachable;
   }
   out.compartment_ids = ids_;
-  out.manholes_traversed = modes_.manholes_traversed();
+  // Distinct manholes found and flown (a known one flown again, e.g. on the way home, is not counted again).
+  out.manholes_traversed = static_cast<std::uint32_t>(
+      std::count_if(passages_.begin(), passages_.end(), [](const Passage& p) { return !p.open; }));
   out.traversal_aborts = traversal_aborts_;
   out.home_error_m = (h_.pose().position - home_).head<2>().norm();
   out.returned_home = modes_.finished() && out.home_error_m <= 0.5;

@@ -45,19 +45,6 @@
 
 namespace ballast::autonomy {
 
-/// GVI settings for a whole mission (docs/mission.md): δ_min just above the robot box's half height (the box's
-/// own clearance keeps the viewpoints safe; the scenario's δ_min of 0.5 m puts ceilings out of the camera's
-/// reach under flanges), four headings per grid point, 0.3 m spacing, no dwell (the stop gives the camera its
-/// frame). δ_max, the height cap, the robot and the camera come from the scenario at create().
-inline mission::GviConfig mission_gvi_defaults() {
-  mission::GviConfig c;
-  c.delta_min_m = 0.25;
-  c.yaws_per_point = 4;
-  c.grid_spacing_m = 0.3;
-  c.viewpoint_dwell_s = 0.0;
-  return c;
-}
-
 struct MissionConfig {
   mission::VeConfig ve;
   std::uint32_t ve_max_iterations = 40;       ///< per compartment
@@ -65,13 +52,18 @@ struct MissionConfig {
   double ve_flight_timeout_s = 30.0;          ///< per VE path
   std::uint32_t ve_max_no_sample_hovers = 3;  ///< hovers (0.5 s) when VE finds no feasible sample
 
-  mission::GviConfig gvi = mission_gvi_defaults();  ///< robot, camera, δ_max and the cap: from the harness
+  /// Robot, camera, δ_max, the cap and the speed come from the harness; then, unless `gvi_as_given`,
+  /// mission::with_mission_settings() (docs/planning.md, GVI "Parameters").
+  mission::GviConfig gvi;
+  bool gvi_as_given = false;
+  std::uint32_t gvi_gain_pixel_step = 12;  ///< the planner's camera rays: one per N px (coverage uses 8)
   std::uint32_t gvi_passes = 2;                ///< plan → fly passes per compartment (later passes: the residual)
   std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
   double gvi_flight_timeout_s = 600.0;
 
   mission::GlobalGraphConfig global;
   double transit_timeout_s = 120.0;
+  double transit_clearance_m = 0.25;  ///< around the robot box along a transit route (else: a manhole approach)
 
   mission::ManholeDetectorParams detector;
   mission::ManholeTrackerParams tracker;
@@ -121,6 +113,7 @@ struct Passage {
   std::size_t to = 0;
   mission::OpeningCandidate opening;
   std::vector<mission::TraversalWaypoint> through;  ///< from → to
+  bool open = false;  ///< a large opening flown as a transit (no opening, no through path)
 };
 
 struct MissionOutcome {
@@ -185,6 +178,7 @@ class MissionRunner {
   mission::Event land();
 
   mission::NextCompartmentQuery next_query();
+  [[nodiscard]] bool wide_route(std::span<const mission::Waypoint> route) const;
   /// Flies compartment by compartment through known passages to `compartment`; false if there is no route
   /// or a flight fails.
   bool fly_to_compartment(std::size_t compartment);
@@ -208,6 +202,7 @@ class MissionRunner {
   std::unique_ptr<mission::GlobalGraph> global_;
   std::unique_ptr<mission::VolumetricExplorer> explorer_;
   std::unique_ptr<map::LidarRays> gain_rays_;
+  std::unique_ptr<map::CameraRays> gvi_rays_;
   std::unique_ptr<mission::ManholeDetector> detector_;
   std::unique_ptr<mission::ManholeTracker> tracker_;
   std::unique_ptr<mission::ManholeTraversal> traversal_;
