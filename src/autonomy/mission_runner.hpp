@@ -57,7 +57,9 @@ struct MissionConfig {
   mission::GviConfig gvi;
   bool gvi_as_given = false;
   std::uint32_t gvi_gain_pixel_step = 12;  ///< the planner's camera rays: one per N px (coverage uses 8)
-  std::uint32_t gvi_passes = 2;                ///< plan → fly passes per compartment (later passes: the residual)
+  /// Plan → fly passes per compartment (later passes plan only the residual). One: a second pass buys ≈ 1
+  /// point of coverage for 40–60 % more flight (docs/planning.md, GVI trade-off table).
+  std::uint32_t gvi_passes = 1;
   std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
   double gvi_flight_timeout_s = 600.0;
 
