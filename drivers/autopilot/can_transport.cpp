@@ -10,6 +10,7 @@
 #include <sys/epoll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/un.h>
 
 #include "drivers/io/clock.hpp"
 #include "drivers/io/errno_text.hpp"
@@ -148,6 +149,24 @@ Result<LocalCanTransport::Pair> LocalCanTransport::make_pair() {
   if (!eb) return eb.error();
   return Pair{LocalCanTransport(std::move(a), std::move(ea.value())),
               LocalCanTransport(std::move(b), std::move(eb.value()))};
+}
+
+Result<LocalCanTransport> LocalCanTransport::connect(const std::string& path) {
+  const std::string what = "local can " + path;
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  if (path.empty() || path.size() >= sizeof(addr.sun_path)) {
+    return Error{what + ": the path must be 1 to " + std::to_string(sizeof(addr.sun_path) - 1) + " bytes"};
+  }
+  std::memcpy(addr.sun_path, path.c_str(), path.size());
+  io::UniqueFd fd(::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+  if (!fd.valid()) return Error{what + ": socket: " + io::errno_text(errno)};
+  if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0) {
+    return Error{what + ": connect: " + io::errno_text(errno) + " (is a bus served there?)"};
+  }
+  auto ep = make_epoll(fd.get(), what);
+  if (!ep) return ep.error();
+  return LocalCanTransport(std::move(fd), std::move(ep.value()));
 }
 
 }  // namespace ballast::drivers::dronecan

@@ -8,7 +8,8 @@
 //     libsocketcan is left to the system integrator (systemd-networkd / ip link) — see docs/interfaces.md.
 //   LocalCanTransport — a frame-preserving socketpair(AF_UNIX, SOCK_SEQPACKET): each datagram is one
 //     can_frame. For kernels without CAN (this CI's: socket(PF_CAN) fails with EAFNOSUPPORT) and for the
-//     in-process HIL bus.
+//     in-process HIL bus. connect() joins a bus served at a filesystem path (`ballast-sim serve --can
+//     local:PATH` listens there and relays every frame to every connected node), one can_frame per datagram.
 #include <cstdint>
 #include <string>
 
@@ -77,6 +78,8 @@ class LocalCanTransport final : public FdCanTransport {
   struct Pair;
   /// Two connected ends of one local bus segment (what one sends, the other receives).
   static Result<Pair> make_pair();
+  /// Connects to a local bus listening at `path` (a SOCK_SEQPACKET unix socket). Errors name the path.
+  static Result<LocalCanTransport> connect(const std::string& path);
 
  private:
   using FdCanTransport::FdCanTransport;

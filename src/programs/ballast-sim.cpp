@@ -2,7 +2,10 @@
 //   ballast-sim show SCENARIO    plan view PNG + world PLY
 //   ballast-sim check SCENARIO   validate and summarise (compartments, openings, areas, inspectable share)
 //   ballast-sim list             the built-in scenarios
+//   ballast-sim serve --scenario NAME [wires]   serve a scenario on the wires for HIL (docs/interfaces.md)
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -16,12 +19,13 @@
 #include "sim/ray_scene.hpp"
 #include "sim/render.hpp"
 #include "sim/scenario.hpp"
+#include "sim/serve.hpp"
 
 namespace {
 
 using namespace ballast;
 
-const char* kSummary = "tank simulator scenarios: show a picture, check a file";
+const char* kSummary = "tank simulator scenarios: show a picture, check a file, serve one on the wires";
 
 std::string builtin_list() {
   std::string out;
@@ -34,7 +38,8 @@ int top_help(const char* program) {
             << "Commands:\n"
             << "  show SCENARIO    write a plan-view PNG and a PLY of the world\n"
             << "  check SCENARIO   validate the file and print its summary (areas, inspectable share)\n"
-            << "  list             print the built-in scenarios\n\n"
+            << "  list             print the built-in scenarios\n"
+            << "  serve            serve a scenario on the wires (Ouster UDP, VN-100 pty, MAVLink UDP, DroneCAN)\n\n"
             << "SCENARIO is a built-in name (" << builtin_list() << ") or a path to a YAML file.\n"
             << "Each command answers --help.\n";
   return 0;
@@ -195,11 +200,178 @@ int run_list(int argc, const char* const* argv) {
   return 0;
 }
 
+// SIGINT/SIGTERM: the serve loop looks at this flag every tick (a lock-free atomic store is
+// async-signal-safe).
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+void on_stop_signal(int /*signal*/) { g_stop.store(true, std::memory_order_relaxed); }
+
+int run_serve(int argc, const char* const* argv) {
+  cli::Options options("ballast-sim serve",
+                       "serve a scenario on the wires the flight computer's drivers read, from one simulated state",
+                       "--scenario NAME [options]");
+  options.value("scenario", "NAME", "built-in name or YAML path (required)")
+      .value("ouster-udp", "HOST:PORT", "send Ouster lidar packets to HOST:PORT (the sensor's udp_dest:udp_port_lidar)")
+      .value("ouster-imu-port", "PORT", "send the Ouster IMU packets to HOST:PORT, 0 = none", "7503")
+      .value("ouster-format", "FORMAT", "lidar packet profile: legacy or rng19 (RNG19_RFL8_SIG16_NIR16)", "legacy")
+      .value("ouster-metadata", "FILE", "write the served sensor's metadata JSON to FILE")
+      .value("imu-pty", "LINK", "serve a VN-100 on a new pseudo-terminal and symlink LINK to it (- = no link)")
+      .value("mavlink-udp", "[ADDR:]PORT", "serve a PX4-like autopilot (MAVLink 2) on UDP PORT (PX4 SITL: 14580)")
+      .value("can", "BUS",
+             "serve the DroneCAN power module on local:PATH (a local bus socket) or a SocketCAN "
+             "interface such as vcan0")
+      .value("speed", "X", "simulated seconds per wall-clock second, 0.05 … 20", "1")
+      .value("seconds", "S", "stop after S simulated seconds, 0 = run until SIGINT/SIGTERM", "0")
+      .value("status-period", "S", "seconds between status lines (wall clock), 0 = none", "1")
+      .epilog(
+          "At least one wire is required. Every device stamps with simulated time since the start.\n"
+          "The vehicle holds its start pose until the autopilot is armed in OFFBOARD; then it tracks the\n"
+          "SET_POSITION_TARGET_LOCAL_NED setpoints (local NED = the scenario's world frame, z down).\n\n"
+          "Example:\n"
+          "  ballast-sim serve --scenario sim18 --ouster-udp 127.0.0.1:7502 --ouster-metadata /tmp/os0.json \\\n"
+          "      --imu-pty /tmp/vn100 --mavlink-udp 14580 --can local:/tmp/ballast-can");
+  switch (options.parse(argc, argv)) {
+    case cli::Options::Outcome::kExitOk:
+      return 0;
+    case cli::Options::Outcome::kExitError:
+      return 2;
+    case cli::Options::Outcome::kRun:
+      break;
+  }
+  if (!options.has("scenario")) {
+    options.error("--scenario NAME is required");
+    return 2;
+  }
+  sim::ServeConfig config;
+  if (options.has("ouster-udp")) {
+    auto destination = sim::parse_host_port(options.get("ouster-udp"));
+    if (!destination.ok()) {
+      options.error("--ouster-udp: " + destination.error().message);
+      return 2;
+    }
+    sim::ServeOuster o;
+    o.lidar_destination = destination.value();
+    const auto imu_port = options.get_int("ouster-imu-port");
+    if (!imu_port) return 2;
+    if (*imu_port < 0 || *imu_port > 65535) {
+      options.error("--ouster-imu-port must be 0 … 65535");
+      return 2;
+    }
+    o.imu_port = static_cast<std::uint16_t>(*imu_port);
+    const std::string format = options.get("ouster-format");
+    if (format == "legacy") {
+      o.profile = drivers::ouster::LidarProfile::kLegacy;
+    } else if (format == "rng19") {
+      o.profile = drivers::ouster::LidarProfile::kRng19Rfl8Sig16Nir16;
+    } else {
+      options.error("--ouster-format must be legacy or rng19, not '" + format + "'");
+      return 2;
+    }
+    o.metadata_out = options.get("ouster-metadata");
+    config.ouster = o;
+  } else if (options.has("ouster-metadata") || options.has("ouster-format") || options.has("ouster-imu-port")) {
+    options.error("the --ouster-* options need --ouster-udp HOST:PORT");
+    return 2;
+  }
+  if (options.has("imu-pty")) {
+    sim::ServeVn100 v;
+    const std::string link = options.get("imu-pty");
+    if (link.empty()) {
+      options.error("--imu-pty needs a link path (or - for none)");
+      return 2;
+    }
+    if (link != "-") v.link = link;
+    config.vn100 = v;
+  }
+  if (options.has("mavlink-udp")) {
+    sim::ServeMavlink m;
+    std::string text = options.get("mavlink-udp");
+    if (const auto colon = text.rfind(':'); colon != std::string::npos) {
+      m.bind_address = text.substr(0, colon);
+      text = text.substr(colon + 1);
+    }
+    char* end = nullptr;
+    const long port = text.empty() ? -1 : std::strtol(text.c_str(), &end, 10);
+    if (end == nullptr || *end != '\0' || port < 1 || port > 65535) {
+      options.error("--mavlink-udp: '" + options.get("mavlink-udp") + "' is not [ADDR:]PORT with PORT 1 … 65535");
+      return 2;
+    }
+    m.port = static_cast<std::uint16_t>(port);
+    config.mavlink = m;
+  }
+  if (options.has("can")) {
+    sim::ServeCan c;
+    const std::string bus = options.get("can");
+    if (bus.rfind("local:", 0) == 0) {
+      c.kind = sim::ServeCan::Kind::kLocal;
+      c.target = bus.substr(6);
+    } else {
+      c.kind = sim::ServeCan::Kind::kSocketCan;
+      c.target = bus;
+    }
+    const bool bad_interface = c.kind == sim::ServeCan::Kind::kSocketCan &&
+                               (c.target.size() >= 16 || c.target.find('/') != std::string::npos);  // IFNAMSIZ
+    if (c.target.empty() || bad_interface) {
+      options.error("--can must be local:PATH or an interface name such as vcan0, not '" + bus + "'");
+      return 2;
+    }
+    config.can = c;
+  }
+  if (!config.ouster && !config.vn100 && !config.mavlink && !config.can) {
+    options.error("nothing to serve: give at least one of --ouster-udp, --imu-pty, --mavlink-udp, --can");
+    return 2;
+  }
+  const auto speed = options.get_double("speed");
+  const auto seconds = options.get_double("seconds");
+  const auto status = options.get_double("status-period");
+  if (!speed || !seconds || !status) return 2;
+  if (!(*speed >= 0.05 && *speed <= 20)) {
+    options.error("--speed must be in [0.05, 20]");
+    return 2;
+  }
+  if (!(*seconds >= 0 && *seconds <= 1e6)) {
+    options.error("--seconds must be in [0, 1e6]");
+    return 2;
+  }
+  if (!(*status >= 0 && *status <= 3600)) {
+    options.error("--status-period must be in [0, 3600]");
+    return 2;
+  }
+  config.speed = *speed;
+  config.duration_ns = seconds_to_ns(*seconds);
+  config.status_period_ns = seconds_to_ns(*status);
+
+  sim::Scenario storage;
+  const sim::Scenario* s = load_or_report(options, options.get("scenario"), storage);
+  if (s == nullptr) return 1;
+  // Line-buffered: a supervisor (or a test) reading the pipe sees each line as it is printed.
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
+  auto server = sim::WireServer::create(*s, config);
+  if (!server.ok()) {
+    options.error(server.error().message);
+    return 1;
+  }
+  if (!server.value()->can_skipped().empty())
+    std::cerr << "ballast-sim serve: " << server.value()->can_skipped() << "\n";
+  std::printf("ballast-sim serve: %s", server.value()->description().c_str());
+  std::printf("serving (SIGINT or SIGTERM stops)\n");
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = 0;  // no SA_RESTART: clock_nanosleep returns EINTR and the loop sees the flag at once
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
+  server.value()->run(g_stop);
+  std::printf("ballast-sim serve: stopped%s\n", g_stop.load() ? " by signal" : " (time served)");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::cerr << "ballast-sim: missing COMMAND (show, check, list) (try --help)\n";
+    std::cerr << "ballast-sim: missing COMMAND (show, check, list, serve) (try --help)\n";
     return 2;
   }
   const std::string command = argv[1];
@@ -207,10 +379,11 @@ int main(int argc, char** argv) {
   if (command == "show") return run_show(argc - 1, argv + 1);
   if (command == "check") return run_check(argc - 1, argv + 1);
   if (command == "list") return run_list(argc - 1, argv + 1);
+  if (command == "serve") return run_serve(argc - 1, argv + 1);
   if (command.rfind("-", 0) == 0) {
     std::cerr << "ballast-sim: unknown option '" << command << "' (try --help)\n";
   } else {
-    std::cerr << "ballast-sim: unknown command '" << command << "' (show, check, list; try --help)\n";
+    std::cerr << "ballast-sim: unknown command '" << command << "' (show, check, list, serve; try --help)\n";
   }
   return 2;
 }

@@ -154,6 +154,10 @@ void Simulator::emit_due_events() {
       if (sinks_.imu) sinks_.imu(sample);
       next_imu_ns_ += imu_.period_ns();
     } else if (t == t_lidar) {
+      if (lidar_column_ == 0) {  // known from the first column on (lidar_scan_in_progress())
+        scan_.stamp_ns = lidar_frame_start_ns_;
+        scan_.frame_id = lidar_frame_;
+      }
       const Pose world_sensor = pose_at(t).compose(lidar_->body_to_sensor());
       lidar_->cast_column(*scene_, *geometry_, world_sensor, lidar_column_, t, scan_);
       if (++lidar_column_ == lidar_->columns()) {

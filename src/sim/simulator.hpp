@@ -112,6 +112,12 @@ class Simulator {
   [[nodiscard]] double min_clearance_m() const { return min_clearance_m_; }
   [[nodiscard]] double path_length_m() const { return path_length_m_; }
   [[nodiscard]] const BatteryModel& battery() const { return battery_; }
+  /// The LiDAR frame being swept, for emulators that send it column by column as the sensor does
+  /// (sim/serve.hpp): columns [0, lidar_columns_taken()) are filled, and frame_id and stamp_ns are set
+  /// from the first column on. When the last column is taken the scan goes to the lidar sink and this
+  /// starts over (0 columns taken).
+  [[nodiscard]] const LidarScan& lidar_scan_in_progress() const { return scan_; }
+  [[nodiscard]] std::size_t lidar_columns_taken() const { return lidar_column_; }
 
  private:
   Simulator(const Scenario& scenario, const SimulatorOptions& options);
