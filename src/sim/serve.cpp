@@ -34,7 +34,7 @@ namespace {
 
 constexpr TimeNs kOusterImuPeriodNs = 10 * kNsPerMs;  // OS0 IMU packets at 100 Hz (Ouster manual, "IMU Data Format")
 constexpr std::uint32_t kVn100Baud = 921600;          // the pty has no line rate; this is what the emulator reports
-constexpr int kVn100BacklogBytes = 2048;              // unread bytes on the pty slave before they are discarded
+constexpr int kVn100BacklogBytes = 3072;  // unread bytes on the pty slave before they are discarded (N_TTY holds 4096)
 
 std::string address_text(const sockaddr_in& a) {
   char host[INET_ADDRSTRLEN] = {};

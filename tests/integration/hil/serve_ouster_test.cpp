@@ -101,7 +101,14 @@ void expect_received_as_sent(const OusterRun& run, ouster::LidarProfile profile)
   const sim::ServeStats& st = run.server->stats();
   ASSERT_GE(st.scans, 3U);
   EXPECT_EQ(st.udp_send_failures, 0U);
-  EXPECT_EQ(run.driver->stats().lidar_datagrams, st.lidar_packets) << "every packet sent arrived";
+  // Loopback UDP loses nothing while the receive buffer holds what a descheduled receiver has not read yet:
+  // with the 8 MiB the driver asks for (SO_RCVBUFFORCE as root, else up to net.core.rmem_max) that is
+  // 0.6 s of packets; the kernel default (208 KiB, 16 packets) may drop some on a loaded machine.
+  if (run.driver->receive_buffer_bytes() >= (4 << 20)) {
+    EXPECT_EQ(run.driver->stats().lidar_datagrams, st.lidar_packets) << "every packet sent arrived";
+  } else {
+    EXPECT_GE(run.driver->stats().lidar_datagrams, st.lidar_packets * 9 / 10);
+  }
   EXPECT_EQ(run.driver->stats().imu_datagrams, st.ouster_imu_packets);
   const auto& as = run.driver->assembler().stats();
   EXPECT_EQ(as.packets_wrong_size + as.packets_bad_type + as.packets_late + as.columns_duplicate +
