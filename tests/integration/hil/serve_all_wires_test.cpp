@@ -69,6 +69,7 @@ TEST(ServeAllWires, DriversReceiveOneStateOnEveryWireWithoutAllocating) {
   odc.bind_address = "127.0.0.1";
   odc.lidar_port = 0;
   odc.imu_port = 0;
+  odc.silence_flush_ns = 60 * kNsPerS;  // see serve_ouster_test.cpp: slow builds must not split frames
   auto lidar = ouster::OusterDriver::open(*info, odc, scans, &ouster_imu);
   ASSERT_TRUE(lidar.ok()) << lidar.error().message;
 
@@ -85,7 +86,8 @@ TEST(ServeAllWires, DriversReceiveOneStateOnEveryWireWithoutAllocating) {
   sim::ServeCan can;
   can.target = (dir.path() / "can.sock").string();
   config.can = can;
-  auto server = sim::WireServer::create(scenario, config);
+  RecordingObserver sent(info->beams, info->columns_per_frame);
+  auto server = sim::WireServer::create(scenario, config, &sent);
   ASSERT_TRUE(server.ok()) << server.error().message;
   sim::WireServer& s = *server.value();
 
@@ -110,19 +112,21 @@ TEST(ServeAllWires, DriversReceiveOneStateOnEveryWireWithoutAllocating) {
     c.rate_divisor = 2;  // 400 Hz: every simulated sample, so each Ouster IMU instant has its VN-100 twin
     const Status configured = imu.value()->configure(c, 300 * kNsPerMs, 3);
     ASSERT_TRUE(configured.ok()) << configured.error().message;
-    // One receive loop for all four drivers, as the flight program's tasks would run them.
-    auto serve_drivers = [&](TimeNs for_ns) {
+    // One receive loop for all four drivers, as the flight program's tasks would run them, until the
+    // server has served `until_ns` of simulated time (a sanitizer build serves slower than real time).
+    auto serve_drivers = [&](TimeNs until_ns) {
       const TimeNs t0 = drivers::io::monotonic_now_ns();
-      while (drivers::io::monotonic_now_ns() - t0 < for_ns) {
+      while (sent.last_tick_ns() < until_ns && drivers::io::monotonic_now_ns() - t0 < 60 * kNsPerS) {
         (void)lidar.value()->poll(kNsPerMs);
         (void)imu.value()->poll(0);
         session.step(drivers::io::monotonic_now_ns());
         node.step(drivers::io::monotonic_now_ns(), 0);
       }
     };
-    serve_drivers(300 * kNsPerMs);  // start-up: first scans, first telemetry
+    const TimeNs start_ns = sent.last_tick_ns();
+    serve_drivers(start_ns + 300 * kNsPerMs);  // start-up: first scans, first telemetry
     AllocationWindow window;
-    serve_drivers(600 * kNsPerMs);
+    serve_drivers(start_ns + 900 * kNsPerMs);
     allocations = window.allocations();
     thread.stop();
   }

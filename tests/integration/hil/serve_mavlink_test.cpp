@@ -44,15 +44,17 @@ TEST(ServeMavlink, OffboardSetpointsFlyTheSimulatedVehicle) {
 
   {
     ServerThread thread(*server.value());
+    // Until 3 s of simulated flight after the switch (1.5 s of wall time at speed 2 when the machine keeps
+    // up; a sanitizer build or a loaded machine serves slower, so the wall time is only a cap).
     const TimeNs t0 = drivers::io::monotonic_now_ns();
-    TimeNs active_at = 0;
+    TimeNs active_sim_ns = -1;
     for (;;) {
       const TimeNs now = drivers::io::monotonic_now_ns();
       session.step(now);
-      if (active_at == 0 && session.phase() == ap::OffboardPhase::kActive) active_at = now;
+      if (active_sim_ns < 0 && session.phase() == ap::OffboardPhase::kActive) active_sim_ns = truth.last_tick_ns();
       if (session.phase() == ap::OffboardPhase::kFailed) break;
-      if (active_at != 0 && now - active_at > 1500 * kNsPerMs) break;  // 3 s of simulated flight
-      if (now - t0 > 8 * kNsPerS) break;
+      if (active_sim_ns >= 0 && truth.last_tick_ns() - active_sim_ns > 3 * kNsPerS) break;
+      if (now - t0 > 60 * kNsPerS) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     ASSERT_EQ(session.phase(), ap::OffboardPhase::kActive) << session.failure();
@@ -110,8 +112,10 @@ TEST(ServeMavlink, VehicleHoldsUntilOffboardAndArmed) {
   session.set_setpoint(sp);  // streamed, but offboard never requested
   {
     ServerThread thread(*server.value());
+    // 1.5 s of simulated time (0.75 s of wall time at speed 2): past the autopilot's second heartbeat (the
+    // first went out before the session's first datagram told it where to send).
     const TimeNs t0 = drivers::io::monotonic_now_ns();
-    while (drivers::io::monotonic_now_ns() - t0 < 600 * kNsPerMs) {
+    while (truth.last_tick_ns() < 1500 * kNsPerMs && drivers::io::monotonic_now_ns() - t0 < 60 * kNsPerS) {
       session.step(drivers::io::monotonic_now_ns());
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }

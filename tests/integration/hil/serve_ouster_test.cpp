@@ -72,6 +72,9 @@ void serve_to_driver(OusterRun& run, ouster::LidarProfile profile, double second
   dc.bind_address = "127.0.0.1";
   dc.lidar_port = 0;
   dc.imu_port = 0;
+  // No partial-scan flush on silence: in a sanitizer build the simulator sweeps slower than real time
+  // (time slips) and a pause between two packets must not split a frame; every column still goes out.
+  dc.silence_flush_ns = 60 * kNsPerS;
   auto driver = ouster::OusterDriver::open(info, dc, *run.received, &run.imu);
   ASSERT_TRUE(driver.ok()) << driver.error().message;
   run.driver = std::move(driver).value();
@@ -122,11 +125,7 @@ void expect_received_as_sent(const OusterRun& run, ouster::LidarProfile profile)
     const LidarScan& got = run.received->published(k);
     SCOPED_TRACE("frame " + std::to_string(got.frame_id));
     const LidarScan* want = run.sent->scan(got.frame_id);
-    if (want == nullptr) {
-      // The frame in progress when the run ended: delivered partial by the silence flush, never whole.
-      EXPECT_GT(got.missing_columns, 0U);
-      continue;
-    }
+    ASSERT_NE(want, nullptr) << "a received frame the server never finished";
     EXPECT_EQ(got.missing_columns, 0U);
     EXPECT_EQ(got.range_mm, want->range_mm);
     EXPECT_EQ(got.signal, want->signal);

@@ -164,6 +164,7 @@ TEST(ServeProgram, ServesAScenarioFileToTheDriversAndExits) {
   dc.bind_address = "127.0.0.1";
   dc.lidar_port = 0;
   dc.receive_imu = false;
+  dc.silence_flush_ns = 60 * kNsPerS;  // a slow (sanitizer) build pauses between packets: do not split frames
   auto driver = ouster::OusterDriver::open(*info, dc, scans, nullptr);
   ASSERT_TRUE(driver.ok()) << driver.error().message;
 
@@ -179,7 +180,7 @@ TEST(ServeProgram, ServesAScenarioFileToTheDriversAndExits) {
   drivers::dronecan::DroneCanNode node(drivers::dronecan::NodeConfig{}, transport.value());
   int code = -1;
   const TimeNs t0 = drivers::io::monotonic_now_ns();
-  while (drivers::io::monotonic_now_ns() - t0 < 10 * kNsPerS) {
+  while (drivers::io::monotonic_now_ns() - t0 < 120 * kNsPerS) {  // it exits after 0.6 simulated seconds
     (void)driver.value()->poll(2 * kNsPerMs);
     node.step(drivers::io::monotonic_now_ns(), 0);
     code = child.wait_exit(std::chrono::milliseconds(0));

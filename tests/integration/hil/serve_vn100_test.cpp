@@ -82,27 +82,32 @@ TEST(ServeVn100, DriverConfiguresThePtyAndReceivesTheSimulatedSamples) {
 }
 
 // Nobody reads the pty after configuring it: the server keeps serving (it never blocks on the pty) and
-// counts what it had to discard, as a UART overrun loses bytes.
+// counts what it had to discard, as a UART overrun loses bytes. A write that blocked would time out and
+// lose its packet: at 800 Hz / 2 every simulated sample after the switch must have been written.
 TEST(ServeVn100, UnreadPtyIsFlushedNotBlocking) {
   sim::ServeConfig config = quiet_config();
   config.vn100 = sim::ServeVn100{};
   config.duration_ns = seconds_to_ns(0.6);
-  auto server = sim::WireServer::create(box_scenario(), config);
+  RecordingObserver sent(64, 1024);
+  auto server = sim::WireServer::create(box_scenario(), config, &sent);
   ASSERT_TRUE(server.ok()) << server.error().message;
   SampleRecorder received;
   auto driver = vn::Vn100Driver::open(server.value()->vn100_device(), 921600, received);
   ASSERT_TRUE(driver.ok()) << driver.error().message;
   ServerThread thread(*server.value());
   vn::BinaryOutputConfig c;
-  c.rate_divisor = 2;  // 400 Hz
+  c.rate_divisor = 2;  // 400 Hz: every simulated sample
   c.common_fields = vn::kTimeStartup | vn::kQuaternion | vn::kAngularRate | vn::kAccel | vn::kMagPres | vn::kImu;
   const Status s = driver.value()->configure(c, 300 * kNsPerMs, 3);
   ASSERT_TRUE(s.ok()) << s.error().message;
-  thread.join();  // the driver reads nothing more
+  const TimeNs enabled_by_ns = sent.last_tick_ns();  // output was switched on before the echo came back
+  thread.join();                                     // the driver reads nothing more
+  std::size_t samples_after = 0;
+  for (const ImuSample& m : sent.imu()) samples_after += m.stamp_ns > enabled_by_ns ? 1 : 0;
   const sim::ServeStats& st = server.value()->stats();
-  EXPECT_GT(st.vn100_packets, 150U) << "the sensor kept writing at 400 Hz";
-  EXPECT_GT(st.vn100_bytes_discarded, 2048U);
-  EXPECT_LT(st.wall_ns, st.sim_ns + 300 * kNsPerMs) << "no 100 ms write stalls";
+  ASSERT_GT(samples_after, 100U);
+  EXPECT_GE(st.vn100_packets, samples_after) << "no packet lost to a blocked write";
+  EXPECT_GT(st.vn100_bytes_discarded, 3072U);
 }
 
 }  // namespace
