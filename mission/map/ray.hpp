@@ -13,8 +13,17 @@
 //   exactly |Δx| + |Δy| + |Δz| steps. Every visited voxel lies in the index box spanned by the two end voxels
 //   (indices move monotonically), so a walk between two voxels of the lattice never leaves it.
 // - Ties (the ray passes exactly through an edge or corner) are broken like OctoMap's computeRayKeys
-//   (OcTreeBaseImpl.hxx): of two equal crossings the later axis is stepped first (y before x, z before y).
-// - A point exactly on a voxel face belongs to the voxel above it (floor), as in OctoMap.
+//   (OcTreeBaseImpl.hxx): of two equal crossings the later axis is stepped first (y before x, z before y) —
+//   except for an axis whose walk ends exactly on a face while moving down it (next paragraph), which loses its
+//   ties with the other axes.
+// - A point exactly on a voxel face belongs to the voxel above it (floor), as in OctoMap. So a walk moving down
+//   an axis whose quantised end lies exactly on a face ends in the voxel above that face: the segment reaches the
+//   face at t = 1 but never crosses it. The pairwise terms still see that crossing at t = 1, and when another axis
+//   really crosses a face at t = 1 too (a ray ending on a voxel edge or corner), OctoMap's tie-break would take
+//   the false crossing and leave the end voxel's box — one voxel outside the lattice for a clipped ray, whose cut
+//   point on a low lattice face is always such an end. The end point is therefore taken an infinitesimal above the
+//   face on that axis (a symbolic perturbation: every strict comparison is unchanged, only that axis's ties flip),
+//   so its last crossing comes after t = 1 and is never taken.
 // - With `clip_dims`, the segment is cut where it leaves the lattice (`clipped` is set) and both quantised end
 //   points are clamped inside it, so every visited voxel is in the lattice whatever the input.
 // - No overflow: the fraction bits are lowered for very long rays so that products stay below 2^60.
@@ -128,7 +137,17 @@ inline GridRay make_grid_ray(const Eigen::Vector3d& from_grid, Eigen::Vector3d t
                            : p0[k] - static_cast<std::int64_t>(start[k]) * one;
     r.a[k] = one * abs_d[k];
   }
-  auto pair = [&](int i, int j) { return num[i] * abs_d[j] - num[j] * abs_d[i]; };
+  // An axis moving down to an end exactly on a face (header: "A point exactly on a voxel face ..."): with its end
+  // point ε above the face, |D| shrinks by ε and e_ij = num_i |D_j| − num_j |D_i| changes by −ε·num_i when it is
+  // the second axis j of the pair (its ties now go to i) and by +ε·num_j when it is the first (ties already go to
+  // j). As the e terms are integers, −ε is −1 on the pairs where only the second axis ends that way; the order
+  // this gives (such axes last, the rest by OctoMap's rule) is a total order, so next_axis stays consistent.
+  bool ends_on_face_going_down[3];
+  for (int k = 0; k < 3; ++k) ends_on_face_going_down[k] = r.step[k] < 0 && (p1[k] & (one - 1)) == 0;
+  auto pair = [&](int i, int j) {
+    const std::int64_t e = num[i] * abs_d[j] - num[j] * abs_d[i];
+    return ends_on_face_going_down[j] && !ends_on_face_going_down[i] ? e - 1 : e;
+  };
   r.e[0] = pair(0, 1);
   r.e[1] = pair(0, 2);
   r.e[2] = pair(1, 2);

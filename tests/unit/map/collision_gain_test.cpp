@@ -204,6 +204,35 @@ TEST(VolumeGain, IsZeroInAKnownMapAndOutsideTheMap) {
   EXPECT_EQ(volume_gain(m, rays, Pose::from_position_yaw({20.0, 2.0, 1.5}, 0.0), gain), 0U);
 }
 
+TEST(VolumeGain, StaysInsideTheLatticeWhenACutRayEndsOnAVoxelEdge) {
+  // The reported case (ray_test.cpp ClippedRayCutOnAVoxelEdgeStaysInsideTheLattice, through the query): the sim18
+  // map's lattice at 0.05 m in x and z (origin keys −20, 101 voxels in z), an unknown map, the sensor at
+  // (2.789, 1.570, 2.061) m. A 45° ray down the xz-plane leaves the lattice through its floor exactly on an x face;
+  // the walk used to step to z = −1: an out-of-bounds read of the state and a write into the VoxelSet.
+  MapConfig c;
+  c.bounds_world = {{-1.0, 1.0, -1.0}, {25.04, 2.0, 4.04}};
+  c.margin_m = 0.0;
+  c.resolution_m = 0.05;
+  VoxelMap m = make_map(c);
+  ASSERT_EQ(m.grid().origin_key().x, -20);
+  ASSERT_EQ(m.grid().origin_key().z, -20);
+  ASSERT_EQ(m.grid().dims().z, 101);
+  const LidarRays rays = LidarRays::uniform(-M_PI / 4, M_PI / 4, 16, 48, 5.0).value();
+  VoxelSet set(m.voxel_count(), 200'000);
+  const Pose pose{{2.7888588922833066, 1.5703231127849673, 2.0611415346340505}, Eigen::Quaterniond::Identity()};
+  const std::size_t n = volume_gain(m, rays, pose, set);
+  EXPECT_GT(n, 1000U);
+  EXPECT_FALSE(set.overflowed());
+  for (const VoxelIndex v : set.indices()) ASSERT_LT(v, m.voxel_count());
+  // The ray's last voxel, on the floor of the lattice under its cut point, is counted.
+  Index3 floor_voxel;
+  ASSERT_TRUE(m.grid().index_of({2.7888588922833066 + 3.0411, 1.5703231127849673, -0.9999}, &floor_voxel));
+  EXPECT_TRUE(set.contains(m.grid().linear(floor_voxel)));
+  // Every voxel counted is one a reference walk of the same rays visits inside the lattice.
+  const std::set<VoxelIndex> want = reference_volume_gain(m, rays, pose);
+  EXPECT_EQ(std::set<VoxelIndex>(set.indices().begin(), set.indices().end()), want);
+}
+
 TEST(VolumeGain, QueriesDoNotAllocate) {
   const VoxelMap m = make_map(room_config(0.1));
   auto beams = LidarRays::from_beam_altitudes(test::map_scene::uniform_altitudes_deg(64, 90.0), 8, 90, 3.0);
