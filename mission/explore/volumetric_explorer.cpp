@@ -7,7 +7,6 @@
 
 #include "mission/explore/path_ops.hpp"
 #include "mission/explore/sampler.hpp"
-#include "mission/explore/volume_gain.hpp"
 
 namespace ballast::mission {
 namespace {
@@ -291,7 +290,7 @@ std::size_t VolumetricExplorer::vertex_gain(const map::VoxelMap& map, const Eige
                                             const map::IndexBox& region) {
   // The LiDAR is a 360° sensor: the gain does not depend on the yaw, so the body is taken level at yaw 0.
   const Pose sensor = Pose{vertex_world_m, Eigen::Quaterniond::Identity()}.compose(body_to_lidar_);
-  const std::size_t n = unique_volume_gain(map, *gain_rays_, sensor, gain_set_, &region);
+  const std::size_t n = map::volume_gain(map, *gain_rays_, sensor, gain_set_, &region);
   if (gain_set_.overflowed()) ++stats_.gain_overflows;
   return n;
 }

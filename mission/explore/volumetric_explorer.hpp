@@ -13,9 +13,8 @@
 //      collision-free for the robot box with unknown = not free;
 //   3. Dijkstra from the robot's vertex;
 //   4. VolumeGain Γ_VE per vertex: the unique unknown voxels inside the (inflated) compartment box that the gain
-//      LiDAR model would see from it (volume_gain.hpp: map::volume_gain's query, rays cut inside the lattice);
-//      vertices closer than gain_cluster_radius_m to an
-//      evaluated vertex share its gain;
+//      LiDAR model would see from it (the map's query, map::volume_gain); vertices closer than
+//      gain_cluster_radius_m to an evaluated vertex share its gain;
 //   5. Λ_VE for the shortest path to every vertex (path_ops.hpp: exploration_gain, direction_similarity);
 //   6. the best path, truncated to max_path_length_m, shortcut and corner-smoothed (free segments only), with yaw
 //      along the path.

@@ -312,6 +312,34 @@ TEST_F(ExploreRoom, AnIterationDoesNotAllocate) {
   EXPECT_EQ(window.allocations(), 0U);
 }
 
+TEST_F(ExploreRoom, VertexGainsAreTheMapsVolumeGainFromTheLidarMount) {
+  // Γ_VE is the map's query (map::volume_gain) from the LiDAR at the vertex (level, yaw 0), counted in the prior
+  // inflated by gain_margin_m; with clustering off, every vertex has its own.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  VeConfig config;
+  config.gain_cluster_radius_m = 0.0;
+  VolumetricExplorer explorer = make_explorer(config);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  ASSERT_EQ(explorer.iterate(map_, request), VeStatus::kPath);
+  EXPECT_EQ(explorer.stats().gain_queries, explorer.graph().size());
+  const map::IndexBox region = map_.grid().index_box_of(world_.room.inflated(config.gain_margin_m));
+  EXPECT_EQ(explorer.gain_region().min, region.min);
+  EXPECT_EQ(explorer.gain_region().max_exclusive, region.max_exclusive);
+  map::VoxelSet set(map_.voxel_count(), config.max_gain_voxels);
+  std::size_t positive = 0;
+  for (std::size_t i = 0; i < explorer.graph().size(); i += 5) {
+    const Vector3d& p = explorer.graph().position(static_cast<VertexId>(i));
+    const Pose sensor = Pose{p, Eigen::Quaterniond::Identity()}.compose(scanner_.body_to_lidar);
+    const std::size_t want = map::volume_gain(map_, rays_, sensor, set, &region);
+    EXPECT_EQ(explorer.vertex_gains()[i], static_cast<double>(want)) << "vertex " << i;
+    positive += want > 0 ? 1U : 0U;
+  }
+  EXPECT_GT(positive, 0U);
+}
+
 TEST(VeConfig, ValidationNamesTheField) {
   EXPECT_TRUE(validate(VeConfig{}).ok());
   VeConfig c;
