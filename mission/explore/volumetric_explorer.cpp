@@ -125,6 +125,10 @@ Result<VolumetricExplorer> VolumetricExplorer::create(const VeConfig& config, co
   const std::size_t n = config.max_vertices;
   e.graph_ = Graph(n, config.max_neighbours);
   e.tree_ = ShortestPathTree(n, config.max_neighbours);
+  const map::Index3 dims = map.grid().dims();
+  const std::size_t lattice_entries = static_cast<std::size_t>(dims.x + 1) * static_cast<std::size_t>(dims.y + 1) *
+                                      static_cast<std::size_t>(dims.z + 1);
+  e.table_ = NotFreeTable(std::min(config.max_table_entries, lattice_entries));
   e.gain_set_ = map::VoxelSet(map.voxel_count(), config.max_gain_voxels);
   e.gains_.assign(n, 0.0);
   e.scores_.assign(n, 0.0);
@@ -156,6 +160,7 @@ VeStatus VolumetricExplorer::iterate(map::VoxelMap& map, const VeRequest& reques
   stats_ = VeStats{};
   path_.clear();
   graph_.clear();
+  table_.clear();  // built from this iteration's map in build_graph()
   const Eigen::Vector3d start = request.robot_pose_world.position;
   if (!start.allFinite() || !request.compartment_world.valid() || std::isnan(request.max_height_m)) {
     return VeStatus::kInvalidRequest;
@@ -215,9 +220,28 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
   gain_region_ = map.grid().index_box_of(request.compartment_world.inflated(config_.gain_margin_m));
 
   graph_.add_vertex(start);
+  stats_.vertices = 1;
   if (!box.valid()) return VeStatus::kNoFeasibleSample;
+  // Every vertex lies in the box and every edge joins two of them, so each robot box and sweep checked below lies
+  // in the box inflated by the half extents (one voxel more for rounding): the table's region.
+  const double r = map.grid().resolution_m();
+  stats_.table_built = table_.build(map, map.grid().index_box_of(box.inflated(h.maxCoeff() + r)));
+  // Draw only where a free robot box can be: its centre lies in the box of free voxels shrunk by the half extents
+  // (not_free_table.hpp). Uniform over the same feasible set, with far fewer draws wasted on walls and unknown space.
+  auto finish = [&] {
+    stats_.vertices = graph_.size();
+    stats_.edges = graph_.edge_count();
+    return graph_.size() < 2 ? VeStatus::kNoFeasibleSample : VeStatus::kPath;
+  };
+  const map::IndexBox free_voxels = table_.free_bounds();
+  if (free_voxels.empty()) return finish();
+  const map::Aabb free_box{map.grid().center_of(free_voxels.min) - Eigen::Vector3d::Constant(0.5 * r) + h,
+                           map.grid().center_of(free_voxels.max_exclusive) - Eigen::Vector3d::Constant(0.5 * r) - h};
+  const map::Aabb draw_box{box.min_m.cwiseMax(free_box.min_m), box.max_m.cwiseMin(free_box.max_m)};
+  if (!draw_box.valid()) return finish();
+  stats_.draw_volume_m3 = draw_box.size_m().prod();
   SampleStream rng(config_.seed, request.iteration);
-  const Eigen::Vector3d extent = box.size_m();
+  const Eigen::Vector3d extent = draw_box.size_m();
   const double min_sq = config_.min_edge_length_m * config_.min_edge_length_m;
   const double radius_sq = config_.connection_radius_m * config_.connection_radius_m;
 
@@ -227,8 +251,15 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
       break;
     }
     ++stats_.samples;
-    Eigen::Vector3d p = box.min_m + Eigen::Vector3d(rng.uniform01() * extent.x(), rng.uniform01() * extent.y(),
-                                                    rng.uniform01() * extent.z());
+    Eigen::Vector3d p = draw_box.min_m + Eigen::Vector3d(rng.uniform01() * extent.x(), rng.uniform01() * extent.y(),
+                                                         rng.uniform01() * extent.z());
+    // Uniform over the free part of the box: a sample whose own robot box is not free is dropped first. With the
+    // table that is O(1), so the large share of samples that land in structure, in unknown space or beyond the
+    // compartment's walls (the box is the prior plus a margin) costs next to nothing.
+    if (!table_.box_free(map, p, robot_)) {
+      ++stats_.rejected_sample_box;
+      continue;
+    }
     const VertexId nearest = graph_.nearest(p);
     const Eigen::Vector3d& q = graph_.position(nearest);
     const double d_sq = (p - q).squaredNorm();
@@ -236,8 +267,10 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
       ++stats_.rejected_near;
       continue;
     }
+    bool steered = false;
     if (d_sq > config_.max_edge_length_m * config_.max_edge_length_m) {
       p = q + (p - q) * (config_.max_edge_length_m / std::sqrt(d_sq));
+      steered = true;
     }
     if (!graph_.has_free_slot(nearest)) {
       ++stats_.rejected_full;
@@ -247,8 +280,8 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
     // never below min_edge_length_m): in cluttered, partly known space most full steps hit something.
     bool free = false;
     for (std::size_t attempt = 0;; ++attempt) {
-      free = map::box_collision(map, p, robot_) == map::CollisionStatus::kFree &&
-             map::segment_collision(map, q, p, edge_robot(nearest)) == map::CollisionStatus::kFree;
+      const bool box_known_free = attempt == 0 && !steered;  // checked above
+      free = (box_known_free || table_.box_free(map, p, robot_)) && table_.segment_free(map, q, p, edge_robot(nearest));
       if (free || attempt == config_.extension_attempts) break;
       const Eigen::Vector3d half = q + 0.5 * (p - q);
       if ((half - q).squaredNorm() < min_sq) break;
@@ -275,15 +308,12 @@ VeStatus VolumetricExplorer::build_graph(const map::VoxelMap& map, const VeReque
     for (const Near& n : near_) {
       if (links == config_.max_connections || !graph_.has_free_slot(v)) break;
       if (!graph_.has_free_slot(n.vertex)) continue;
-      if (map::segment_collision(map, graph_.position(n.vertex), p, edge_robot(n.vertex)) ==
-          map::CollisionStatus::kFree) {
+      if (table_.segment_free(map, graph_.position(n.vertex), p, edge_robot(n.vertex))) {
         links += graph_.add_edge(n.vertex, v, std::sqrt(n.distance_sq)) ? 1U : 0U;
       }
     }
   }
-  stats_.vertices = graph_.size();
-  stats_.edges = graph_.edge_count();
-  return graph_.size() < 2 ? VeStatus::kNoFeasibleSample : VeStatus::kPath;
+  return finish();
 }
 
 std::size_t VolumetricExplorer::vertex_gain(const map::VoxelMap& map, const Eigen::Vector3d& vertex_world_m,

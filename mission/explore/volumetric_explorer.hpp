@@ -36,6 +36,7 @@
 #include "core/result.hpp"
 #include "core/time.hpp"
 #include "mission/explore/graph.hpp"
+#include "mission/explore/not_free_table.hpp"
 #include "mission/guidance/path.hpp"
 #include "mission/map/queries.hpp"
 #include "mission/map/sensor_models.hpp"
@@ -50,12 +51,16 @@ struct VeConfig {
   std::size_t max_vertices = 400;      ///< [2, 10000]: vertex bound of G_L (GBPlanner: ≤ 700)
   std::size_t max_neighbours = 24;     ///< [1, 64]: edge slots per vertex (a vertex with none left takes no new edge)
   std::size_t max_connections = 6;     ///< [0, max_neighbours): RRG links of a new vertex besides its steering edge
-  std::size_t max_samples = 6000;      ///< ≥ 1: random samples drawn per iteration (accepted or not)
+  std::size_t max_samples = 15000;     ///< ≥ 1: random samples drawn per iteration (accepted or not)
   double min_edge_length_m = 0.2;      ///< [0, max_edge_length_m): samples closer to the graph are dropped
   double max_edge_length_m = 1.5;      ///< > 0: samples farther are pulled to this distance (RRT steering)
   std::size_t extension_attempts = 2;  ///< ≥ 0: a blocked step is halved this often before the sample is dropped
   double connection_radius_m = 1.5;    ///< > 0: a new vertex is joined to every vertex this close (RRG)
   double sampling_margin_m = 0.5;      ///< ≥ 0: sampling box = compartment prior inflated by this
+  /// ≥ 0: counts of the not-free table (not_free_table.hpp) built over the sampling box each iteration for O(1)
+  /// robot-box checks (4 B each; a 6 × 5 × 4.5 m box at 0.05 m needs ≈ 1.1 M). 0, or a box too large for it: the
+  /// map's own checks, with the same answers.
+  std::size_t max_table_entries = 4'000'000;
   // ── volume gain ──
   double gain_margin_m = 0.3;            ///< ≥ 0: gain counts unknown voxels in the prior inflated by this
   double gain_cluster_radius_m = 0.5;    ///< ≥ 0: vertices this close to an evaluated vertex share its gain
@@ -104,8 +109,9 @@ struct VeStats {
   std::size_t vertices = 0;
   std::size_t edges = 0;
   std::size_t samples = 0;              ///< drawn
+  std::size_t rejected_sample_box = 0;  ///< the sample's own robot box not free (checked first, before steering)
   std::size_t rejected_near = 0;        ///< closer than min_edge_length_m to the graph
-  std::size_t rejected_collision = 0;   ///< vertex box or steering edge not free
+  std::size_t rejected_collision = 0;   ///< steered vertex box or steering edge not free
   std::size_t rejected_full = 0;        ///< the nearest vertex had no free edge slot
   std::size_t gain_queries = 0;         ///< volume-gain queries (≤ vertices; fewer with clustering)
   std::size_t gain_overflows = 0;       ///< queries whose voxel set overflowed max_gain_voxels (gain is a lower bound)
@@ -115,7 +121,10 @@ struct VeStats {
   bool start_cleared = false;  ///< the start box held unknown voxels and was set free
   /// The robot stood closer than its margin to a surface: edges out of the start were checked with the bare box.
   bool start_within_margin = false;
-  bool budget_hit = false;  ///< the time budget cut sampling short
+  bool budget_hit = false;   ///< the time budget cut sampling short
+  bool table_built = false;  ///< the not-free table covered the sampling box (else the map's checks were used)
+  /// Volume samples were drawn from: the sampling box ∩ where a free robot box can be centred (m³).
+  double draw_volume_m3 = 0.0;
 };
 
 class VolumetricExplorer {
@@ -168,6 +177,7 @@ class VolumetricExplorer {
 
   Graph graph_;
   ShortestPathTree tree_;
+  NotFreeTable table_;
   map::VoxelSet gain_set_;
   std::vector<double> gains_;
   std::vector<double> scores_;

@@ -1,20 +1,25 @@
 // ballast-bench ve — one VE iteration (mission/explore) on a fixed, half-explored simulated compartment map, against
 // named baselines measured in the same run (DESIGN §7: "one VE iteration ≤ 50 ms on one desktop core", GBPlanner's
 // reported ≈ 0.65 s):
-//   ve_iteration               the default configuration (unique-voxel gain, vertices within 0.3 m share a gain)
+//   ve_iteration               the default configuration (unique-voxel gain, vertices within 0.5 m share a gain,
+//                              robot-box checks on the not-free table)
 //   ve_iteration_no_clustering baseline: the same iteration with a gain query at every vertex
+//   ve_iteration_map_checks    baseline: the same iteration with every robot-box check by the map's own queries
+//                              (map::box_collision / segment_collision; same samples, so the same graph)
 //   ve_gain_stage              the gain stage alone on the same graph: ours (unique voxels, clustered) against
 //                              GBPlanner-style counting (every unknown ray sample at a voxel step, every vertex), and
 //                              how much the raw count over-states the unique one
 // The map: sim18's first compartment (4.0 × 3.5 × 3.0 m, web frames, longitudinals, brackets) at 0.05 m voxels,
 // after 0.3 s of hover at the scenario's start near a corner (three scans): the near side known, the far side and
 // the shadows of the structure unknown. Each time is the median of --repeat iterations (default 25, ≥ 20), each
-// iteration with its own sample stream (VeRequest::iteration). Single thread. Progress on stderr, JSON on stdout.
+// iteration with its own sample stream (VeRequest::iteration). Single thread. "ms" is wall time, "cpu_ms" the
+// thread's CPU time (the honest figure on a shared machine). Progress on stderr, JSON on stdout.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <iostream>
 #include <numbers>
 #include <string>
@@ -34,6 +39,14 @@ using ballast::Pose;
 using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+/// CPU time of the calling thread (ms): on a shared machine the wall time also counts the time other processes hold
+/// the core, the thread's CPU time does not.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -70,47 +83,66 @@ std::size_t raw_sample_gain(const map::VoxelMap& m, const map::LidarRays& rays, 
 
 struct IterationStats {
   double ms = 0.0;
+  double cpu_ms = 0.0;
   double vertices = 0.0, edges = 0.0, gain_queries = 0.0, samples = 0.0;
-  double rejected_near = 0.0, rejected_collision = 0.0, rejected_full = 0.0;
+  double rejected_sample_box = 0.0, rejected_near = 0.0, rejected_collision = 0.0, rejected_full = 0.0;
   double best_gain = 0.0;
 };
 
 IterationStats time_iterations(mission::VolumetricExplorer& e, map::VoxelMap& m, mission::VeRequest request,
                                int repeat) {
-  std::vector<double> ms, vertices, edges, queries, samples, best, near, collision, full;
+  std::vector<double> ms, cpu_ms, vertices, edges, queries, samples, best, sample_box, near, collision, full;
   request.iteration = 1000;  // warm-up (also clears the unknown under the robot box once)
   e.iterate(m, request);
   for (int k = 0; k < repeat; ++k) {
     request.iteration = static_cast<std::uint64_t>(k);
     const auto t0 = Clock::now();
+    const double c0 = thread_cpu_ms();
     e.iterate(m, request);
+    cpu_ms.push_back(thread_cpu_ms() - c0);
     ms.push_back(ms_since(t0));
     vertices.push_back(static_cast<double>(e.stats().vertices));
     edges.push_back(static_cast<double>(e.stats().edges));
     queries.push_back(static_cast<double>(e.stats().gain_queries));
     samples.push_back(static_cast<double>(e.stats().samples));
     best.push_back(e.stats().best_exploration_gain);
+    sample_box.push_back(static_cast<double>(e.stats().rejected_sample_box));
     near.push_back(static_cast<double>(e.stats().rejected_near));
     collision.push_back(static_cast<double>(e.stats().rejected_collision));
     full.push_back(static_cast<double>(e.stats().rejected_full));
   }
-  return {median(ms),   median(vertices),  median(edges), median(queries), median(samples),
-          median(near), median(collision), median(full),  median(best)};
+  IterationStats out;
+  out.ms = median(ms);
+  out.cpu_ms = median(cpu_ms);
+  out.vertices = median(vertices);
+  out.edges = median(edges);
+  out.gain_queries = median(queries);
+  out.samples = median(samples);
+  out.rejected_sample_box = median(sample_box);
+  out.rejected_near = median(near);
+  out.rejected_collision = median(collision);
+  out.rejected_full = median(full);
+  out.best_gain = median(best);
+  return out;
 }
 
-int bench_at(double resolution_m, int repeat);
+int bench_at(double resolution_m, int repeat, bool iteration_only);
 
 int run_ve_bench(const std::vector<std::string>& args) {
   int repeat = 25;
   std::vector<double> resolutions{0.1, 0.05};
+  bool iteration_only = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--help") {
-      std::cout << "ballast-bench ve [--repeat N] [--resolution M]\n"
-                   "  prints ve_iteration, ve_iteration_no_clustering and ve_gain_stage JSON lines per map resolution\n"
-                   "  (default: 0.1 m and 0.05 m)\n";
+      std::cout << "ballast-bench ve [--repeat N] [--resolution M] [--iteration-only]\n"
+                   "  prints ve_iteration, ve_iteration_no_clustering, ve_iteration_map_checks and ve_gain_stage JSON\n"
+                   "  lines per map resolution (default: 0.1 m and 0.05 m); --iteration-only: ve_iteration alone (for\n"
+                   "  profiling)\n";
       return 0;
     }
-    if (args[i] == "--repeat" && i + 1 < args.size()) {
+    if (args[i] == "--iteration-only") {
+      iteration_only = true;
+    } else if (args[i] == "--repeat" && i + 1 < args.size()) {
       repeat = std::max(20, std::atoi(args[++i].c_str()));
     } else if (args[i] == "--resolution" && i + 1 < args.size()) {
       resolutions = {std::atof(args[++i].c_str())};
@@ -124,12 +156,12 @@ int run_ve_bench(const std::vector<std::string>& args) {
     }
   }
   for (const double r : resolutions) {
-    if (const int rc = bench_at(r, repeat); rc != 0) return rc;
+    if (const int rc = bench_at(r, repeat, iteration_only); rc != 0) return rc;
   }
   return 0;
 }
 
-int bench_at(double resolution_m, int repeat) {
+int bench_at(double resolution_m, int repeat, bool iteration_only) {
   // The fixed map: sim18, the start compartment after 0.3 s of hover at the start.
   auto scenario = ballast::sim::load_scenario(ballast::sim::resolve_scenario("sim18"));
   if (!scenario.ok()) {
@@ -173,28 +205,42 @@ int bench_at(double resolution_m, int repeat) {
   const mission::VeConfig ours;
   mission::VeConfig unclustered;
   unclustered.gain_cluster_radius_m = 0.0;
+  mission::VeConfig map_checks;  // every robot-box check by the map's queries (no not-free table)
+  map_checks.max_table_entries = 0;
   auto e_ours = mission::VolumetricExplorer::create(ours, m, h.robot_box(), rays, h.body_to_lidar());
   auto e_base = mission::VolumetricExplorer::create(unclustered, m, h.robot_box(), rays, h.body_to_lidar());
-  if (!e_ours.ok() || !e_base.ok()) {
-    std::cerr << "ballast-bench ve: explorer: " << (e_ours.ok() ? e_base.error() : e_ours.error()).message << "\n";
+  auto e_map = mission::VolumetricExplorer::create(map_checks, m, h.robot_box(), rays, h.body_to_lidar());
+  if (!e_ours.ok() || !e_base.ok() || !e_map.ok()) {
+    std::cerr << "ballast-bench ve: explorer: could not be created\n";
     return 1;
   }
   std::cerr << "ve bench: ve_iteration (" << repeat << " iterations)\n";
   const IterationStats a = time_iterations(e_ours.value(), m, request, repeat);
-  std::cerr << "ve bench: ve_iteration_no_clustering\n";
-  const IterationStats b = time_iterations(e_base.value(), m, request, repeat);
   std::cout << "{\"bench\":\"ve_iteration\",\"vertices\":" << num(a.vertices, 0) << ",\"edges\":" << num(a.edges, 0)
-            << ",\"ms\":" << num(a.ms) << ",\"gain_queries\":" << num(a.gain_queries, 0)
-            << ",\"samples\":" << num(a.samples, 0) << ",\"rejected_near\":" << num(a.rejected_near, 0)
+            << ",\"ms\":" << num(a.ms) << ",\"cpu_ms\":" << num(a.cpu_ms)
+            << ",\"gain_queries\":" << num(a.gain_queries, 0) << ",\"samples\":" << num(a.samples, 0)
+            << ",\"rejected_sample_box\":" << num(a.rejected_sample_box, 0)
+            << ",\"rejected_near\":" << num(a.rejected_near, 0)
             << ",\"rejected_collision\":" << num(a.rejected_collision, 0)
             << ",\"rejected_full\":" << num(a.rejected_full, 0) << ",\"resolution_m\":" << num(resolution_m, 2)
             << ",\"compartment_known_share\":" << num(known_share) << ",\"iterations\":" << repeat
             << ",\"gbplanner_reported_ms\":650,\"speedup_vs_reported\":" << num(650.0 / a.ms, 1) << "}\n";
+  if (iteration_only) return 0;
+  std::cerr << "ve bench: ve_iteration_no_clustering\n";
+  const IterationStats b = time_iterations(e_base.value(), m, request, repeat);
+  std::cerr << "ve bench: ve_iteration_map_checks\n";
+  const IterationStats c = time_iterations(e_map.value(), m, request, repeat);
   std::cout << "{\"bench\":\"ve_iteration_no_clustering\",\"resolution_m\":" << num(resolution_m, 2)
             << ",\"vertices\":" << num(b.vertices, 0) << ",\"edges\":" << num(b.edges, 0) << ",\"ms\":" << num(b.ms)
-            << ",\"gain_queries\":" << num(b.gain_queries, 0)
+            << ",\"gain_queries\":" << num(b.gain_queries, 0) << ",\"cpu_ms\":" << num(b.cpu_ms)
             << ",\"baseline_for\":\"ve_iteration\",\"ratio\":" << num(b.ms / a.ms, 2)
+            << ",\"cpu_ratio\":" << num(b.cpu_ms / a.cpu_ms, 2)
             << ",\"best_gain_ratio\":" << num(a.best_gain / b.best_gain) << "}\n";
+  std::cout << "{\"bench\":\"ve_iteration_map_checks\",\"resolution_m\":" << num(resolution_m, 2)
+            << ",\"vertices\":" << num(c.vertices, 0) << ",\"edges\":" << num(c.edges, 0) << ",\"ms\":" << num(c.ms)
+            << ",\"cpu_ms\":" << num(c.cpu_ms) << ",\"baseline_for\":\"ve_iteration\",\"ratio\":" << num(c.ms / a.ms, 2)
+            << ",\"cpu_ratio\":" << num(c.cpu_ms / a.cpu_ms, 2)
+            << ",\"same_graph\":" << (c.vertices == a.vertices && c.edges == a.edges ? "true" : "false") << "}\n";
 
   // The gain stage alone on the graph of one iteration: ours vs GBPlanner's raw ray-sample counting per vertex.
   request.iteration = 0;

@@ -7,9 +7,11 @@
 // 0.5 m lattice in the compartment where the robot box with its margin is clear of the world and under the height
 // cap. A voxel of the compartment interior is observable when that reference knows it: what the LiDAR could see
 // from anywhere the planner may put the robot.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -166,8 +168,16 @@ struct VeLoop {
         poly.push_back(w.position_enu_m);
         max_waypoint_z_m = std::max(max_waypoint_z_m, w.position_enu_m.z());
       }
-      every_path_free_when_planned =
-          every_path_free_when_planned && mission::polyline_free(h->map(), explorer->robot(), poly);
+      // Free for the robot box with its margin, except that out of a start within the margin (tracking error) the
+      // first segment is planned, and must be free, for the bare box (volumetric_explorer.hpp step 1).
+      map::RobotBox first_robot = explorer->robot();
+      if (explorer->stats().start_within_margin) first_robot.margin_m = 0.0;
+      const std::vector<Eigen::Vector3d> first(poly.begin(),
+                                               poly.begin() + std::min<std::ptrdiff_t>(2, std::ssize(poly)));
+      const std::vector<Eigen::Vector3d> rest(poly.begin() + std::min<std::ptrdiff_t>(1, std::ssize(poly)), poly.end());
+      const bool free_now = mission::polyline_free(h->map(), first_robot, first) &&
+                            (rest.size() < 2 || mission::polyline_free(h->map(), explorer->robot(), rest));
+      every_path_free_when_planned = every_path_free_when_planned && free_now;
       const sitl::FlightResult flight = h->fly(path, 30 * kNsPerS);
       max_tracking_error_m = std::max(max_tracking_error_m, flight.max_tracking_error_m);
       if (flight.outcome != sitl::FlightOutcome::kCompleted) {

@@ -182,7 +182,12 @@ TEST_F(ExploreRoom, ReportsNoFeasibleSampleInAnUnknownMap) {
   EXPECT_EQ(explorer.iterate(map_, request), VeStatus::kNoFeasibleSample);
   EXPECT_TRUE(explorer.stats().start_cleared);
   EXPECT_EQ(explorer.stats().vertices, 1U);
-  EXPECT_GT(explorer.stats().rejected_collision, 0U);
+  // The only free voxels are the cleared start box: samples can only be drawn where a free box fits, around the
+  // start, and every one is too close to it or blocked.
+  EXPECT_LT(explorer.stats().draw_volume_m3, 0.01);
+  EXPECT_EQ(explorer.stats().samples, VeConfig{}.max_samples);
+  EXPECT_EQ(explorer.stats().rejected_sample_box + explorer.stats().rejected_near + explorer.stats().rejected_collision,
+            explorer.stats().samples);
   EXPECT_TRUE(explorer.path().empty());
 }
 
@@ -338,6 +343,38 @@ TEST_F(ExploreRoom, VertexGainsAreTheMapsVolumeGainFromTheLidarMount) {
     positive += want > 0 ? 1U : 0U;
   }
   EXPECT_GT(positive, 0U);
+}
+
+TEST_F(ExploreRoom, TheNotFreeTableGivesTheSameGraphAsTheMapsChecks) {
+  // The table only makes the checks cheaper: with it and without it (max_table_entries = 0) the iteration draws the
+  // same samples, keeps the same vertices and edges and returns the same path.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  scanner_.scan(map_, world_, {2.0, 0.6, 1.5});
+  VeConfig without;
+  without.max_table_entries = 0;
+  VolumetricExplorer a = make_explorer(VeConfig{});
+  VolumetricExplorer b = make_explorer(without);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  for (std::uint64_t it = 0; it < 3; ++it) {
+    request.iteration = it;
+    ASSERT_EQ(a.iterate(map_, request), VeStatus::kPath);
+    ASSERT_EQ(b.iterate(map_, request), VeStatus::kPath);
+    EXPECT_TRUE(a.stats().table_built);
+    EXPECT_FALSE(b.stats().table_built);
+    ASSERT_EQ(a.graph().size(), b.graph().size());
+    EXPECT_EQ(a.stats().edges, b.stats().edges);
+    EXPECT_EQ(a.stats().rejected_collision, b.stats().rejected_collision);
+    for (std::size_t i = 0; i < a.graph().size(); ++i) {
+      const auto v = static_cast<VertexId>(i);
+      ASSERT_EQ(a.graph().position(v), b.graph().position(v)) << "vertex " << i;
+      ASSERT_EQ(a.graph().degree(v), b.graph().degree(v)) << "vertex " << i;
+    }
+    ASSERT_EQ(a.path().size(), b.path().size());
+    for (std::size_t i = 0; i < a.path().size(); ++i) EXPECT_EQ(a.path()[i].position_enu_m, b.path()[i].position_enu_m);
+  }
 }
 
 TEST(VeConfig, ValidationNamesTheField) {
