@@ -133,6 +133,28 @@ TEST_F(GlobalGraphTest, PlansIntoABoxAtItsCentreOrTheNearestFreePoint) {
   EXPECT_LE(g.route().back().position_enu_m.z(), 1.0 + 1e-9);
 }
 
+TEST_F(GlobalGraphTest, PlansToAnyPointAlongTheGraph) {
+  // E.g. a manhole's approach point: from west of the pillar to a point east of it, where the straight segment
+  // crosses the pillar. The route leaves the robot, follows G_G round the pillar and ends exactly at the point.
+  GlobalGraph g = make_graph();
+  for (const Vector3d& p : flight()) g.add_position(map_, p);
+  const Vector3d from(1.6, 1.7, 1.2);
+  const Vector3d target(3.7, 1.7, 1.3);
+  ASSERT_NE(map::segment_collision(map_, from, target, robot_), map::CollisionStatus::kFree);
+  ASSERT_EQ(g.plan_to_point(map_, from, target), RouteStatus::kOk);
+  const std::vector<Vector3d> route = points_of(g.route());
+  ASSERT_GE(route.size(), 3U);
+  EXPECT_TRUE(route.front().isApprox(from));
+  EXPECT_LT((route.back() - target).norm(), 1e-12);
+  EXPECT_TRUE(test::explore::polyline_clear_by_sampling(map_, robot_, route));
+  EXPECT_GT(g.route_length_m(), (target - from).norm());
+  EXPECT_NEAR(g.route_length_m(), polyline_length_m(route), 1e-9);
+  // Waypoints between the two ends are vertices of G_G.
+  for (std::size_t i = 1; i + 1 < route.size(); ++i) {
+    EXPECT_LT((g.graph().position(g.graph().nearest(route[i])) - route[i]).norm(), 1e-9) << "waypoint " << i;
+  }
+}
+
 TEST_F(GlobalGraphTest, ReportsWhatCannotBeLinked) {
   GlobalGraph g = make_graph();
   EXPECT_EQ(g.plan_home(map_, {1.0, 1.0, 1.0}), RouteStatus::kEmptyGraph);

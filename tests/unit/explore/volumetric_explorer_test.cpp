@@ -3,6 +3,7 @@
 // allocation-free iteration.
 #include "mission/explore/volumetric_explorer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -241,6 +242,15 @@ TEST_F(ExploreRoom, GraphVerticesAndEdgesAreFreeAndBounded) {
   // The path ends where the best Λ_VE leads (or earlier, truncated) and is no longer than the maximum.
   EXPECT_LE(path_length_m(explorer.path()), config.max_path_length_m + 1e-9);
   EXPECT_TRUE(explorer.path().back().stop);
+  // Yaw along the path: each waypoint faces the next one, the last keeps the heading of the last segment.
+  const Path& path = explorer.path();
+  ASSERT_GE(path.size(), 2U);
+  for (std::size_t j = 0; j < path.size(); ++j) {
+    EXPECT_EQ(path[j].yaw_mode, YawMode::kAlongPath);
+    const Vector3d d =
+        path[std::min(j + 1, path.size() - 1)].position_enu_m - path[j + 1 < path.size() ? j : j - 1].position_enu_m;
+    EXPECT_NEAR(path[j].yaw_rad, std::atan2(d.y(), d.x()), 1e-12) << "waypoint " << j;
+  }
   const auto scores = explorer.exploration_gains();
   for (const double s : scores) EXPECT_LE(s, explorer.stats().best_exploration_gain);
 }
@@ -375,6 +385,43 @@ TEST_F(ExploreRoom, TheNotFreeTableGivesTheSameGraphAsTheMapsChecks) {
     ASSERT_EQ(a.path().size(), b.path().size());
     for (std::size_t i = 0; i < a.path().size(); ++i) EXPECT_EQ(a.path()[i].position_enu_m, b.path()[i].position_enu_m);
   }
+}
+
+TEST_F(ExploreRoom, ClusteredVerticesShareTheGainOfAnEvaluatedVertexWithinTheRadius) {
+  // With gain_cluster_radius_m > 0 a vertex takes the gain of the first evaluated vertex (in id order) within the
+  // radius; only vertices with none get their own query, and that query is the map's volume gain.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  const VeConfig config;  // 0.5 m clusters
+  ASSERT_GT(config.gain_cluster_radius_m, 0.0);
+  VolumetricExplorer explorer = make_explorer(config);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  ASSERT_EQ(explorer.iterate(map_, request), VeStatus::kPath);
+  const Graph& g = explorer.graph();
+  std::vector<VertexId> reps;
+  map::VoxelSet set(map_.voxel_count(), config.max_gain_voxels);
+  const map::IndexBox region = explorer.gain_region();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const Vector3d& p = g.position(static_cast<VertexId>(i));
+    VertexId rep = kNoVertex;
+    for (const VertexId r : reps) {
+      if ((g.position(r) - p).norm() <= config.gain_cluster_radius_m) {
+        rep = r;
+        break;
+      }
+    }
+    if (rep == kNoVertex) {
+      reps.push_back(static_cast<VertexId>(i));
+      const Pose sensor = Pose{p, Eigen::Quaterniond::Identity()}.compose(scanner_.body_to_lidar);
+      EXPECT_EQ(explorer.vertex_gains()[i], static_cast<double>(map::volume_gain(map_, rays_, sensor, set, &region)));
+    } else {
+      EXPECT_EQ(explorer.vertex_gains()[i], explorer.vertex_gains()[static_cast<std::size_t>(rep)]) << "vertex " << i;
+    }
+  }
+  EXPECT_EQ(explorer.stats().gain_queries, reps.size());
+  EXPECT_LT(reps.size(), g.size() / 2);  // clustering saves most queries
 }
 
 TEST(VeConfig, ValidationNamesTheField) {
