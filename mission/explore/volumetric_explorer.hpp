@@ -10,7 +10,9 @@
 //      touches an occupied voxel (tracking error), the edges out of the start are checked with the bare box;
 //   2. a random geometric graph G_L (RRG) in the sampling box: the compartment prior inflated by a margin,
 //      clipped to the map (robot box inside it) and the flight-height cap; every vertex and edge is
-//      collision-free for the robot box with unknown = not free;
+//      collision-free for the robot box with unknown = not free. The checks run on a NotFreeTable built over the
+//      sampling box (not_free_table.hpp: O(1), the map's answers), and samples are drawn only where a free robot
+//      box can be centred (inside the box of free voxels shrunk by the half extents);
 //   3. Dijkstra from the robot's vertex;
 //   4. VolumeGain Γ_VE per vertex: the unique unknown voxels inside the (inflated) compartment box that the gain
 //      LiDAR model would see from it (the map's query, map::volume_gain); vertices closer than
