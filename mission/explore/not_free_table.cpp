@@ -21,7 +21,7 @@ bool overlaps_at_rest(double p, double h, std::int32_t n) {
 
 }  // namespace
 
-NotFreeTable::NotFreeTable(std::size_t capacity_voxels) : sums_(capacity_voxels, 0U), capacity_(capacity_voxels) {}
+NotFreeTable::NotFreeTable(std::size_t capacity_entries) : sums_(capacity_entries, 0U), capacity_(capacity_entries) {}
 
 bool NotFreeTable::build(const map::VoxelMap& map, const map::IndexBox& region) {
   region_ = {};

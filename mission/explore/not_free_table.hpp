@@ -16,8 +16,8 @@
 // Counts are uint32 with wrap-around arithmetic: the inclusion–exclusion of eight prefix sums is exact modulo 2^32,
 // and no box holds 2^32 voxels.
 //
-// Sized once (create); build() and the queries never allocate. Queries outside the table's region fall back to the
-// map's own checks, so the answers never depend on the region.
+// Sized once (the constructor); build() and the queries never allocate. Queries outside the table's region fall back to
+// the map's own checks, so the answers never depend on the region.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -33,12 +33,12 @@ namespace ballast::mission {
 class NotFreeTable {
  public:
   NotFreeTable() = default;
-  /// Room for a region of up to `capacity_voxels` voxels (the table holds (nx + 1)(ny + 1)(nz + 1) counts).
-  explicit NotFreeTable(std::size_t capacity_voxels);
+  /// Room for a region of nx × ny × nz voxels with (nx + 1)(ny + 1)(nz + 1) <= `capacity_entries` (4 B each).
+  explicit NotFreeTable(std::size_t capacity_entries);
 
-  /// Rebuilds the table over `region` ∩ the lattice from the map's current state. Returns false when that holds
-  /// more than the capacity; the table is then empty and every query falls back to the map's checks. Either way
-  /// free_bounds() is computed.
+  /// Rebuilds the table over `region` ∩ the lattice from the map's current state. Returns false when that needs
+  /// more counts than the capacity (or is empty); the table is then empty and every query falls back to the map's
+  /// checks. Either way free_bounds() is computed.
   bool build(const map::VoxelMap& map, const map::IndexBox& region);
   /// Forgets the table (every query falls back to the map's checks).
   void clear() {
@@ -51,7 +51,7 @@ class NotFreeTable {
 
   [[nodiscard]] bool built() const { return !region_.empty(); }
   [[nodiscard]] const map::IndexBox& region() const { return region_; }
-  [[nodiscard]] std::size_t capacity_voxels() const { return capacity_; }
+  [[nodiscard]] std::size_t capacity_entries() const { return capacity_; }
 
   /// Not-free voxels in `box`. Precondition: built() and `box` inside region().
   [[nodiscard]] std::uint32_t count(const map::IndexBox& box) const;
