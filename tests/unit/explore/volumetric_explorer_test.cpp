@@ -3,6 +3,7 @@
 // allocation-free iteration.
 #include "mission/explore/volumetric_explorer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -182,7 +183,12 @@ TEST_F(ExploreRoom, ReportsNoFeasibleSampleInAnUnknownMap) {
   EXPECT_EQ(explorer.iterate(map_, request), VeStatus::kNoFeasibleSample);
   EXPECT_TRUE(explorer.stats().start_cleared);
   EXPECT_EQ(explorer.stats().vertices, 1U);
-  EXPECT_GT(explorer.stats().rejected_collision, 0U);
+  // The only free voxels are the cleared start box: samples can only be drawn where a free box fits, around the
+  // start, and every one is too close to it or blocked.
+  EXPECT_LT(explorer.stats().draw_volume_m3, 0.01);
+  EXPECT_EQ(explorer.stats().samples, VeConfig{}.max_samples);
+  EXPECT_EQ(explorer.stats().rejected_sample_box + explorer.stats().rejected_near + explorer.stats().rejected_collision,
+            explorer.stats().samples);
   EXPECT_TRUE(explorer.path().empty());
 }
 
@@ -236,6 +242,15 @@ TEST_F(ExploreRoom, GraphVerticesAndEdgesAreFreeAndBounded) {
   // The path ends where the best Λ_VE leads (or earlier, truncated) and is no longer than the maximum.
   EXPECT_LE(path_length_m(explorer.path()), config.max_path_length_m + 1e-9);
   EXPECT_TRUE(explorer.path().back().stop);
+  // Yaw along the path: each waypoint faces the next one, the last keeps the heading of the last segment.
+  const Path& path = explorer.path();
+  ASSERT_GE(path.size(), 2U);
+  for (std::size_t j = 0; j < path.size(); ++j) {
+    EXPECT_EQ(path[j].yaw_mode, YawMode::kAlongPath);
+    const Vector3d d =
+        path[std::min(j + 1, path.size() - 1)].position_enu_m - path[j + 1 < path.size() ? j : j - 1].position_enu_m;
+    EXPECT_NEAR(path[j].yaw_rad, std::atan2(d.y(), d.x()), 1e-12) << "waypoint " << j;
+  }
   const auto scores = explorer.exploration_gains();
   for (const double s : scores) EXPECT_LE(s, explorer.stats().best_exploration_gain);
 }
@@ -310,6 +325,103 @@ TEST_F(ExploreRoom, AnIterationDoesNotAllocate) {
     EXPECT_EQ(explorer.iterate(map_, request), VeStatus::kPath);
   }
   EXPECT_EQ(window.allocations(), 0U);
+}
+
+TEST_F(ExploreRoom, VertexGainsAreTheMapsVolumeGainFromTheLidarMount) {
+  // Γ_VE is the map's query (map::volume_gain) from the LiDAR at the vertex (level, yaw 0), counted in the prior
+  // inflated by gain_margin_m; with clustering off, every vertex has its own.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  VeConfig config;
+  config.gain_cluster_radius_m = 0.0;
+  VolumetricExplorer explorer = make_explorer(config);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  ASSERT_EQ(explorer.iterate(map_, request), VeStatus::kPath);
+  EXPECT_EQ(explorer.stats().gain_queries, explorer.graph().size());
+  const map::IndexBox region = map_.grid().index_box_of(world_.room.inflated(config.gain_margin_m));
+  EXPECT_EQ(explorer.gain_region().min, region.min);
+  EXPECT_EQ(explorer.gain_region().max_exclusive, region.max_exclusive);
+  map::VoxelSet set(map_.voxel_count(), config.max_gain_voxels);
+  std::size_t positive = 0;
+  for (std::size_t i = 0; i < explorer.graph().size(); i += 5) {
+    const Vector3d& p = explorer.graph().position(static_cast<VertexId>(i));
+    const Pose sensor = Pose{p, Eigen::Quaterniond::Identity()}.compose(scanner_.body_to_lidar);
+    const std::size_t want = map::volume_gain(map_, rays_, sensor, set, &region);
+    EXPECT_EQ(explorer.vertex_gains()[i], static_cast<double>(want)) << "vertex " << i;
+    positive += want > 0 ? 1U : 0U;
+  }
+  EXPECT_GT(positive, 0U);
+}
+
+TEST_F(ExploreRoom, TheNotFreeTableGivesTheSameGraphAsTheMapsChecks) {
+  // The table only makes the checks cheaper: with it and without it (max_table_entries = 0) the iteration draws the
+  // same samples, keeps the same vertices and edges and returns the same path.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  scanner_.scan(map_, world_, {2.0, 0.6, 1.5});
+  VeConfig without;
+  without.max_table_entries = 0;
+  VolumetricExplorer a = make_explorer(VeConfig{});
+  VolumetricExplorer b = make_explorer(without);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  for (std::uint64_t it = 0; it < 3; ++it) {
+    request.iteration = it;
+    ASSERT_EQ(a.iterate(map_, request), VeStatus::kPath);
+    ASSERT_EQ(b.iterate(map_, request), VeStatus::kPath);
+    EXPECT_TRUE(a.stats().table_built);
+    EXPECT_FALSE(b.stats().table_built);
+    ASSERT_EQ(a.graph().size(), b.graph().size());
+    EXPECT_EQ(a.stats().edges, b.stats().edges);
+    EXPECT_EQ(a.stats().rejected_collision, b.stats().rejected_collision);
+    for (std::size_t i = 0; i < a.graph().size(); ++i) {
+      const auto v = static_cast<VertexId>(i);
+      ASSERT_EQ(a.graph().position(v), b.graph().position(v)) << "vertex " << i;
+      ASSERT_EQ(a.graph().degree(v), b.graph().degree(v)) << "vertex " << i;
+    }
+    ASSERT_EQ(a.path().size(), b.path().size());
+    for (std::size_t i = 0; i < a.path().size(); ++i) EXPECT_EQ(a.path()[i].position_enu_m, b.path()[i].position_enu_m);
+  }
+}
+
+TEST_F(ExploreRoom, ClusteredVerticesShareTheGainOfAnEvaluatedVertexWithinTheRadius) {
+  // With gain_cluster_radius_m > 0 a vertex takes the gain of the first evaluated vertex (in id order) within the
+  // radius; only vertices with none get their own query, and that query is the map's volume gain.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  const VeConfig config;  // 0.5 m clusters
+  ASSERT_GT(config.gain_cluster_radius_m, 0.0);
+  VolumetricExplorer explorer = make_explorer(config);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  ASSERT_EQ(explorer.iterate(map_, request), VeStatus::kPath);
+  const Graph& g = explorer.graph();
+  std::vector<VertexId> reps;
+  map::VoxelSet set(map_.voxel_count(), config.max_gain_voxels);
+  const map::IndexBox region = explorer.gain_region();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const Vector3d& p = g.position(static_cast<VertexId>(i));
+    VertexId rep = kNoVertex;
+    for (const VertexId r : reps) {
+      if ((g.position(r) - p).norm() <= config.gain_cluster_radius_m) {
+        rep = r;
+        break;
+      }
+    }
+    if (rep == kNoVertex) {
+      reps.push_back(static_cast<VertexId>(i));
+      const Pose sensor = Pose{p, Eigen::Quaterniond::Identity()}.compose(scanner_.body_to_lidar);
+      EXPECT_EQ(explorer.vertex_gains()[i], static_cast<double>(map::volume_gain(map_, rays_, sensor, set, &region)));
+    } else {
+      EXPECT_EQ(explorer.vertex_gains()[i], explorer.vertex_gains()[static_cast<std::size_t>(rep)]) << "vertex " << i;
+    }
+  }
+  EXPECT_EQ(explorer.stats().gain_queries, reps.size());
+  EXPECT_LT(reps.size(), g.size() / 2);  // clustering saves most queries
 }
 
 TEST(VeConfig, ValidationNamesTheField) {
