@@ -54,6 +54,11 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(embree 3 REQUIRED)      # simulator ray casting
 find_package(assimp REQUIRED)        # scenario meshes (STL/OBJ/PLY)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)  # PNG pictures (libstb-dev)
+if(NOT BALLAST_FLIGHT_ONLY)
+  # Capture files for the wire tools (src/wire, libpcap-dev); host only, the board never reads pcaps.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+endif()
 if(BALLAST_BUILD_TESTS)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)

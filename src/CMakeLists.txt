@@ -11,6 +11,9 @@ ballast_component(ballast_app DIR "${CMAKE_CURRENT_SOURCE_DIR}" ALIAS app
                   PUBLIC_DEPS ballast::rt ballast::core ballast::drivers ballast::mission
                               yaml-cpp nlohmann_json::nlohmann_json embree assimp::assimp CycloneDDS::ddsc)
 target_include_directories(ballast_app SYSTEM PUBLIC "${STB_INCLUDE_DIR}")
+if(NOT BALLAST_FLIGHT_ONLY)
+  target_link_libraries(ballast_app PUBLIC PkgConfig::PCAP)  # src/wire: capture files
+endif()
 
 # Each programs/<name>.cpp is the program build/bin/<name>.
 file(GLOB program_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/programs/*.cpp")
