@@ -5,7 +5,9 @@
 //   ballast-wire vn100 decode FILE.bin               VN-100 byte streams → CSV
 // Built on the flight drivers (drivers/), so a capture decodes exactly as ballast-fc would read it.
 // Exit status: 0 done, 1 the input could not be used (message on stderr), 2 a bad command line.
+#include <array>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -384,6 +386,7 @@ int ouster_map(int argc, const char* const* argv) {
     return 1;
   }
   const auto& s = *summary;
+  auto mm = [](double m) { return std::round(m * 1e3) / 1e3; };
   ordered_json j = {{"file", options.get("out")},
                     {"frames", s.frames},
                     {"frames_integrated", s.frames_integrated},
@@ -393,8 +396,8 @@ int ouster_map(int argc, const char* const* argv) {
                     {"voxels", s.voxels},
                     {"occupied_voxels", s.occupied_voxels},
                     {"free_voxels", s.free_voxels},
-                    {"bounds_min_m", {s.bounds_min_m.x(), s.bounds_min_m.y(), s.bounds_min_m.z()}},
-                    {"bounds_max_m", {s.bounds_max_m.x(), s.bounds_max_m.y(), s.bounds_max_m.z()}}};
+                    {"bounds_min_m", {mm(s.bounds_min_m.x()), mm(s.bounds_min_m.y()), mm(s.bounds_min_m.z())}},
+                    {"bounds_max_m", {mm(s.bounds_max_m.x()), mm(s.bounds_max_m.y()), mm(s.bounds_max_m.z())}}};
   std::cout << j.dump() << std::endl;
   report_capture_problems(options, s.capture, *info, map.ports.lidar.value_or(info->udp_port_lidar));
   return 0;
