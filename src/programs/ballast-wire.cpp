@@ -40,6 +40,9 @@ using nlohmann::ordered_json;
 using Outcome = cli::Options::Outcome;
 
 std::atomic<bool> g_stop{false};
+
+/// Seconds for a summary, to the microsecond.
+double seconds(TimeNs ns) { return std::round(ns_to_seconds(ns) * 1e6) / 1e6; }
 extern "C" void on_signal(int /*signal*/) { g_stop.store(true); }
 
 /// Parses; returns -1 to run, else the exit status.
@@ -249,7 +252,7 @@ int ouster_record(int argc, const char* const* argv) {
                     {"datagrams", stats->datagrams},
                     {"bytes", stats->bytes},
                     {"truncated", stats->truncated},
-                    {"seconds", ns_to_seconds(stats->elapsed_ns)}};
+                    {"seconds", seconds(stats->elapsed_ns)}};
   std::cout << j.dump() << std::endl;
   return 0;
 }
@@ -311,12 +314,9 @@ int ouster_replay(int argc, const char* const* argv) {
     options.error(stats.error().message);
     return 1;
   }
-  ordered_json j = {{"sent", stats->datagrams_sent},
-                    {"other_ports", stats->other_ports},
-                    {"send_errors", stats->send_errors},
-                    {"passes", stats->passes},
-                    {"seconds", ns_to_seconds(stats->elapsed_ns)},
-                    {"capture_seconds", ns_to_seconds(stats->capture_span_ns)}};
+  ordered_json j = {{"sent", stats->datagrams_sent},         {"other_ports", stats->other_ports},
+                    {"send_errors", stats->send_errors},     {"passes", stats->passes},
+                    {"seconds", seconds(stats->elapsed_ns)}, {"capture_seconds", seconds(stats->capture_span_ns)}};
   std::cout << j.dump() << std::endl;
   if (!stats->read_error.empty()) {
     options.error(stats->read_error);
@@ -554,7 +554,7 @@ int dronecan_decode(int argc, const char* const* argv) {
       std::cout << j.dump() << '\n';
       return;
     }
-    j["t"] = ns_to_seconds(e.stamp_ns);
+    j["t_us"] = e.stamp_ns / kNsPerUs;
     j["iface"] = e.interface;
     const char* name = e.id.service ? nullptr : wire::dronecan_type_name(e.id.data_type_id);
     j["type"] = name != nullptr ? ordered_json(name) : ordered_json(nullptr);

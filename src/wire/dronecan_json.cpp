@@ -1,7 +1,9 @@
 #include "wire/dronecan_json.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 #include "drivers/autopilot/dronecan_messages.hpp"
@@ -11,11 +13,14 @@ namespace {
 
 namespace can = drivers::dronecan;
 
-/// float16 fields widened to float: print them rounded to what binary16 carries (~3 significant digits),
-/// so the JSON shows 16.0 rather than 16.000000953674316.
+/// float16 fields arrive widened to float: print the shortest decimal that reads back as that float (the
+/// binary16 value itself, e.g. 15.8984375 for a 15.9 V reading), not its double expansion.
 nlohmann::ordered_json half(float v) {
   if (!std::isfinite(v)) return std::isnan(v) ? "NaN" : (v > 0 ? "inf" : "-inf");
-  return static_cast<double>(v);
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, v).ptr;
+  *end = '\0';
+  return std::strtod(text, nullptr);
 }
 
 }  // namespace

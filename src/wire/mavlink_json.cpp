@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <type_traits>
 
@@ -183,10 +185,20 @@ void visit(M& m, F&& f) {
 
 // ---- JSON <-> field ------------------------------------------------------------------------------------
 
+/// A float as the shortest decimal that reads back as the same float (0.02, not 0.019999999552965164).
+double shortest(float v) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, v).ptr;
+  *end = '\0';
+  return std::strtod(text, nullptr);
+}
+
 template <class T>
 json field_json(const T& v) {
   if constexpr (std::is_floating_point_v<T>) {
-    return std::isfinite(v) ? json(static_cast<double>(v)) : json(std::isnan(v) ? "NaN" : (v > 0 ? "inf" : "-inf"));
+    if (!std::isfinite(v)) return json(std::isnan(v) ? "NaN" : (v > 0 ? "inf" : "-inf"));
+    if constexpr (std::is_same_v<T, float>) return json(shortest(v));
+    return json(static_cast<double>(v));
   } else {
     return json(v);
   }
