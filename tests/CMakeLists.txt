@@ -46,6 +46,11 @@ foreach(kind IN ITEMS unit integration)
   endforeach()
 endforeach()
 
+# The fc integration tests start the flight program itself (build/bin/ballast-fc).
+if(TARGET ballast-integration-fc AND TARGET ballast-fc)
+  add_dependencies(ballast-integration-fc ballast-fc)
+endif()
+
 # ballast-bench: one program, one suite per file in tests/bench (registered with BALLAST_BENCH_SUITE).
 file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp")
 if(BALLAST_FLIGHT_ONLY)
