@@ -78,3 +78,6 @@ if(BALLAST_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Install rules and the ballast-fc Debian package (CPack DEB; arm64 when cross-building).
+include(toolchain/cmake/package.cmake)

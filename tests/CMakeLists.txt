@@ -90,6 +90,24 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
   set_tests_properties(cross.elf_is_aarch64 PROPERTIES LABELS "unit;cross")
 endif()
 
+# The ballast-fc Debian package builds and holds what docs/deployment.md lists (arm64 when cross-built).
+find_program(BALLAST_DPKG_DEB dpkg-deb)
+if(BALLAST_DPKG_DEB AND TARGET ballast-fc)
+  if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+    set(package_arch arm64)
+    set(package_machine AArch64)
+  else()
+    execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE package_arch OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(package_machine "X86-64")
+  endif()
+  find_program(BALLAST_PACKAGE_READELF_TEST NAMES aarch64-linux-gnu-readelf readelf)
+  add_test(NAME package.ballast_fc_deb
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DARCH=${package_arch}
+                   -DMACHINE=${package_machine} -DREADELF=${BALLAST_PACKAGE_READELF_TEST}
+                   -DOUT=${CMAKE_BINARY_DIR}/package-check -P ${CMAKE_CURRENT_SOURCE_DIR}/package_check.cmake)
+  set_tests_properties(package.ballast_fc_deb PROPERTIES LABELS "unit;package" TIMEOUT 600)
+endif()
+
 # Fuzz targets for every parser: libFuzzer binaries in a clang build, replay smoke runs (fuzz.<name>) here.
 # (Host only: they fuzz the parsers' logic, which the cross build shares.)
 if(NOT BALLAST_FLIGHT_ONLY)

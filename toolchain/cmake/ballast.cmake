@@ -27,9 +27,18 @@ function(ballast_component target)
 endfunction()
 
 # ballast_program(<name> SOURCES ... [DEPS ...]): an executable in build/bin.
+# The programs in BALLAST_FLIGHT_PROGRAMS install as component "flight" (the ballast-fc Debian package,
+# toolchain/cmake/package.cmake) and link with --as-needed, so they record only the shared libraries
+# they use (ballast::app also carries the simulator's libraries, which the board need not have);
+# every other program installs as component "tools".
 function(ballast_program name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} ballast_warnings)
-  install(TARGETS ${name} RUNTIME DESTINATION bin)
+  if(name IN_LIST BALLAST_FLIGHT_PROGRAMS)
+    target_link_options(${name} PRIVATE -Wl,--as-needed)
+    install(TARGETS ${name} RUNTIME DESTINATION bin COMPONENT flight)
+  else()
+    install(TARGETS ${name} RUNTIME DESTINATION bin COMPONENT tools)
+  endif()
 endfunction()

@@ -1,0 +1,82 @@
+# The ballast-fc Debian package is what docs/deployment.md lists: it builds (cpack, into a scratch
+# directory), has the architecture of the build (arm64 when cross-built), versioned Depends, the program
+# (an ELF of that machine), the configuration as a conffile, the systemd unit with the real-time settings,
+# and the kernel settings documents.
+# Run: cmake -DBUILD_DIR=<build> -DARCH=<arm64|amd64> -DMACHINE=<AArch64|X86-64> -DREADELF=<readelf>
+#            -DOUT=<scratch dir> -P tests/package_check.cmake
+file(REMOVE_RECURSE "${OUT}")
+file(MAKE_DIRECTORY "${OUT}")
+execute_process(COMMAND cpack -G DEB --config "${BUILD_DIR}/CPackConfig.cmake" -B "${OUT}"
+                        -D "CPACK_OUTPUT_FILE_PREFIX=${OUT}"
+                WORKING_DIRECTORY "${BUILD_DIR}" RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "cpack failed:\n${out}\n${err}")
+endif()
+file(GLOB debs "${OUT}/ballast-fc_*_${ARCH}.deb")
+list(LENGTH debs n)
+if(NOT n EQUAL 1)
+  file(GLOB all "${OUT}/*.deb")
+  message(FATAL_ERROR "want one ballast-fc_*_${ARCH}.deb in ${OUT}, found: ${all}")
+endif()
+set(problems "")
+execute_process(COMMAND dpkg-deb -f "${debs}" Package Architecture Depends OUTPUT_VARIABLE fields)
+if(NOT fields MATCHES "Package: ballast-fc\n")
+  list(APPEND problems "Package is not ballast-fc:\n${fields}")
+endif()
+if(NOT fields MATCHES "Architecture: ${ARCH}\n")
+  list(APPEND problems "Architecture is not ${ARCH}:\n${fields}")
+endif()
+string(REGEX MATCH "Depends: ([^\n]*)" depends_line "${fields}")
+set(depends "${CMAKE_MATCH_1}")
+string(REPLACE ", " ";" depends_list "${depends}")
+foreach(wanted IN ITEMS libc6 libstdc++6 liboctomap1.9 libyaml-cpp0.7)
+  string(REGEX REPLACE "([.+])" "\\\\\\1" wanted_pattern "${wanted}")
+  if(NOT depends MATCHES "(^|, )${wanted_pattern} \\(>= [^)]+\\)")
+    list(APPEND problems "Depends lacks a versioned ${wanted}: '${depends}'")
+  endif()
+endforeach()
+foreach(d IN LISTS depends_list)
+  if(NOT d MATCHES "^[a-z0-9.+-]+ \\(>= [^)]+\\)$")
+    list(APPEND problems "Depends entry without a version: '${d}'")
+  endif()
+endforeach()
+foreach(unwanted IN ITEMS libembree3 libassimp libddsc)  # the simulator's libraries stay off the board
+  if(depends MATCHES "${unwanted}")
+    list(APPEND problems "Depends names ${unwanted}, which the flight program does not use: '${depends}'")
+  endif()
+endforeach()
+
+execute_process(COMMAND dpkg-deb -c "${debs}" OUTPUT_VARIABLE listing)
+foreach(path IN ITEMS ./usr/bin/ballast-fc ./etc/ballast/ballast-fc.yaml ./lib/systemd/system/ballast-fc.service
+                      ./usr/share/doc/ballast-fc/deployment.md ./usr/share/doc/ballast-fc/kernel-cmdline.txt
+                      ./usr/share/doc/ballast-fc/kernel-settings.md)
+  string(REPLACE "." "\\." pattern "${path}")
+  if(NOT listing MATCHES " ${pattern}\n")
+    list(APPEND problems "the package lacks ${path}")
+  endif()
+endforeach()
+execute_process(COMMAND dpkg-deb -I "${debs}" conffiles OUTPUT_VARIABLE conffiles)
+if(NOT conffiles MATCHES "/etc/ballast/ballast-fc.yaml")
+  list(APPEND problems "/etc/ballast/ballast-fc.yaml is not a conffile: '${conffiles}'")
+endif()
+
+execute_process(COMMAND dpkg-deb -x "${debs}" "${OUT}/root" RESULT_VARIABLE rc)
+execute_process(COMMAND "${READELF}" -h "${OUT}/root/usr/bin/ballast-fc" OUTPUT_VARIABLE header)
+if(NOT header MATCHES "Machine:[^\n]*${MACHINE}")
+  string(REGEX MATCH "Machine:[^\n]*" machine "${header}")
+  list(APPEND problems "the packaged ballast-fc is '${machine}', want ${MACHINE}")
+endif()
+file(READ "${OUT}/root/lib/systemd/system/ballast-fc.service" unit)
+foreach(setting IN ITEMS "LimitRTPRIO=" "LimitMEMLOCK=infinity" "CPUSchedulingPolicy=" "Nice=" "Restart=on-failure"
+                         "ExecStart=/usr/bin/ballast-fc --config /etc/ballast/ballast-fc.yaml")
+  string(FIND "${unit}" "${setting}" at)
+  if(at EQUAL -1)
+    list(APPEND problems "the systemd unit lacks ${setting}")
+  endif()
+endforeach()
+
+if(problems)
+  list(JOIN problems "\n" text)
+  message(FATAL_ERROR "${text}")
+endif()
+message(STATUS "package: ${debs}\n  Depends: ${depends}")
