@@ -61,10 +61,12 @@ dronecan:
   node_id: 100
 
 # The planners' voxel map, in the autopilot's local frame turned ENU (origin where PX4's EKF started).
+# Memory: 10 bytes per voxel, twice (the live map and the logger's snapshot copy): these bounds at 0.05 m
+# are 13 x 9 x 7 m with the margin, 6.6 M voxels, 2 x 66 MB, all locked in RAM.
 map:
   resolution_m: 0.05
-  bounds_min_m: [-8.0, -8.0, -0.5]
-  bounds_max_m: [8.0, 8.0, 5.5]
+  bounds_min_m: [-6.0, -4.0, -0.5]
+  bounds_max_m: [6.0, 4.0, 5.5]
   margin_m: 0.5
   max_range_m: 20.0
   min_range_m: 0.3          # propellers and frame
