@@ -39,7 +39,7 @@ constexpr std::size_t kOdometryRing = 256;
 constexpr std::size_t kScansPerMappingRun = 2;  // bounded work per run; the ring holds the rest
 
 // Single-writer counter: a load and a store, readable from any thread.
-void bump(std::atomic<std::uint64_t>& counter, std::uint64_t by = 1) noexcept {
+void bump(std::atomic<std::uint64_t>& counter, std::uint64_t by) noexcept {
   counter.store(counter.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
 }
 
@@ -73,13 +73,39 @@ void record_executive_notice(std::string_view line) noexcept {
 
 }  // namespace
 
-#define BALLAST_FC_COUNTERS(X)                                                                                         \
-  X(scans_received)                                                                                                    \
-  X(scans_integrated)                                                                                                  \
-  X(scans_deskewed_with_imu) X(scans_rejected) X(scans_without_pose) X(scans_dropped_queue_full) X(returns_integrated) \
-      X(gyro_samples) X(gyro_dropped_queue_full) X(odometry_samples) X(setpoints_published) X(offboard_requests)       \
-          X(paths_started) X(paths_rejected) X(paths_completed) X(failsafe_holds) X(lidar_silent_events)               \
-              X(imu_silent_events) X(link_lost_events) X(snapshots_written) X(snapshot_failures)
+// The flight counters (FlightCounters in the header), one single-writer atomic each.
+enum Counter : std::size_t {
+  kScansReceived,
+  kScansIntegrated,
+  kScansDeskewedWithImu,
+  kScansRejected,
+  kScansWithoutPose,
+  kScansDroppedQueueFull,
+  kReturnsIntegrated,
+  kGyroSamples,
+  kGyroDroppedQueueFull,
+  kOdometrySamples,
+  kSetpointsPublished,
+  kOffboardRequests,
+  kPathsStarted,
+  kPathsRejected,
+  kPathsCompleted,
+  kFailsafeHolds,
+  kLidarSilentEvents,
+  kImuSilentEvents,
+  kLinkLostEvents,
+  kSnapshotsWritten,
+  kSnapshotFailures,
+  kCounterCount,
+};
+constexpr std::array<const char*, kCounterCount> kCounterNames = {
+    "scans_received",          "scans_integrated",         "scans_deskewed_with_imu", "scans_rejected",
+    "scans_without_pose",      "scans_dropped_queue_full", "returns_integrated",      "gyro_samples",
+    "gyro_dropped_queue_full", "odometry_samples",         "setpoints_published",     "offboard_requests",
+    "paths_started",           "paths_rejected",           "paths_completed",         "failsafe_holds",
+    "lidar_silent_events",     "imu_silent_events",        "link_lost_events",        "snapshots_written",
+    "snapshot_failures",
+};
 
 struct FlightStack::Impl {
   FlightConfig config;
@@ -114,9 +140,8 @@ struct FlightStack::Impl {
   std::atomic<bool> snapshot_requested{false};
   std::atomic<bool> snapshot_ready{false};
 
-#define BALLAST_FC_DECLARE(name) std::atomic<std::uint64_t> name{0};
-  BALLAST_FC_COUNTERS(BALLAST_FC_DECLARE)
-#undef BALLAST_FC_DECLARE
+  std::array<std::atomic<std::uint64_t>, kCounterCount> counters{};
+  void bump(Counter c, std::uint64_t by = 1) noexcept { fc::bump(counters[c], by); }
 
   // ── devices ──
   std::unique_ptr<ouster::OusterDriver> lidar_driver;
@@ -153,11 +178,11 @@ struct FlightStack::Impl {
         if (&s->scan_pool[rt::PoolHandle{i}] == &scan) handle.index = i;
       }
       if (!handle.valid()) return;
-      bump(s->scans_received);
+      s->bump(kScansReceived);
       s->scan_arrival_ns[handle.index] = now_ns;
       if (!s->scan_ring.try_push(handle)) {
         (void)s->scan_pool.release(handle);
-        bump(s->scans_dropped_queue_full);
+        s->bump(kScansDroppedQueueFull);
         return;
       }
       s->last_scan_ns.store(now_ns, std::memory_order_release);
@@ -191,10 +216,10 @@ struct FlightStack::Impl {
 
   void push_gyro(const GyroSample& g) {
     if (gyro_ring.try_push(g)) {
-      bump(gyro_samples);
+      bump(kGyroSamples);
       last_gyro_ns.store(g.stamp_ns, std::memory_order_release);
     } else {
-      bump(gyro_dropped_queue_full);
+      bump(kGyroDroppedQueueFull);
     }
   }
 
@@ -223,7 +248,7 @@ struct FlightStack::Impl {
           s->session->request_offboard();
           offboard_requested = true;
           retry_at_ns = now + 5 * kNsPerS;
-          bump(s->offboard_requests);
+          s->bump(kOffboardRequests);
         }
       }
       s->session->step(now);
@@ -238,7 +263,7 @@ struct FlightStack::Impl {
         o.orientation_wxyz = {q.w(), q.x(), q.y(), q.z()};
         s->odometry.publish(o);
         (void)s->odometry_ring.try_push(o);  // a full ring means mapping is behind: it keeps the newest it has
-        bump(s->odometry_samples);
+        s->bump(kOdometrySamples);
       }
       AutopilotStatus st;
       st.phase = static_cast<std::uint8_t>(s->session->phase());
@@ -274,7 +299,7 @@ struct FlightStack::Impl {
       if (h.any() && following) {  // DESIGN §8: a sensor or the link failed: stop where we are
         s->follower->hold(pose.position, pose.yaw_rad());
         following = false;
-        bump(s->failsafe_holds);
+        s->bump(kFailsafeHolds);
       }
       if (s->path_ready.load(std::memory_order_acquire) &&
           st.phase == static_cast<std::uint8_t>(ap::OffboardPhase::kActive) && !h.any()) {
@@ -282,15 +307,15 @@ struct FlightStack::Impl {
         s->path_ready.store(false, std::memory_order_release);
         if (ok.ok()) {
           following = true;
-          bump(s->paths_started);
+          s->bump(kPathsStarted);
         } else {
-          bump(s->paths_rejected);
+          s->bump(kPathsRejected);
         }
       }
       const mission::GuidanceSetpoint g = s->follower->update(now, pose);
       if (following && s->follower->finished()) {
         following = false;
-        bump(s->paths_completed);
+        s->bump(kPathsCompleted);
       }
       SetpointSample sp;
       sp.stamp_ns = now;
@@ -298,7 +323,7 @@ struct FlightStack::Impl {
       sp.velocity_enu_mps = {g.velocity_enu_mps.x(), g.velocity_enu_mps.y(), g.velocity_enu_mps.z()};
       sp.yaw_enu_rad = g.yaw_rad;
       s->setpoint.publish(sp);
-      bump(s->setpoints_published);
+      s->bump(kSetpointsPublished);
     }
   } guidance_task;
 
@@ -322,18 +347,18 @@ struct FlightStack::Impl {
     void integrate(const LidarScan& scan, TimeNs arrival_ns) {
       const DeskewResult d = deskew_scan(scan, arrival_ns, s->history, s->config.lidar.body_to_lidar, s->deskewed);
       if (!d.ok) {
-        bump(s->scans_without_pose);
+        s->bump(kScansWithoutPose);
         return;
       }
       const map::ScanStats stats =
           s->voxel_map->integrate_points(std::span(s->deskewed.data(), scan.size()), d.sensor_end_world, d.end_ns);
       if (!stats.ok()) {
-        bump(s->scans_rejected);
+        s->bump(kScansRejected);
         return;
       }
-      bump(s->scans_integrated);
-      if (d.used_gyro) bump(s->scans_deskewed_with_imu);
-      bump(s->returns_integrated, stats.returns_integrated);
+      s->bump(kScansIntegrated);
+      if (d.used_gyro) s->bump(kScansDeskewedWithImu);
+      s->bump(kReturnsIntegrated, stats.returns_integrated);
     }
   } mapping_task;
 
@@ -353,9 +378,9 @@ struct FlightStack::Impl {
       AutopilotStatus st;
       (void)s->autopilot_status.read(st);
       h.autopilot_link_lost = !st.link_alive && now - first_ns > s->config.autopilot.session.link_timeout_ns;
-      if (h.lidar_silent && !last.lidar_silent) bump(s->lidar_silent_events);
-      if (h.imu_silent && !last.imu_silent) bump(s->imu_silent_events);
-      if (h.autopilot_link_lost && !last.autopilot_link_lost) bump(s->link_lost_events);
+      if (h.lidar_silent && !last.lidar_silent) s->bump(kLidarSilentEvents);
+      if (h.imu_silent && !last.imu_silent) s->bump(kImuSilentEvents);
+      if (h.autopilot_link_lost && !last.autopilot_link_lost) s->bump(kLinkLostEvents);
       last = h;
       s->health.publish(h);
     }
@@ -375,9 +400,9 @@ struct FlightStack::Impl {
       if (s->snapshot_ready.load(std::memory_order_acquire)) {
         // Off the real-time threads' path: this allocates (OctoMap) and writes files.
         if (s->write_map(*s->snapshot_map).ok()) {
-          bump(s->snapshots_written);
+          s->bump(kSnapshotsWritten);
         } else {
-          bump(s->snapshot_failures);
+          s->bump(kSnapshotFailures);
         }
         (void)s->write_stats(/*include_drivers=*/false);
         // Clear the request first: mapping copies only while requested and not ready.
@@ -411,10 +436,29 @@ struct FlightStack::Impl {
   // Driver counters are plain integers their tasks write: included only once the tasks are stopped.
   Status write_stats(bool include_drivers) const;
   [[nodiscard]] FlightCounters read_counters() const {
+    const auto at = [&](Counter k) { return counters[k].load(std::memory_order_relaxed); };
     FlightCounters c;
-#define BALLAST_FC_READ(name) c.name = name.load(std::memory_order_relaxed);
-    BALLAST_FC_COUNTERS(BALLAST_FC_READ)
-#undef BALLAST_FC_READ
+    c.scans_received = at(kScansReceived);
+    c.scans_integrated = at(kScansIntegrated);
+    c.scans_deskewed_with_imu = at(kScansDeskewedWithImu);
+    c.scans_rejected = at(kScansRejected);
+    c.scans_without_pose = at(kScansWithoutPose);
+    c.scans_dropped_queue_full = at(kScansDroppedQueueFull);
+    c.returns_integrated = at(kReturnsIntegrated);
+    c.gyro_samples = at(kGyroSamples);
+    c.gyro_dropped_queue_full = at(kGyroDroppedQueueFull);
+    c.odometry_samples = at(kOdometrySamples);
+    c.setpoints_published = at(kSetpointsPublished);
+    c.offboard_requests = at(kOffboardRequests);
+    c.paths_started = at(kPathsStarted);
+    c.paths_rejected = at(kPathsRejected);
+    c.paths_completed = at(kPathsCompleted);
+    c.failsafe_holds = at(kFailsafeHolds);
+    c.lidar_silent_events = at(kLidarSilentEvents);
+    c.imu_silent_events = at(kImuSilentEvents);
+    c.link_lost_events = at(kLinkLostEvents);
+    c.snapshots_written = at(kSnapshotsWritten);
+    c.snapshot_failures = at(kSnapshotFailures);
     return c;
   }
   [[nodiscard]] nlohmann::json stats_json(bool include_drivers) const;
@@ -638,9 +682,9 @@ Status FlightStack::stop() {
   // The threads are joined: the live map is ours to read.
   Status map_status = s.write_map(*s.voxel_map);
   if (map_status.ok()) {
-    bump(s.snapshots_written);
+    s.bump(kSnapshotsWritten);
   } else {
-    bump(s.snapshot_failures);
+    s.bump(kSnapshotFailures);
   }
   Status stats_status = s.write_stats(/*include_drivers=*/true);
   if (!map_status.ok()) return map_status;
@@ -773,12 +817,10 @@ nlohmann::json FlightStack::Impl::stats_json(bool include_drivers) const {
                       {"cycle_max_us", static_cast<double>(gs.cycle_max_ns) / 1e3}});
   }
   j["groups"] = groups;
-  const FlightCounters c = read_counters();
-  nlohmann::json counters;
-#define BALLAST_FC_JSON(name) counters[#name] = c.name;
-  BALLAST_FC_COUNTERS(BALLAST_FC_JSON)
-#undef BALLAST_FC_JSON
-  j["counters"] = counters;
+  nlohmann::json by_name;
+  for (std::size_t k = 0; k < kCounterCount; ++k)
+    by_name[kCounterNames[k]] = counters[k].load(std::memory_order_relaxed);
+  j["counters"] = by_name;
   j["map"] = {{"resolution_m", config.map.resolution_m}, {"voxels", voxel_map->voxel_count()}};
   if (!include_drivers) return j;
   const ouster::ScanAssemblerStats& a = lidar_driver->assembler().stats();

@@ -63,9 +63,9 @@ struct LockstepRig {
     const TimeNs end = exec.next_tick_ns() + duration_ns;
     while (exec.next_tick_ns() <= end) {
       const TimeNs tick = exec.next_tick_ns();
-      bench.step(tick);  // the world up to the tick: packets, IMU bytes, autopilot messages
-      // pty bytes reach the other end through the kernel's tty work queue, not synchronously.
-      std::this_thread::sleep_for(std::chrono::microseconds(20));
+      // The world up to the tick: packets, IMU bytes, autopilot messages. pty bytes reach the other end
+      // through the kernel's tty work queue, not synchronously: give it a moment after an IMU packet.
+      if (bench.step(tick)) std::this_thread::sleep_for(std::chrono::microseconds(20));
       (void)exec.run_tick();
     }
   }

@@ -180,7 +180,7 @@ TEST_F(FcLoopback, FliesOffboardMapsScansFollowsThePathAndStopsCleanlyOnSigterm)
       const std::string out = fc.out();
       if (std::regex_search(out, m, lidar_port)) bench.set_lidar_port(static_cast<std::uint16_t>(std::stoi(m[1])));
     }
-    bench.step(now);
+    (void)bench.step(now);
     const bool at_end = (bench.position_enu - Eigen::Vector3d(1.0, 1.0, 1.0)).norm() < 0.02;
     if (at_end && !path_done) {
       path_done = true;

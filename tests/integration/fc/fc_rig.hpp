@@ -194,13 +194,14 @@ struct Bench {
     return m;
   }
 
-  /// One step of every device at `now_ns`.
-  void step(TimeNs now_ns) {
+  /// One step of every device at `now_ns`. True when the VN-100 wrote a packet.
+  bool step(TimeNs now_ns) {
     vn100->service_commands();
-    (void)vn100->step(now_ns, imu_measurement(now_ns));
+    const bool imu_written = vn100->step(now_ns, imu_measurement(now_ns));
     track_setpoint(now_ns);
     px4->step(now_ns);
     (void)send_lidar_due(now_ns);
+    return imu_written;
   }
 
   drivers::io::UniqueFd vn100_slave_keepalive;
