@@ -382,8 +382,11 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
   mission::RouteStatus s = global_->plan_to_point(h_.map(), here, target);
   if (s != mission::RouteStatus::kOk) {
     // The exact point may be blocked by a voxel: the nearest free point of a small box around it.
-    const map::Aabb box = map::Aabb::from_center_size(target, Eigen::Vector3d(0.8, 0.8, 0.6));
-    s = global_->plan_to_box(h_.map(), here, box, max_height_m_);
+    for (const double size : {0.8, 1.6}) {
+      const map::Aabb box = map::Aabb::from_center_size(target, Eigen::Vector3d(size, size, 0.75 * size));
+      s = global_->plan_to_box(h_.map(), here, box, max_height_m_);
+      if (s == mission::RouteStatus::kOk) break;
+    }
   }
   if (s != mission::RouteStatus::kOk) {
     emit("no_route",
@@ -412,8 +415,17 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
     for (auto& p : w) p.yaw_rad = std::remainder(p.yaw_rad + std::numbers::pi, 2.0 * std::numbers::pi);
   }
   if (w.empty()) return false;
-  // To the passage's start with the through heading, then straight through at the slow speed.
-  if (!fly_to_point(w.front().position_enu, config_.transit_timeout_s, "to a known manhole")) return false;
+  // To the passage's start with the through heading, then straight through at the slow speed. When the
+  // start does not link to the global graph (it is where the robot stopped after the first traversal, and
+  // that vertex may have been dropped), the robot joins the through path at its first waypoint that links,
+  // up to half-way (still in front of the wall).
+  std::size_t first = 0;
+  for (; first < std::max<std::size_t>(1, w.size() / 2); ++first) {
+    if (fly_to_point(w[first].position_enu, config_.transit_timeout_s, "to a known manhole")) break;
+    if (battery_preempted_) return false;
+  }
+  if (first == std::max<std::size_t>(1, w.size() / 2)) return false;
+  w.erase(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(first));
   const mission::Path align = single_stop(w.front().position_enu, w.front().yaw_rad, 0.3);
   if (h_.fly(align, seconds_to_ns(10.0)).outcome != sitl::FlightOutcome::kCompleted) return false;
   const sitl::FlightResult r = h_.fly(to_path(w), seconds_to_ns(config_.traverse_timeout_s));

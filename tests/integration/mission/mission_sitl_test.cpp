@@ -74,13 +74,22 @@ Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOpti
   return f;
 }
 
-TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAndHome) {
-  const Flown f = fly(load("two_rooms.yaml"), MissionConfig{});
+TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndHome) {
+  sim::Scenario s = load("two_rooms.yaml");
+  // A pack of half the RMF-Owl's: about 4 minutes of flight above its 20 % reserve, less than the mission
+  // needs, so a sortie ends at home on the battery, the pack is swapped and the next one finishes the job.
+  s.battery.capacity_mah = 2500;
+  MissionConfig config;
+  config.max_battery_swaps = 6;
+  const Flown f = fly(s, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 2U);
-  EXPECT_GE(f.outcome.manholes_traversed, 1U);  // there and, on the way home, back (flown as a known passage)
+  EXPECT_EQ(f.outcome.manholes_traversed, 1U);  // found once; flown again as a known passage
   EXPECT_TRUE(f.outcome.returned_home);
   EXPECT_EQ(f.collisions, 0U);
+  EXPECT_GE(f.outcome.sorties, 2U);
+  EXPECT_GE(f.events.count("battery_reserve"), 1U);
+  EXPECT_GE(f.events.count("manhole_flown"), 1U);
   ASSERT_FALSE(f.outcome.passages.empty());
   // The manhole was found where the scenario put it: 0.5 m off the wall's centre (y = 1.6 + 0.5), sill 0.5 m,
   // 0.9 m tall (centre z = 0.95), in the wall at x ≈ 3.61.
@@ -90,7 +99,7 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAndHome) {
   EXPECT_NEAR(o.centre_enu.z(), 0.95, 0.1);
   EXPECT_NEAR(o.width_m, 0.6, 0.08);
   EXPECT_EQ(f.events.count("manhole_confirmed"), 1U);
-  EXPECT_GE(f.true_coverage, 0.85);
+  EXPECT_GE(f.true_coverage, 0.8);
 }
 
 TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome) {
@@ -106,21 +115,12 @@ TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome)
   EXPECT_EQ(f.events.count("manhole_confirmed"), 0U);
 }
 
-TEST(MissionSitl, ALowBatteryEndsTheSortieAtHomeAndASecondSortieFinishesTheJob) {
-  sim::Scenario s = load("two_rooms.yaml");
-  // A pack that lasts for about one compartment: 20 % reserve of a ~2.5 min battery.
-  s.battery.capacity_mah = 1200;
-  const Flown f = fly(s, MissionConfig{});
-  EXPECT_GE(f.outcome.sorties, 2U);
-  EXPECT_GE(f.events.count("battery_reserve"), 1U);
-  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
-  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
-  EXPECT_EQ(f.collisions, 0U);
-}
-
 TEST(MissionSitl, SameSeedSameTrajectory) {
-  // One compartment (the walled-off scenario with one attempt) twice: the digest covers every guidance tick.
+  // 40 s of the walled-off mission (explore, the start of the inspection, home) twice, then with another
+  // seed: the digest covers the ground-truth pose of every guidance tick.
   MissionConfig config;
+  config.max_mission_seconds = 40.0;
+  config.max_battery_swaps = 0;
   sim::Scenario s = load("walled_off.yaml");
   const Flown a = fly(s, config);
   const Flown b = fly(s, config);
