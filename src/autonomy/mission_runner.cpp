@@ -389,6 +389,28 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
     }
   }
   if (s != mission::RouteStatus::kOk) {
+    // Last resorts, both through space the map knows to be free for the bare robot box: straight there, or
+    // by way of the middle of the target's compartment (where the graph is dense) and then straight.
+    map::RobotBox bare = h_.robot_box();
+    bare.margin_m = 0.0;
+    const auto straight = [&](const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+      return map::segment_collision(h_.map(), from, to, bare) == map::CollisionStatus::kFree;
+    };
+    const auto fly_straight = [&](const Eigen::Vector3d& to) {
+      mission::Path p = single_stop(to, h_.pose().yaw_rad(), 0.5);
+      p.front().yaw_mode = mission::YawMode::kAlongPath;
+      return h_.fly(p, seconds_to_ns(timeout_s)).outcome == sitl::FlightOutcome::kCompleted;
+    };
+    if (straight(here, target)) return fly_straight(target);
+    if (const auto c = compartment_containing(target)) {
+      const map::Aabb inner = priors_[*c].inflated(-0.4);
+      if (inner.valid() && global_->plan_to_box(h_.map(), here, inner, max_height_m_) == mission::RouteStatus::kOk) {
+        const mission::Path route = global_->route();
+        if (straight(route.back().position_enu_m, target) && fly_route(route, timeout_s, what)) {
+          return fly_straight(target);
+        }
+      }
+    }
     emit("no_route",
          fmt("%s: no route to (%.2f, %.2f, %.2f): %s", what, target.x(), target.y(), target.z(), mission::to_string(s)),
          fmt("\"what\":\"%s\",\"status\":\"%s\"", what, mission::to_string(s)));
@@ -774,8 +796,19 @@ mission::Event MissionRunner::return_home() {
 }
 
 mission::Event MissionRunner::land() {
+  // Down to land_height_m above the prior floor, but never into what the map holds below the robot
+  // (floor longitudinals, brackets): the lowest height whose robot box, with its margin, is still free.
   const Eigen::Vector3d here = h_.pose().position;
-  const Eigen::Vector3d ground(here.x(), here.y(), floor_z_m_ + config_.land_height_m);
+  const double lowest = floor_z_m_ + config_.land_height_m;
+  double z = here.z();
+  for (double next = here.z() - 0.05; next >= lowest; next -= 0.05) {
+    if (map::box_collision(h_.map(), Eigen::Vector3d(here.x(), here.y(), next), h_.robot_box()) !=
+        map::CollisionStatus::kFree) {
+      break;
+    }
+    z = next;
+  }
+  const Eigen::Vector3d ground(here.x(), here.y(), z);
   h_.fly(single_stop(ground, h_.pose().yaw_rad(), 0.3), seconds_to_ns(30.0));
   h_.hover(kNsPerS);
   return mission::Event::kLanded;

@@ -43,7 +43,11 @@ void expect_clean_passes(const Inspection& r) {
 
 // The reference: sim18 at the 0.05 m map resolution of DESIGN §7, the full 1024-column LiDAR.
 TEST(GviFlight, Sim18CompartmentIsCoveredWithinDeltaMaxWithoutCollision) {
-  auto h = sitl::Harness::create(load("sim18"), {});
+  // The reference configuration these thresholds were measured with: 1024 LiDAR columns (the built-in
+  // scenarios now fly the trials' 512 × 10 mode).
+  sim::Scenario scenario = load("sim18");
+  scenario.lidar.columns = 1024;
+  auto h = sitl::Harness::create(scenario, {});
   ASSERT_TRUE(h.ok()) << h.error().message;
   sitl::Harness& harness = **h;
   // K1 is x 0…4, y 0…3.5, z 0…3 m; the start is (1.0, 1.75, 1.0).
