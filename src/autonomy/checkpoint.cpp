@@ -13,7 +13,9 @@ namespace {
 constexpr char kMapMagic[8] = {'B', 'L', 'S', 'T', 'M', 'A', 'P', '1'};
 constexpr char kSeenMagic[8] = {'B', 'L', 'S', 'T', 'S', 'E', 'E', '1'};
 
-const char* state_name(mission::CompartmentState s) {
+}  // namespace
+
+const char* compartment_state_name(mission::CompartmentState s) {
   switch (s) {
     case mission::CompartmentState::kUnvisited:
       return "unvisited";
@@ -27,10 +29,12 @@ const char* state_name(mission::CompartmentState s) {
   return "?";
 }
 
+namespace {
+
 bool state_from(const std::string& s, mission::CompartmentState* out) {
   for (const auto c : {mission::CompartmentState::kUnvisited, mission::CompartmentState::kExplored,
                        mission::CompartmentState::kInspected, mission::CompartmentState::kUnreachable}) {
-    if (s == state_name(c)) {
+    if (s == compartment_state_name(c)) {
       *out = c;
       return true;
     }
@@ -74,7 +78,7 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
   j["digest"] = c.digest;
   j["manholes_traversed"] = c.manholes_traversed;
   j["traversal_aborts"] = c.traversal_aborts;
-  for (const auto s : c.states) j["states"].push_back(state_name(s));
+  for (const auto s : c.states) j["states"].push_back(compartment_state_name(s));
   j["compartment_seconds"] = c.compartment_seconds;
   j["passages"] = nlohmann::json::array();
   for (const Passage& p : c.passages) {

@@ -33,6 +33,9 @@ struct Checkpoint {
   std::vector<double> compartment_seconds;
 };
 
+/// "unvisited", "explored", "inspected", "unreachable" (the checkpoint's and the report's spelling).
+const char* compartment_state_name(mission::CompartmentState state);
+
 Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& checkpoint, const map::VoxelMap& map,
                         const std::vector<float>& seen_distance_m);
 /// Reads DIR/checkpoint/state.json (and, when given, the map into `map`, which must have the saved lattice, and

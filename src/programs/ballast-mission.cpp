@@ -57,20 +57,6 @@ class PacedRecorder final : public autonomy::MissionObserver {
   std::chrono::steady_clock::time_point wall_start_;
 };
 
-std::string state_name(mission::CompartmentState s) {
-  switch (s) {
-    case mission::CompartmentState::kUnvisited:
-      return "unvisited";
-    case mission::CompartmentState::kExplored:
-      return "explored";
-    case mission::CompartmentState::kInspected:
-      return "inspected";
-    case mission::CompartmentState::kUnreachable:
-      return "unreachable";
-  }
-  return "?";
-}
-
 template <typename F>
 void write_or_warn(const std::filesystem::path& file, F&& write, bool& ok) {
   const Status s = write(file);
@@ -281,7 +267,8 @@ int main(int argc, char** argv) {
   report.compartments = autonomy::compartment_coverage(h.simulator());
   for (std::size_t c = 0; c < report.compartments.size(); ++c) {
     // The simulator's compartments and the blueprint's are the same list (the blueprint is derived from it).
-    if (c < outcome.compartment_states.size()) report.compartments[c].state = state_name(outcome.compartment_states[c]);
+    if (c < outcome.compartment_states.size())
+      report.compartments[c].state = autonomy::compartment_state_name(outcome.compartment_states[c]);
     if (c < outcome.compartment_seconds.size()) report.compartments[c].seconds = outcome.compartment_seconds[c];
   }
   const rt::Executive& exec = h.executive();
