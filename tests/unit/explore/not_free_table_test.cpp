@@ -172,7 +172,7 @@ TEST(NotFreeTable, RefusesARegionBeyondItsCapacityAndThenUsesTheMap) {
 }
 
 TEST(NotFreeTable, BuildAndChecksDoNotAllocate) {
-  map::VoxelMap m = blotched_room(0.05);
+  map::VoxelMap m = blotched_room(0.1);
   NotFreeTable table(4'000'000);
   const map::RobotBox robot;
   SampleStream rng(13, 4);
