@@ -87,6 +87,12 @@ Status validate(const GviConfig& c) {
   if (!(c.yaw_rate_radps >= 0.0) || !std::isfinite(c.yaw_rate_radps)) {
     return bad("yaw_rate_radps", ">= 0", c.yaw_rate_radps);
   }
+  if (!(c.order_distance_weight >= 0.0) || !std::isfinite(c.order_distance_weight)) {
+    return bad("order_distance_weight", ">= 0", c.order_distance_weight);
+  }
+  if (!(c.order_accel_mps2 >= 0.0) || !std::isfinite(c.order_accel_mps2)) {
+    return bad("order_accel_mps2", ">= 0", c.order_accel_mps2);
+  }
   if (!(c.nominal_speed_mps > 0.0) || !std::isfinite(c.nominal_speed_mps)) {
     return bad("nominal_speed_mps", "> 0", c.nominal_speed_mps);
   }
@@ -447,7 +453,8 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
           const double yaw_j = viewpoints[static_cast<std::size_t>(out.node_viewpoints[j])].yaw_rad;
           turn_s = std::abs(wrap_angle_rad(yaw_j - yaw_i)) / config.yaw_rate_radps;
         }
-        const double t = std::max(out.costs_m(i, j) / config.nominal_speed_mps, turn_s);
+        const double fly_s = leg_flying_time_s(out.costs_m(i, j), config);
+        const double t = std::max(fly_s, turn_s) + config.order_distance_weight * fly_s;
         out.tsp_costs(i, j) = t;
         out.tsp_costs(j, i) = t;
       }
@@ -464,6 +471,15 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
   out.cost_m = tsp::open_path_cost(out.costs_m, out.order);
   out.tsp_iterations = tour.iterations;
   return out;
+}
+
+double leg_flying_time_s(double distance_m, const GviConfig& config) {
+  const double v = config.nominal_speed_mps;
+  const double a = config.order_accel_mps2;
+  if (!(a > 0.0)) return distance_m / v;
+  // Rest to rest: a triangle below 2 · v²/(2a) = v²/a, else a trapezoid with v/a of accelerating and braking.
+  if (distance_m < v * v / a) return 2.0 * std::sqrt(distance_m / a);
+  return distance_m / v + v / a;
 }
 
 // ---- line 13 --------------------------------------------------------------------------------------------

@@ -87,6 +87,15 @@ struct GviConfig {
   /// 0 = order by distance (the paper).
   double yaw_rate_radps = 0.0;
   double nominal_speed_mps = 1.0;      ///< > 0: guidance's cruise speed, for the flight-time cost
+  /// ≥ 0, with yaw_rate_radps > 0: adds this × d / nominal_speed to each pair's flight-time cost. The max()
+  /// alone is indifferent between a short leg with a large turn and a long leg with none; the real flight is
+  /// not (corner slow-downs, braking before a capped leg), and a long detour costs battery.
+  double order_distance_weight = 0.0;
+  /// ≥ 0, with yaw_rate_radps > 0: guidance's along-path acceleration (m/s²). > 0: a leg's flying time is
+  /// that of a rest-to-rest trapezoid (accelerate to nominal_speed, cruise, brake; a triangle when the leg is
+  /// too short), not d / nominal_speed: viewpoints scattered in 3-D make a corner at nearly every one, and
+  /// guidance brakes for corners, so short legs are flown stop-and-go (measured: ≈ 2× the d / v estimate).
+  double order_accel_mps2 = 0.0;
   std::int64_t tsp_iterations = 2000;  ///< ≥ 0: perturbation rounds (binding: reproducible order)
   TimeNs tsp_time_ns = 5 * kNsPerS;    ///< > 0: safety limit on the solver's wall time
   // ── line 13: path ──
@@ -205,6 +214,10 @@ struct VisitOrder {
   double tsp_cost = 0.0;         ///< open-path cost of `order` over tsp_costs
   std::int64_t tsp_iterations = 0;
 };
+
+/// The flying time (s) line 12 counts for a leg of distance_m: distance_m / nominal_speed_mps, or with
+/// order_accel_mps2 > 0 the rest-to-rest trapezoid (triangle) at that acceleration.
+[[nodiscard]] double leg_flying_time_s(double distance_m, const GviConfig& config);
 
 /// Line 12. Runs Dijkstra from each selected vertex (`trees` receives one tree per node of `selected`, in that
 /// order), fills the cost matrix and solves the open-path TSP from node 0. `node_viewpoints` gives each node's

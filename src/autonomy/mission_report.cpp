@@ -119,6 +119,9 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
   out << fmt("  \"mission_time_s\": %.2f,\n  \"path_length_m\": %.2f,\n", r.mission_time_s, r.path_length_m);
   out << fmt("  \"V_E_tot_m3\": %.2f,\n  \"S_mapped_m2\": %.2f,\n  \"S_C_tot_m2\": %.2f,\n  \"lambda_C\": %.5f,\n",
              m.known_volume_m3, m.mapped_surface_m2, m.inspected_surface_m2, m.coverage_ratio);
+  out << fmt("  \"lambda_C_all_mapped\": %.5f,\n  \"S_mapped_all_m2\": %.2f,\n  \"vc_reach_top_m\": %s,\n",
+             r.surface_all.coverage_ratio, r.surface_all.mapped_surface_m2,
+             std::isfinite(r.reach_top_m) ? fmt("%.3f", r.reach_top_m).c_str() : "null");
   out << fmt("  \"true_coverage\": %.5f,\n  \"inspectable_m2\": %.2f,\n  \"seen_inspectable_m2\": %.2f,\n",
              r.true_coverage, r.inspectable_m2, r.seen_inspectable_m2);
   out << fmt("  \"rho_points_per_m2\": %.1f,\n  \"delta_max_m\": %.3f,\n  \"map_resolution_m\": %.3f,\n",
@@ -187,7 +190,14 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
   out << "\nλ_C is the share of the mapped V_C surface (voxel faces on free space) the camera saw within δ_max, "
          "from the robot's own map, as in the paper. *True coverage* is the simulator's ground truth: the share of "
          "the V_C surface that is inspectable at all (seen-able from some collision-free pose under the height cap) "
-         "that the camera saw within δ_max.\n\n";
+         "that the camera saw within δ_max.";
+  if (std::isfinite(r.reach_top_m)) {
+    out << fmt(" Under the height cap V_C stops at z = %.2f m, the highest surface the camera can see within δ_max "
+               "from under the cap; over all the mapped surface, above that too, λ_C is %.2f %% (%.1f of %.1f m²).",
+               r.reach_top_m, 100.0 * r.surface_all.coverage_ratio, r.surface_all.inspected_surface_m2,
+               r.surface_all.mapped_surface_m2);
+  }
+  out << "\n\n";
   out << "## Mission\n\n| field | value |\n|---|---|\n";
   out << fmt("| mission time | %.1f s (simulated) |\n| path length | %.1f m |\n| min clearance | %.3f m |\n",
              r.mission_time_s, r.path_length_m, r.min_clearance_m);

@@ -41,7 +41,12 @@ struct MissionReport {
   double min_clearance_m = 0.0;
   double mission_time_s = 0.0;
   double path_length_m = 0.0;
-  map::SurfaceMetrics surface;  ///< V_E,tot, S (mapped), S_C,tot, λ_C, ϱ from the robot's map
+  /// V_E,tot, S (mapped), S_C,tot, λ_C, ϱ from the robot's map, over V_C within the camera's reach: the
+  /// chosen surfaces minus what lies above reach_top_m (no pose under the height cap sees it within δ_max).
+  map::SurfaceMetrics surface;
+  /// The same over every mapped V_C surface, above the reach too (λ_C without the height cap's exclusion).
+  map::SurfaceMetrics surface_all;
+  double reach_top_m = 0.0;  ///< +inf without a height cap
   double true_coverage = 0.0;
   double inspectable_m2 = 0.0;
   double seen_inspectable_m2 = 0.0;

@@ -312,6 +312,95 @@ bool MissionRunner::wide_route(std::span<const mission::Waypoint> route) const {
   return true;
 }
 
+bool MissionRunner::open_window(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
+                                std::array<Eigen::Vector3d, 3>& points) const {
+  const ExpectedWall wall = expected_wall(priors_[from], priors_[to]);
+  const int i = wall.axis;
+  const int j = 1 - i;
+  const map::RobotBox robot = h_.robot_box();
+  const double c = config_.transit_clearance_m;
+  // Where the wall really is: the blueprint may be off by a few decimetres, so the plane is the densest layer
+  // of occupied voxels within ±0.4 m of the expected one, over the shared wall's extent.
+  const map::VoxelMap& m = h_.map();
+  const double res = m.grid().resolution_m();
+  const double z_lo = std::max(priors_[from].min_m.z(), priors_[to].min_m.z());
+  const double z_hi = std::min(priors_[from].max_m.z(), priors_[to].max_m.z());
+  double plane_m = wall.coordinate_m;
+  std::size_t densest = 0;
+  for (double d = -0.4; d <= 0.4 + 1e-9; d += res) {
+    std::size_t n = 0;
+    for (double y = wall.lateral_min_m; y <= wall.lateral_max_m; y += res) {
+      for (double z = z_lo; z <= z_hi; z += res) {
+        Eigen::Vector3d p;
+        p[i] = wall.coordinate_m + d;
+        p[j] = y;
+        p.z() = z;
+        n += m.occupancy_at(p) == map::Occupancy::kOccupied ? 1U : 0U;
+      }
+    }
+    if (n > densest) {
+      densest = n;
+      plane_m = wall.coordinate_m + d;
+    }
+  }
+  // The window: the robot box plus the clearance across the passage, 0.15 m either side of the plate along
+  // the normal (stiffeners and webs beside the opening are the approach's business: the robot box's check).
+  map::RobotBox window;
+  window.margin_m = 0.0;
+  window.size_m = robot.size_m + Eigen::Vector3d::Constant(2.0 * (robot.margin_m + c));
+  window.size_m[i] = 0.3;
+  const double step = std::max(0.1, 2.0 * res);
+  const double half_j = 0.5 * window.size_m[j];
+  const double half_z = 0.5 * window.size_m.z();
+  const double z_min = z_lo + half_z;
+  const double z_max = std::min(z_hi, max_height_m_ + robot.half_extents_m().z()) - half_z;
+  double best = kInf;
+  for (double y = wall.lateral_min_m + half_j; y <= wall.lateral_max_m - half_j + 1e-9; y += step) {
+    for (double z = z_min; z <= z_max + 1e-9; z += step) {
+      Eigen::Vector3d w;
+      w[i] = plane_m;
+      w[j] = y;
+      w.z() = std::min(z, max_height_m_);
+      const double d = (w - near).squaredNorm();
+      if (d >= best) continue;
+      if (map::box_collision(h_.map(), w, window) != map::CollisionStatus::kFree) continue;
+      best = d;
+      points[1] = w;
+    }
+  }
+  if (!std::isfinite(best)) return false;
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  n[i] = wall.direction;
+  points[0] = points[1] - 0.8 * n;
+  points[2] = points[1] + 0.8 * n;
+  return true;
+}
+
+bool MissionRunner::route_through_window(std::size_t from, std::size_t to, mission::Path& route) {
+  std::array<Eigen::Vector3d, 3> w;
+  if (!adjacent(from, to) || !open_window(from, to, h_.pose().position, w)) return false;
+  for (std::size_t k = 1; k < w.size(); ++k) {
+    if (map::segment_collision(h_.map(), w[k - 1], w[k], h_.robot_box()) != map::CollisionStatus::kFree) return false;
+  }
+  if (global_->plan_to_point(h_.map(), h_.pose().position, w[0]) != mission::RouteStatus::kOk) return false;
+  route = global_->route();
+  for (std::size_t k = 1; k < w.size(); ++k) {
+    mission::Waypoint p;
+    p.position_enu_m = w[k];
+    route.push_back(p);
+  }
+  last_window_ = w[1];
+  return true;
+}
+
+void MissionRunner::announce_window(std::size_t from, std::size_t to) {
+  emit("open_window",
+       fmt("%s -> %s: through the opening's free window at (%.2f, %.2f, %.2f)", ids_[from].c_str(), ids_[to].c_str(),
+           last_window_.x(), last_window_.y(), last_window_.z()),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"centre\":[%.3f,%.3f,%.3f]", ids_[from].c_str(), ids_[to].c_str(),
+           last_window_.x(), last_window_.y(), last_window_.z()));
+}
+
 mission::NextCompartmentQuery MissionRunner::next_query() {
   std::vector<double>& graph_m = graph_m_;
   std::vector<double>& straight_m = straight_m_;
@@ -336,7 +425,13 @@ mission::NextCompartmentQuery MissionRunner::next_query() {
       if (inner.valid() && global_->plan_to_box(h_.map(), here, inner, max_height_m_) == mission::RouteStatus::kOk &&
           wide_route(global_->route())) {
         graph_m[c] = global_->route_length_m();
+      } else if (mission::Path via; route_through_window(physical_, c, via)) {
+        graph_m[c] = global_->route_length_m() + 1.6;  // to the window's front, then 0.8 m each side of it
       }
+    } else if (std::any_of(passages_.begin(), passages_.end(), [c](const Passage& p) { return p.to == c && p.open; })) {
+      // Known large openings all the way (an earlier sortie went there): a transit along them.
+      const double cost = passage_route_cost_m(physical_, c);
+      if (std::isfinite(cost)) graph_m[c] = cost;
     }
     // Behind a wall: through known passages to a compartment that shares a wall with it, then across.
     double best = kInf;
@@ -423,10 +518,14 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   if (passage.open) {  // a large opening: the global graph through mapped free space
     const std::size_t to = reverse ? passage.from : passage.to;
     const map::Aabb inner = priors_[to].inflated(-0.4);
-    if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) != mission::RouteStatus::kOk) {
+    mission::Path route;
+    if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) == mission::RouteStatus::kOk) {
+      route = global_->route();
+    } else if (route_through_window(reverse ? passage.to : passage.from, to, route)) {
+      announce_window(reverse ? passage.to : passage.from, to);
+    } else {
       return false;
     }
-    const mission::Path route = global_->route();
     if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) return false;
     physical_ = to;
     return true;
@@ -603,12 +702,20 @@ mission::Event MissionRunner::transit() {
   const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
   if (battery_low()) return mission::Event::kBatteryReserve;
   if (target == physical_) return mission::Event::kArrived;  // a new sortie resuming where it is
+  if (passage_route(physical_, target).size() >= 2) {  // known passages all the way (an earlier sortie)
+    if (fly_to_compartment(target)) return mission::Event::kArrived;
+    return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
+  }
   const map::Aabb inner = priors_[target].inflated(-0.4);
-  if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) != mission::RouteStatus::kOk ||
-      !wide_route(global_->route())) {
+  mission::Path route;
+  if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) == mission::RouteStatus::kOk &&
+      wide_route(global_->route())) {
+    route = global_->route();
+  } else if (route_through_window(physical_, target, route)) {
+    announce_window(physical_, target);
+  } else {
     return mission::Event::kNoPath;
   }
-  const mission::Path route = global_->route();
   if (!fly_route(route, config_.transit_timeout_s, "transit")) {
     return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
   }
@@ -831,6 +938,24 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   return true;
 }
 
+std::size_t MissionRunner::progress_score() const {
+  std::size_t n = 0;  // unvisited 0, explored 1, inspected or given up 2
+  for (std::size_t c = 0; c < priors_.size(); ++c) {
+    switch (modes_.state(c)) {
+      case mission::CompartmentState::kUnvisited:
+        break;
+      case mission::CompartmentState::kExplored:
+        n += 1;
+        break;
+      case mission::CompartmentState::kInspected:
+      case mission::CompartmentState::kUnreachable:
+        n += 2;
+        break;
+    }
+  }
+  return n;
+}
+
 TimeNs MissionRunner::mission_time_ns() const { return flight_ns_ + (h_.now_ns() - sortie_start_ns_); }
 
 MissionOutcome MissionRunner::run() {
@@ -855,6 +980,9 @@ MissionOutcome MissionRunner::run() {
   }
   std::uint32_t ignored_in_a_row = 0;
   std::uint32_t swaps = 0;  // in this run; a resumed run's first sortie is not a swap of its own
+  // The compartments' progress when the current sortie began: a sortie that moved none of them on (explored,
+  // inspected or given up) would be flown again the same way, so no new sortie follows it.
+  std::size_t progress_at_sortie_start = progress_score();
   const std::uint32_t allowed = config_.max_battery_swaps + (restored_ ? 1U : 0U);
   while (!modes_.finished() || (modes_.work_left() && swaps < allowed && !time_limit_hit_ && h_.collisions() == 0)) {
     if (ns_to_seconds(h_.now_ns()) > 1.5 * config_.max_mission_seconds + 600.0) {
@@ -862,7 +990,11 @@ MissionOutcome MissionRunner::run() {
       break;
     }
     if (modes_.finished()) {
-      // Landed at home with work left: a fresh battery and a new sortie.
+      // Landed at home with work left: a fresh battery and a new sortie, unless this one achieved nothing.
+      if (progress_score() == progress_at_sortie_start) {
+        end_reason_ = fmt("stopped: sortie %u moved no compartment on, another would fly the same way", sortie_);
+        break;
+      }
       ++swaps;
       ++sortie_;
       h_.swap_battery();
@@ -872,6 +1004,7 @@ MissionOutcome MissionRunner::run() {
       h_.hover(kNsPerS);
       physical_ = *compartment_containing(home_);
       record_transition(modes_.begin_sortie(h_.now_ns(), next_query()));
+      progress_at_sortie_start = progress_score();  // after begin_sortie's reset of the half-done compartments
       continue;
     }
     mission::Event e = mission::Event::kStart;

@@ -22,6 +22,7 @@
 //
 // Everything that happens is reported to a MissionObserver (the program writes it to events.jsonl,
 // path.csv and the progress line). Deterministic: same scenario, seed and configuration → same trajectory.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -76,10 +77,11 @@ struct MissionConfig {
   std::uint32_t view_points = 3;  ///< viewing points tried per approach (centre, then ±1 m along the wall)
   double traverse_timeout_s = 60.0;
 
-  std::uint32_t max_battery_swaps = 4;  ///< sorties after the first (0 = one sortie)
+  std::uint32_t max_battery_swaps = 24;  ///< sorties after the first (0 = one sortie); one that moves no
+                                         ///< compartment on ends the mission
   double homing_margin_s = 45.0;        ///< kept in hand when comparing time home with remaining endurance
   double land_height_m = 0.35;          ///< body centre above the prior floor when landed
-  double max_mission_seconds = 3600.0;  ///< simulated time limit: beyond it the mission returns home
+  double max_mission_seconds = 7200.0;  ///< simulated time limit: beyond it the mission returns home
 };
 
 /// Everything the observer may be told, in order.
@@ -162,6 +164,8 @@ class MissionRunner {
   [[nodiscard]] const std::vector<double>& compartment_seconds() const { return compartment_seconds_; }
   /// Simulated flight time so far, over all sorties (and runs, when resumed).
   [[nodiscard]] TimeNs mission_time_ns() const;
+  /// Σ over compartments of unvisited 0, explored 1, inspected or unreachable 2 (a sortie's progress).
+  [[nodiscard]] std::size_t progress_score() const;
 
   [[nodiscard]] const mission::MissionModes& modes() const { return modes_; }
   [[nodiscard]] const mission::GlobalGraph& global_graph() const { return *global_; }
@@ -181,6 +185,15 @@ class MissionRunner {
 
   mission::NextCompartmentQuery next_query();
   [[nodiscard]] bool wide_route(std::span<const mission::Waypoint> route) const;
+  /// A large opening in the wall between adjacent compartments `from` and `to`: the free window (the robot
+  /// box plus transit_clearance_m on every side, through the wall's thickness) nearest to `near`. Writes the
+  /// points 0.8 m in front of it, its centre and 0.8 m behind it. False when the shared wall has no such
+  /// window (a plain wall, or a manhole the robot passes only slowly and centred).
+  bool open_window(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
+                   std::array<Eigen::Vector3d, 3>& points) const;
+  /// Global route from the robot to the front of open_window(), then through it; false when there is none.
+  bool route_through_window(std::size_t from, std::size_t to, mission::Path& route);
+  void announce_window(std::size_t from, std::size_t to);  ///< the "open_window" event of the last route
   /// Flies compartment by compartment through known passages to `compartment`; false if there is no route
   /// or a flight fails.
   bool fly_to_compartment(std::size_t compartment);
@@ -227,6 +240,7 @@ class MissionRunner {
   bool time_limit_hit_ = false;
   bool battery_preempted_ = false;
   std::optional<mission::OpeningCandidate> chosen_opening_;
+  Eigen::Vector3d last_window_ = Eigen::Vector3d::Zero();  ///< centre of route_through_window's window
   std::function<void()> checkpoint_hook_;
   bool restored_ = false;
   std::string end_reason_;

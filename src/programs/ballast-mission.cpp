@@ -5,12 +5,15 @@
 // The same task code as the flight program (the rt executive's mapping and guidance tasks, the planners on
 // the robot's own map) runs against the simulator as fast as the machine allows; the report, the maps, the
 // trajectory and a picture land in --out.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <thread>
@@ -78,8 +81,8 @@ int main(int argc, char** argv) {
       .flag("realtime", "run at real time (the same as --speed-up 1)")
       .value("res", "M", "map voxel edge, m", "0.05")
       .value("threads", "N", "threads the mapping task splits each scan over (same map for any N)", "2")
-      .value("battery-swaps", "N", "sorties after the first when the battery reaches its reserve", "4")
-      .value("max-seconds", "S", "simulated time after which the robot returns home", "3600")
+      .value("battery-swaps", "N", "sorties after the first when the battery reaches its reserve (one that achieves nothing ends it)", "24")
+      .value("max-seconds", "S", "simulated time after which the robot returns home", "7200")
       .value("resume", "DIR", "continue an interrupted mission from DIR's log (a new sortie from home)")
       .flag("quiet", "no progress line")
       .epilog(
@@ -252,6 +255,17 @@ int main(int argc, char** argv) {
   }
   report.delta_max_m = scenario.mission.delta_max_m;
   report.map_resolution_m = resolution_m;
+  report.surface_all = map::compute_surface_metrics(h.map(), report.delta_max_m, vc);
+  // V_C within the camera's reach: with the body centre at most at the height cap, the camera (its mount
+  // height, its upper field edge) sees nothing within δ_max above this (plus half a voxel for voxel centres).
+  report.reach_top_m = std::numeric_limits<double>::infinity();
+  if (scenario.mission.max_flight_height_m < 1e6) {  // the scenario default 1e9 means no cap
+    const double up_rad =
+        std::min(0.5 * std::numbers::pi, (0.5 * scenario.camera.vfov_deg + scenario.camera.pitch_up_deg) * std::numbers::pi / 180.0);
+    report.reach_top_m = scenario.mission.max_flight_height_m + scenario.camera.mount_xyz_m.z() +
+                         report.delta_max_m * std::sin(up_rad) + 0.5 * resolution_m;
+    vc.exclude_z_band(report.reach_top_m, 1e300);
+  }
   report.surface = map::compute_surface_metrics(h.map(), report.delta_max_m, vc);
   const sim::CoverageReport truth = h.simulator().coverage();
   report.true_coverage = truth.true_coverage();

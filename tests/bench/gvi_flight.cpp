@@ -8,7 +8,8 @@
 // distance-ordered), measured in the same run.
 //
 //   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
-//                                      [--columns 512] [--passes 2] [--variant NAME]...
+//                                      [--columns 512] [--passes 2] [--corner-sharpness 4] [--max-accel 1]
+//                                      [--variant NAME]...
 #include "integration/inspect/gvi_flight.hpp"
 
 #include <algorithm>
@@ -57,6 +58,13 @@ const Variant kVariants[] = {
     {"one_heading", "mission with one (ESDF) heading per point", [](mission::GviConfig& c) { c.yaws_per_point = 1; }},
     {"two_headings", "mission with two headings per point", [](mission::GviConfig& c) { c.yaws_per_point = 2; }},
     {"min_gain_x4", "mission with 4 × Γ_v,min", [](mission::GviConfig& c) { c.min_gain_voxels *= 4; }},
+    {"distance_term", "mission with order_distance_weight 1 (time + distance)",
+     [](mission::GviConfig& c) { c.order_distance_weight = 1.0; }},
+    {"yaw_0.8", "mission planning with guidance's full 0.8 rad/s", [](mission::GviConfig& c) { c.yaw_rate_radps = 0.8; }},
+    {"accel_1", "mission ordered by rest-to-rest leg times at 1 m/s²",
+     [](mission::GviConfig& c) { c.order_accel_mps2 = 1.0; }},
+    {"accel_2", "mission ordered by rest-to-rest leg times at 2 m/s²",
+     [](mission::GviConfig& c) { c.order_accel_mps2 = 2.0; }},
 };
 
 int fail(const std::string& message) {
@@ -70,6 +78,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double resolution_m = 0.1;
   int columns = 512;
   int passes = 2;
+  double corner_sharpness = mission::GuidanceConfig{}.corner_sharpness;
+  double max_accel = mission::GuidanceConfig{}.max_accel_mps2;
   std::vector<std::string> wanted;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -84,11 +94,15 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       columns = std::stoi(args[++i]);
     } else if (a == "--passes" && has_value) {
       passes = std::max(1, std::stoi(args[++i]));
+    } else if (a == "--max-accel" && has_value) {
+      max_accel = std::stod(args[++i]);
+    } else if (a == "--corner-sharpness" && has_value) {
+      corner_sharpness = std::stod(args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
       return fail("unknown or incomplete argument '" + a +
-                  "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --variant NAME)");
+                  "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K --max-accel A --variant NAME)");
     }
   }
   auto loaded = sim::load_scenario(sim::resolve_scenario(scenario_name));
@@ -111,6 +125,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     sitl::HarnessOptions options;
     options.map_resolution_m = resolution_m;
     options.simulator.imu = false;
+    options.guidance.corner_sharpness = corner_sharpness;
+    options.guidance.max_accel_mps2 = max_accel;
     auto h = sitl::Harness::create(scenario, options);
     if (!h.ok()) return fail(h.error().message);
     sitl::Harness& harness = **h;
@@ -136,9 +152,10 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       std::snprintf(line, sizeof line,
                     "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
                     "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
-                    "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f}",
+                    "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
+                    "\"turn_rad\":%.1f,\"corner_sharpness\":%.1f,\"max_accel\":%.1f}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
-                    flight_s, pass.after.ratio(), r.collisions, pass.planning_ms);
+                    flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad, corner_sharpness, max_accel);
       std::cout << line << "\n" << std::flush;
     }
   }

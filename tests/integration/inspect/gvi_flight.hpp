@@ -117,8 +117,14 @@ struct Pass {
   mission::GviStats stats;
   std::size_t waypoints = 0;
   std::size_t stops = 0;
+  double tsp_cost = 0.0;        ///< the ordering's objective (s with a yaw rate, m without)
+  double turn_total_rad = 0.0;  ///< Σ |Δyaw| between consecutive viewpoint visits
   double max_waypoint_z_m = -std::numeric_limits<double>::infinity();
-  bool free_when_planned = true;  ///< every segment of the path passed the swept-box check on the map
+  /// Every segment of the path passed the swept-box check on the map when planned. The first may pass with
+  /// the bare box (no margin) when the robot starts within its margin of a surface: build_graph's rule.
+  bool free_when_planned = true;
+  std::size_t first_blocked_segment = 0;  ///< 1-based index of the first segment that failed (0: none)
+  bool first_leg_bare_box = false;        ///< the first segment needed the bare-box rule
   double planning_ms = 0.0;
   sitl::FlightResult flight;
   Coverage after;
@@ -183,7 +189,26 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
       p.stops += w.stop ? 1U : 0U;
     }
     p.waypoints = plan->path.size();
-    p.free_when_planned = mission::polyline_free(h.map(), config.robot, poly);
+    p.tsp_cost = plan->order.tsp_cost;
+    for (std::size_t v = 1; v < plan->visit_waypoints.size(); ++v) {
+      p.turn_total_rad += std::abs(ballast::wrap_angle_rad(plan->path[plan->visit_waypoints[v]].yaw_rad -
+                                                           plan->path[plan->visit_waypoints[v - 1]].yaw_rad));
+    }
+    for (std::size_t i = 1; i < poly.size() && p.first_blocked_segment == 0; ++i) {
+      const auto free = [&](const map::RobotBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+        return map::segment_collision(h.map(), a, b, box) == map::CollisionStatus::kFree;
+      };
+      if (free(config.robot, poly[i - 1], poly[i])) continue;
+      map::RobotBox bare = config.robot;
+      bare.margin_m = 0.0;
+      const bool robot_within_margin = map::box_collision(h.map(), poly[0], config.robot) != map::CollisionStatus::kFree;
+      if (i == 1 && robot_within_margin && free(bare, poly[0], poly[1])) {
+        p.first_leg_bare_box = true;
+        continue;
+      }
+      p.first_blocked_segment = i;
+    }
+    p.free_when_planned = p.first_blocked_segment == 0;
     p.flight = h.fly(plan->path, 600 * kNsPerS);
     p.after = compartment_coverage(h.simulator(), index);
     out.passes.push_back(p);

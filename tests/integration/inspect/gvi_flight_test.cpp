@@ -35,7 +35,8 @@ void expect_clean_passes(const Inspection& r) {
   for (const Pass& p : r.passes) {
     EXPECT_TRUE(p.planned) << p.error;
     EXPECT_EQ(p.flight.outcome, sitl::FlightOutcome::kCompleted) << sitl::to_string(p.flight.outcome);
-    EXPECT_TRUE(p.free_when_planned);
+    EXPECT_TRUE(p.free_when_planned) << "segment " << p.first_blocked_segment << " of " << p.waypoints - 1
+                                     << " is not free for the robot box";
     EXPECT_EQ(p.stats.extension.viewpoints_unreachable, 0);
   }
   EXPECT_EQ(r.collisions, 0U);
@@ -64,7 +65,7 @@ TEST(GviFlight, Sim18CompartmentIsCoveredWithinDeltaMaxWithoutCollision) {
   EXPECT_GT(r.passes[1].after.ratio(), r.passes[0].after.ratio());        // the residual pass adds coverage
   EXPECT_LT(r.passes[1].stats.selected, r.passes[0].stats.selected / 2);  // ... planning only the residual
   EXPECT_GE(r.final_coverage().ratio(), 0.92);
-  EXPECT_LE(r.flight_s(), 260.0);
+  EXPECT_LE(r.flight_s(), 210.0);  // 188 s measured with guidance at 2 m/s² (238 s at 1 m/s²)
 }
 
 // exp1 under the trials' 3 m height cap, in a 5 m tall compartment. The ground truth's inspectable set is made

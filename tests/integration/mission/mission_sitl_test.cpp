@@ -102,6 +102,24 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndH
   EXPECT_GE(f.true_coverage, 0.8);
 }
 
+TEST(MissionSitl, TwoCompartmentsThroughALargeOpeningAreATransitBothWays) {
+  // No manhole: the opening is 1.4 × 1.7 m, so the robot finds a free window in the shared wall and transits
+  // through it (a string-pulled route would hug its edge), there and back home, under a 2.2 m height cap.
+  const Flown f = fly(load("open_rooms.yaml"), MissionConfig{});
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
+  EXPECT_EQ(f.outcome.manholes_traversed, 0U);
+  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 0U);
+  EXPECT_EQ(f.events.count("manhole_confirmed"), 0U);
+  EXPECT_GE(f.events.count("open_window"), 1U);  // the opening's window, not a route hugging its edge
+  ASSERT_EQ(f.outcome.passages.size(), 1U);
+  EXPECT_TRUE(f.outcome.passages.front().open);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+  EXPECT_EQ(f.outcome.sorties, 1U);
+  EXPECT_GE(f.true_coverage, 0.8);
+}
+
 TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome) {
   const Flown f = fly(load("walled_off.yaml"), MissionConfig{});
   EXPECT_FALSE(f.outcome.completed);

@@ -586,6 +586,12 @@ TEST(GviPlan, RefusesBadInputsWithAReason) {
   c = test::room_gvi_config();
   c.yaw_rate_radps = -1.0;
   EXPECT_NE(validate(c).error().message.find("gvi.yaw_rate_radps"), std::string::npos);
+  c = test::room_gvi_config();
+  c.order_accel_mps2 = NAN;
+  EXPECT_NE(validate(c).error().message.find("gvi.order_accel_mps2"), std::string::npos);
+  c = test::room_gvi_config();
+  c.order_distance_weight = -0.5;
+  EXPECT_NE(validate(c).error().message.find("gvi.order_distance_weight"), std::string::npos);
 
   map::VoxelMap m = make_map(room_config(kRes));
   paint_world(m, room_world());
@@ -601,6 +607,20 @@ TEST(GviPlan, RefusesBadInputsWithAReason) {
   const auto huge = planner->plan(m, rays, {}, {{-5.0, -5.0, 0.0}, {9.0, 9.0, 3.0}}, {1.0, 1.0, 1.2});
   ASSERT_FALSE(huge.ok());
   EXPECT_NE(huge.error().message.find("larger than"), std::string::npos);
+}
+
+TEST(GviPlan, LegFlyingTimeIsDistanceOverSpeedOrARestToRestTrapezoid) {
+  GviConfig c;
+  c.nominal_speed_mps = 1.0;
+  EXPECT_DOUBLE_EQ(leg_flying_time_s(0.7, c), 0.7);  // no acceleration given: d / v
+  c.order_accel_mps2 = 2.0;
+  // Short leg: a triangle, 2·√(d/a) (never reaches 1 m/s: v²/a = 0.5 m).
+  EXPECT_NEAR(leg_flying_time_s(0.32, c), 2.0 * std::sqrt(0.16), 1e-12);
+  // Long leg: accelerate 0.5 s, cruise, brake 0.5 s: d/v + v/a.
+  EXPECT_NEAR(leg_flying_time_s(3.0, c), 3.5, 1e-12);
+  // Continuous where the triangle becomes a trapezoid, and never faster than cruising the whole leg.
+  EXPECT_NEAR(leg_flying_time_s(0.5 - 1e-9, c), leg_flying_time_s(0.5, c), 1e-6);
+  for (double d = 0.05; d < 4.0; d += 0.05) EXPECT_GT(leg_flying_time_s(d, c), d / c.nominal_speed_mps);
 }
 
 }  // namespace
