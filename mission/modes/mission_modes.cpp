@@ -78,6 +78,8 @@ const char* to_string(Reason reason) {
       return "the remaining compartments are unreachable";
     case Reason::kRetryManhole:
       return "manhole not passed: trying again";
+    case Reason::kOpenedIntoNext:
+      return "a large opening, flown through: the next compartment is reached";
     case Reason::kGaveUpOnCompartment:
       return "too many failed manhole attempts: compartment unreachable";
     case Reason::kBatteryReserve:
@@ -264,6 +266,11 @@ Transition MissionModes::handle(Event event, TimeNs now_ns, const NextCompartmen
       break;
     case Mode::kManholeApproach:
       if (event == Event::kManholeConfirmed) return go(now_ns, event, Mode::kManholeTraverse, Reason::kNone);
+      if (event == Event::kArrived) {  // the wall had a large opening, and the approach flew through it
+        compartment_ = target_;
+        target_ = -1;
+        return go(now_ns, event, Mode::kExplore, Reason::kOpenedIntoNext);
+      }
       if (event == Event::kManholeNotConfirmed || event == Event::kNoPath) {
         return give_up_or_retry(now_ns, event, next);
       }

@@ -312,8 +312,8 @@ bool MissionRunner::wide_route(std::span<const mission::Waypoint> route) const {
   return true;
 }
 
-bool MissionRunner::open_window(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
-                                std::array<Eigen::Vector3d, 3>& points) const {
+bool MissionRunner::open_windows(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
+                                 std::vector<std::array<Eigen::Vector3d, 3>>& windows) const {
   const ExpectedWall wall = expected_wall(priors_[from], priors_[to]);
   const int i = wall.axis;
   const int j = 1 - i;
@@ -354,43 +354,68 @@ bool MissionRunner::open_window(std::size_t from, std::size_t to, const Eigen::V
   const double half_z = 0.5 * window.size_m.z();
   const double z_min = z_lo + half_z;
   const double z_max = std::min(z_hi, max_height_m_ + robot.half_extents_m().z()) - half_z;
-  double best = kInf;
+  std::vector<std::pair<double, Eigen::Vector3d>> found;
   for (double y = wall.lateral_min_m + half_j; y <= wall.lateral_max_m - half_j + 1e-9; y += step) {
     for (double z = z_min; z <= z_max + 1e-9; z += step) {
       Eigen::Vector3d w;
       w[i] = plane_m;
       w[j] = y;
       w.z() = std::min(z, max_height_m_);
-      const double d = (w - near).squaredNorm();
-      if (d >= best) continue;
-      if (map::box_collision(h_.map(), w, window) != map::CollisionStatus::kFree) continue;
-      best = d;
-      points[1] = w;
+      if (map::box_collision(m, w, window) != map::CollisionStatus::kFree) continue;
+      found.emplace_back((w - near).squaredNorm(), w);
     }
   }
-  if (!std::isfinite(best)) return false;
+  // Nearest first; ties (none in practice) by position, so the order is reproducible.
+  std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) {
+    return x.first < y.first || (x.first == y.first && std::lexicographical_compare(x.second.data(), x.second.data() + 3,
+                                                                                    y.second.data(), y.second.data() + 3));
+  });
   Eigen::Vector3d n = Eigen::Vector3d::Zero();
   n[i] = wall.direction;
-  points[0] = points[1] - 0.8 * n;
-  points[2] = points[1] + 0.8 * n;
-  return true;
+  windows.clear();
+  for (const auto& f : found) windows.push_back({f.second - 0.8 * n, f.second, f.second + 0.8 * n});
+  return !windows.empty();
 }
 
 bool MissionRunner::route_through_window(std::size_t from, std::size_t to, mission::Path& route) {
-  std::array<Eigen::Vector3d, 3> w;
-  if (!adjacent(from, to) || !open_window(from, to, h_.pose().position, w)) return false;
-  for (std::size_t k = 1; k < w.size(); ++k) {
-    if (map::segment_collision(h_.map(), w[k - 1], w[k], h_.robot_box()) != map::CollisionStatus::kFree) return false;
+  std::vector<std::array<Eigen::Vector3d, 3>> windows;
+  if (!adjacent(from, to) || !open_windows(from, to, h_.pose().position, windows)) return false;
+  // The nearest windows first, at most 8: a web or a bracket may hide the global graph from one window's
+  // front, while the next one links (the front is also tried farther out on the window's axis).
+  std::size_t tried = 0;
+  for (const auto& w : windows) {
+    if (++tried > 8) break;
+    bool through = true;
+    for (std::size_t k = 1; k < w.size(); ++k) {
+      through = through && map::segment_collision(h_.map(), w[k - 1], w[k], h_.robot_box()) == map::CollisionStatus::kFree;
+    }
+    if (!through) continue;
+    const Eigen::Vector3d axis = (w[1] - w[0]).normalized();
+    bool linked = false;
+    for (const double d : {0.8, 1.2, 1.6}) {
+      const Eigen::Vector3d front = w[1] - d * axis;
+      if (d > 0.8 && map::segment_collision(h_.map(), front, w[0], h_.robot_box()) != map::CollisionStatus::kFree) break;
+      if (global_->plan_to_point(h_.map(), h_.pose().position, front) == mission::RouteStatus::kOk) {
+        linked = true;
+        break;
+      }
+    }
+    if (!linked) continue;
+    route = global_->route();
+    if ((route.back().position_enu_m - w[0]).norm() > 1e-6) {
+      mission::Waypoint p;
+      p.position_enu_m = w[0];
+      route.push_back(p);
+    }
+    for (std::size_t k = 1; k < w.size(); ++k) {
+      mission::Waypoint p;
+      p.position_enu_m = w[k];
+      route.push_back(p);
+    }
+    last_window_ = w[1];
+    return true;
   }
-  if (global_->plan_to_point(h_.map(), h_.pose().position, w[0]) != mission::RouteStatus::kOk) return false;
-  route = global_->route();
-  for (std::size_t k = 1; k < w.size(); ++k) {
-    mission::Waypoint p;
-    p.position_enu_m = w[k];
-    route.push_back(p);
-  }
-  last_window_ = w[1];
-  return true;
+  return false;
 }
 
 void MissionRunner::announce_window(std::size_t from, std::size_t to) {
@@ -803,6 +828,21 @@ mission::Event MissionRunner::approach_manhole() {
                ids_[from].c_str(), ids_[target].c_str(), o.width_m, o.height_m, o.centre_enu.x(), o.centre_enu.y(),
                o.centre_enu.z(), o.normal_enu.x(), o.normal_enu.y(), o.normal_enu.z(), tracker_->tracks().size()));
       return mission::Event::kManholeConfirmed;
+    }
+    // No manhole (the detector wants a closed rim of a manhole's size), but the wall may have a large opening:
+    // from the viewing point its free window is in plain view, and the route to it is short.
+    if (mission::Path route; route_through_window(from, target, route)) {
+      announce_window(from, target);
+      if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) {
+        return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
+      }
+      Passage open;
+      open.from = from;
+      open.to = target;
+      open.open = true;
+      passages_.push_back(std::move(open));
+      physical_ = target;
+      return mission::Event::kArrived;
     }
   }
   const DetectStats& d = detect_stats_;

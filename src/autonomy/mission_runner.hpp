@@ -185,13 +185,14 @@ class MissionRunner {
 
   mission::NextCompartmentQuery next_query();
   [[nodiscard]] bool wide_route(std::span<const mission::Waypoint> route) const;
-  /// A large opening in the wall between adjacent compartments `from` and `to`: the free window (the robot
-  /// box plus transit_clearance_m on every side, through the wall's thickness) nearest to `near`. Writes the
-  /// points 0.8 m in front of it, its centre and 0.8 m behind it. False when the shared wall has no such
-  /// window (a plain wall, or a manhole the robot passes only slowly and centred).
-  bool open_window(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
-                   std::array<Eigen::Vector3d, 3>& points) const;
-  /// Global route from the robot to the front of open_window(), then through it; false when there is none.
+  /// A large opening in the wall between adjacent compartments `from` and `to`: every free window (the robot
+  /// box plus transit_clearance_m on every side, 0.15 m either side of the wall plane found in the map),
+  /// nearest to `near` first, each as the points 0.8 m in front of it, its centre and 0.8 m behind it. False
+  /// when there is none (a plain wall, or a manhole the robot passes only slowly and centred).
+  bool open_windows(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
+                    std::vector<std::array<Eigen::Vector3d, 3>>& windows) const;
+  /// Global route from the robot to the front of one of open_windows() (the nearest of the first 8 that links),
+  /// then through it; false when there is none.
   bool route_through_window(std::size_t from, std::size_t to, mission::Path& route);
   void announce_window(std::size_t from, std::size_t to);  ///< the "open_window" event of the last route
   /// Flies compartment by compartment through known passages to `compartment`; false if there is no route

@@ -58,6 +58,20 @@ TEST(MissionModes, ExploredThenInspectedGoesThroughTheManholeOfTheClosestCompart
   EXPECT_EQ(m.manholes_traversed(), 1U);
 }
 
+TEST(MissionModes, AnApproachThatFindsALargeOpeningAndFliesThroughExploresTheNextCompartment) {
+  MissionModes m = make(3);
+  m.handle(Event::kStart, 0);
+  m.handle(Event::kExplored, 1);
+  ASSERT_EQ(m.handle(Event::kInspected, 2, row(3, 0).query()).to, Mode::kManholeApproach);
+  const Transition t = m.handle(Event::kArrived, 3);
+  EXPECT_EQ(t.to, Mode::kExplore);
+  EXPECT_EQ(t.reason, Reason::kOpenedIntoNext);
+  EXPECT_EQ(m.compartment(), 1);
+  EXPECT_EQ(m.target_compartment(), -1);
+  EXPECT_EQ(m.manholes_traversed(), 0U);  // an opening is not a manhole
+  EXPECT_EQ(m.ignored_events(), 0U);
+}
+
 TEST(MissionModes, PrefersACompartmentReachableThroughMappedFreeSpace) {
   MissionModes m = make(3);
   m.handle(Event::kStart, 0);
