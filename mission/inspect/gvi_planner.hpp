@@ -86,7 +86,7 @@ struct GviConfig {
   /// max_yaw_rate_radps (0.8): the vehicle's yaw lags its setpoint (PX4 MC_YAW_P 2.8 → ≈ 0.36 s).
   /// 0 = order by distance (the paper).
   double yaw_rate_radps = 0.0;
-  double nominal_speed_mps = 1.0;      ///< > 0: guidance's cruise speed, for the flight-time cost
+  double nominal_speed_mps = 1.0;  ///< > 0: guidance's cruise speed, for the flight-time cost
   /// ≥ 0, with yaw_rate_radps > 0: adds this × d / nominal_speed to each pair's flight-time cost. The max()
   /// alone is indifferent between a short leg with a large turn and a long leg with none; the real flight is
   /// not (corner slow-downs, braking before a capped leg), and a long detour costs battery.

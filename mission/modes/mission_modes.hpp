@@ -67,7 +67,7 @@ enum class Reason : std::uint8_t {
   kAllCompartmentsDone,
   kRemainingUnreachable,  ///< compartments are left, but none is reachable
   kRetryManhole,
-  kOpenedIntoNext,  ///< the approach found a large opening and flew through it: no manhole to traverse
+  kOpenedIntoNext,       ///< the approach found a large opening and flew through it: no manhole to traverse
   kGaveUpOnCompartment,  ///< too many failed manhole attempts: the compartment is marked unreachable
   kBatteryReserve,
   kFatalFault,

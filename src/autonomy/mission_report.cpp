@@ -192,10 +192,11 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
          "the V_C surface that is inspectable at all (seen-able from some collision-free pose under the height cap) "
          "that the camera saw within δ_max.";
   if (std::isfinite(r.reach_top_m)) {
-    out << fmt(" Under the height cap V_C stops at z = %.2f m, the highest surface the camera can see within δ_max "
-               "from under the cap; over all the mapped surface, above that too, λ_C is %.2f %% (%.1f of %.1f m²).",
-               r.reach_top_m, 100.0 * r.surface_all.coverage_ratio, r.surface_all.inspected_surface_m2,
-               r.surface_all.mapped_surface_m2);
+    out << fmt(
+        " Under the height cap V_C stops at z = %.2f m, the highest surface the camera can see within δ_max "
+        "from under the cap; over all the mapped surface, above that too, λ_C is %.2f %% (%.1f of %.1f m²).",
+        r.reach_top_m, 100.0 * r.surface_all.coverage_ratio, r.surface_all.inspected_surface_m2,
+        r.surface_all.mapped_surface_m2);
   }
   out << "\n\n";
   out << "## Mission\n\n| field | value |\n|---|---|\n";

@@ -367,8 +367,9 @@ bool MissionRunner::open_windows(std::size_t from, std::size_t to, const Eigen::
   }
   // Nearest first; ties (none in practice) by position, so the order is reproducible.
   std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) {
-    return x.first < y.first || (x.first == y.first && std::lexicographical_compare(x.second.data(), x.second.data() + 3,
-                                                                                    y.second.data(), y.second.data() + 3));
+    return x.first < y.first ||
+           (x.first == y.first &&
+            std::lexicographical_compare(x.second.data(), x.second.data() + 3, y.second.data(), y.second.data() + 3));
   });
   Eigen::Vector3d n = Eigen::Vector3d::Zero();
   n[i] = wall.direction;
@@ -387,14 +388,16 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
     if (++tried > 8) break;
     bool through = true;
     for (std::size_t k = 1; k < w.size(); ++k) {
-      through = through && map::segment_collision(h_.map(), w[k - 1], w[k], h_.robot_box()) == map::CollisionStatus::kFree;
+      through =
+          through && map::segment_collision(h_.map(), w[k - 1], w[k], h_.robot_box()) == map::CollisionStatus::kFree;
     }
     if (!through) continue;
     const Eigen::Vector3d axis = (w[1] - w[0]).normalized();
     bool linked = false;
     for (const double d : {0.8, 1.2, 1.6}) {
       const Eigen::Vector3d front = w[1] - d * axis;
-      if (d > 0.8 && map::segment_collision(h_.map(), front, w[0], h_.robot_box()) != map::CollisionStatus::kFree) break;
+      if (d > 0.8 && map::segment_collision(h_.map(), front, w[0], h_.robot_box()) != map::CollisionStatus::kFree)
+        break;
       if (global_->plan_to_point(h_.map(), h_.pose().position, front) == mission::RouteStatus::kOk) {
         linked = true;
         break;
@@ -727,7 +730,7 @@ mission::Event MissionRunner::transit() {
   const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
   if (battery_low()) return mission::Event::kBatteryReserve;
   if (target == physical_) return mission::Event::kArrived;  // a new sortie resuming where it is
-  if (passage_route(physical_, target).size() >= 2) {  // known passages all the way (an earlier sortie)
+  if (passage_route(physical_, target).size() >= 2) {        // known passages all the way (an earlier sortie)
     if (fly_to_compartment(target)) return mission::Event::kArrived;
     return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
   }

@@ -79,9 +79,9 @@ struct MissionConfig {
 
   std::uint32_t max_battery_swaps = 24;  ///< sorties after the first (0 = one sortie); one that moves no
                                          ///< compartment on ends the mission
-  double homing_margin_s = 45.0;        ///< kept in hand when comparing time home with remaining endurance
-  double land_height_m = 0.35;          ///< body centre above the prior floor when landed
-  double max_mission_seconds = 7200.0;  ///< simulated time limit: beyond it the mission returns home
+  double homing_margin_s = 45.0;         ///< kept in hand when comparing time home with remaining endurance
+  double land_height_m = 0.35;           ///< body centre above the prior floor when landed
+  double max_mission_seconds = 7200.0;   ///< simulated time limit: beyond it the mission returns home
 };
 
 /// Everything the observer may be told, in order.

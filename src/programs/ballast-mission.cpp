@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
       .flag("realtime", "run at real time (the same as --speed-up 1)")
       .value("res", "M", "map voxel edge, m", "0.05")
       .value("threads", "N", "threads the mapping task splits each scan over (same map for any N)", "2")
-      .value("battery-swaps", "N", "sorties after the first when the battery reaches its reserve (one that achieves nothing ends it)", "24")
+      .value("battery-swaps", "N",
+             "sorties after the first when the battery reaches its reserve (one that achieves nothing ends it)", "24")
       .value("max-seconds", "S", "simulated time after which the robot returns home", "7200")
       .value("resume", "DIR", "continue an interrupted mission from DIR's log (a new sortie from home)")
       .flag("quiet", "no progress line")
@@ -261,7 +262,8 @@ int main(int argc, char** argv) {
   report.reach_top_m = std::numeric_limits<double>::infinity();
   if (scenario.mission.max_flight_height_m < 1e6) {  // the scenario default 1e9 means no cap
     const double up_rad =
-        std::min(0.5 * std::numbers::pi, (0.5 * scenario.camera.vfov_deg + scenario.camera.pitch_up_deg) * std::numbers::pi / 180.0);
+        std::min(0.5 * std::numbers::pi,
+                 (0.5 * scenario.camera.vfov_deg + scenario.camera.pitch_up_deg) * std::numbers::pi / 180.0);
     report.reach_top_m = scenario.mission.max_flight_height_m + scenario.camera.mount_xyz_m.z() +
                          report.delta_max_m * std::sin(up_rad) + 0.5 * resolution_m;
     vc.exclude_z_band(report.reach_top_m, 1e300);

@@ -60,7 +60,8 @@ const Variant kVariants[] = {
     {"min_gain_x4", "mission with 4 × Γ_v,min", [](mission::GviConfig& c) { c.min_gain_voxels *= 4; }},
     {"distance_term", "mission with order_distance_weight 1 (time + distance)",
      [](mission::GviConfig& c) { c.order_distance_weight = 1.0; }},
-    {"yaw_0.8", "mission planning with guidance's full 0.8 rad/s", [](mission::GviConfig& c) { c.yaw_rate_radps = 0.8; }},
+    {"yaw_0.8", "mission planning with guidance's full 0.8 rad/s",
+     [](mission::GviConfig& c) { c.yaw_rate_radps = 0.8; }},
     {"accel_1", "mission ordered by rest-to-rest leg times at 1 m/s²",
      [](mission::GviConfig& c) { c.order_accel_mps2 = 1.0; }},
     {"accel_2", "mission ordered by rest-to-rest leg times at 2 m/s²",
@@ -102,7 +103,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       wanted.push_back(args[++i]);
     } else {
       return fail("unknown or incomplete argument '" + a +
-                  "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K --max-accel A --variant NAME)");
+                  "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K "
+                  "--max-accel A --variant NAME)");
     }
   }
   auto loaded = sim::load_scenario(sim::resolve_scenario(scenario_name));
@@ -155,7 +157,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
                     "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
                     "\"turn_rad\":%.1f,\"corner_sharpness\":%.1f,\"max_accel\":%.1f}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
-                    flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad, corner_sharpness, max_accel);
+                    flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
+                    corner_sharpness, max_accel);
       std::cout << line << "\n" << std::flush;
     }
   }

@@ -201,7 +201,8 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
       if (free(config.robot, poly[i - 1], poly[i])) continue;
       map::RobotBox bare = config.robot;
       bare.margin_m = 0.0;
-      const bool robot_within_margin = map::box_collision(h.map(), poly[0], config.robot) != map::CollisionStatus::kFree;
+      const bool robot_within_margin =
+          map::box_collision(h.map(), poly[0], config.robot) != map::CollisionStatus::kFree;
       if (i == 1 && robot_within_margin && free(bare, poly[0], poly[1])) {
         p.first_leg_bare_box = true;
         continue;
