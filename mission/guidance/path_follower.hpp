@@ -22,7 +22,7 @@ namespace ballast::mission {
 
 struct GuidanceConfig {
   double nominal_speed_mps = 1.0;     ///< > 0: cruise speed (the paper: 1.0 m/s sim, 0.85 m/s field)
-  double max_accel_mps2 = 2.0;        ///< > 0: along-path accel and braking (PX4 MPC_ACC_HOR: 3)
+  double max_accel_mps2 = 1.0;        ///< > 0: along-path acceleration and braking of the reference
   double corner_sharpness = 4.0;      ///< >= 0: k in v_corner = v · cos(turn)^k (0: corners at full speed)
   double max_yaw_rate_radps = 0.8;    ///< > 0: yaw setpoint rate limit
   double max_lead_m = 0.6;            ///< > 0: the reference stops when this far ahead of the vehicle

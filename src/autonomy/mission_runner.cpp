@@ -493,7 +493,12 @@ bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, cons
   global_->add_path(h_.map(), route);
   global_->add_position(h_.map(), h_.pose().position);
   if (r.outcome == sitl::FlightOutcome::kCompleted) return true;
-  if (r.outcome == sitl::FlightOutcome::kAborted) return false;  // the battery check: the caller sees it
+  if (r.outcome == sitl::FlightOutcome::kAborted) {
+    // The battery check stopped the flight mid-leg, the vehicle still moving: brake and settle where it is
+    // before the caller plans the next route from here (a route begun at speed overshoots its first corner).
+    h_.hover(kNsPerS);
+    return false;
+  }
   emit("flight_failed", fmt("%s: %s after %.1f s", what, sitl::to_string(r.outcome), ns_to_seconds(r.duration_ns)),
        fmt("\"what\":\"%s\",\"outcome\":\"%s\"", what, sitl::to_string(r.outcome)));
   return false;
@@ -671,6 +676,15 @@ mission::Event MissionRunner::explore() {
       continue;  // replan from where it stopped
     }
     direction = path.back().position_enu_m - path.front().position_enu_m;
+  }
+  // VE samples a box a little larger than the prior (the blueprint may be off); through a large opening that
+  // box reaches into the neighbour, and a path may end there. GVI plans from inside the compartment.
+  if (compartment_containing(h_.pose().position) != c && !battery_preempted_) {
+    const map::Aabb inner = priors_[c].inflated(-0.4);
+    if (inner.valid() && global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) ==
+                             mission::RouteStatus::kOk) {
+      fly_route(global_->route(), config_.transit_timeout_s, "back into the compartment");
+    }
   }
   compartment_seconds_[c] += ns_to_seconds(h_.now_ns() - start_ns);
   const bool explored = last == mission::VeStatus::kExplored;

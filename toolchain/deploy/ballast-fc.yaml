@@ -74,7 +74,7 @@ map:
 
 guidance:
   nominal_speed_mps: 0.85   # the paper's field speed
-  max_accel_mps2: 2.0
+  max_accel_mps2: 1.0
   max_yaw_rate_radps: 0.8
   max_waypoints: 8192
 

@@ -65,7 +65,7 @@ TEST(GviFlight, Sim18CompartmentIsCoveredWithinDeltaMaxWithoutCollision) {
   EXPECT_GT(r.passes[1].after.ratio(), r.passes[0].after.ratio());        // the residual pass adds coverage
   EXPECT_LT(r.passes[1].stats.selected, r.passes[0].stats.selected / 2);  // ... planning only the residual
   EXPECT_GE(r.final_coverage().ratio(), 0.92);
-  EXPECT_LE(r.flight_s(), 210.0);  // 188 s measured with guidance at 2 m/s² (238 s at 1 m/s²)
+  EXPECT_LE(r.flight_s(), 260.0);  // 238 s measured (188 s with guidance at 2 m/s², not adopted: docs/planning.md)
 }
 
 // exp1 under the trials' 3 m height cap, in a 5 m tall compartment. The ground truth's inspectable set is made
