@@ -681,8 +681,8 @@ mission::Event MissionRunner::explore() {
   // box reaches into the neighbour, and a path may end there. GVI plans from inside the compartment.
   if (compartment_containing(h_.pose().position) != c && !battery_preempted_) {
     const map::Aabb inner = priors_[c].inflated(-0.4);
-    if (inner.valid() && global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) ==
-                             mission::RouteStatus::kOk) {
+    if (inner.valid() &&
+        global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) == mission::RouteStatus::kOk) {
       fly_route(global_->route(), config_.transit_timeout_s, "back into the compartment");
     }
   }
@@ -954,7 +954,14 @@ mission::Event MissionRunner::traverse_manhole() {
 
 mission::Event MissionRunner::return_home() {
   const std::optional<std::size_t> home = compartment_containing(home_);
-  if (!home || !fly_to_compartment(*home)) return mission::Event::kNoPath;
+  if (!home) return mission::Event::kNoPath;
+  if (!fly_to_compartment(*home)) {
+    // The known passages need not chain home (a compartment entered through an opening from one reached on
+    // an earlier sortie). With no manhole among them, the global graph, which holds every route flown
+    // (windows included) and never a slow manhole traversal, is a way home at cruise speed.
+    const bool any_manhole = std::any_of(passages_.begin(), passages_.end(), [](const Passage& p) { return !p.open; });
+    if (any_manhole || battery_preempted_) return mission::Event::kNoPath;
+  }
   if (!fly_to_point(home_, config_.transit_timeout_s, "home")) return mission::Event::kNoPath;
   return mission::Event::kArrived;
 }
