@@ -404,16 +404,12 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
       }
     }
     if (!linked) continue;
-    route = global_->route();
-    if ((route.back().position_enu_m - w[0]).norm() > 1e-6) {
-      mission::Waypoint p;
-      p.position_enu_m = w[0];
-      route.push_back(p);
-    }
-    for (std::size_t k = 1; k < w.size(); ++k) {
-      mission::Waypoint p;
-      p.position_enu_m = w[k];
-      route.push_back(p);
+    route = global_->route();  // ends at the front point used: on to 0.8 m in front, through, beyond
+    for (const Eigen::Vector3d& p : w) {
+      if (!route.empty() && (route.back().position_enu_m - p).norm() < 1e-6) continue;
+      mission::Waypoint wp;
+      wp.position_enu_m = p;
+      route.push_back(wp);
     }
     last_window_ = w[1];
     return true;

@@ -27,6 +27,7 @@
 #include "cli/options.hpp"
 #include "mission/map/metrics.hpp"
 #include "mission/map/octomap_io.hpp"
+#include "sim/ground_truth.hpp"
 #include "sim/scenario.hpp"
 #include "sitl/harness.hpp"
 
@@ -261,10 +262,9 @@ int main(int argc, char** argv) {
   // height, its upper field edge) sees nothing within δ_max above this (plus half a voxel for voxel centres).
   report.reach_top_m = std::numeric_limits<double>::infinity();
   if (scenario.mission.max_flight_height_m < 1e6) {  // the scenario default 1e9 means no cap
-    const double up_rad =
-        std::min(0.5 * std::numbers::pi,
-                 (0.5 * scenario.camera.vfov_deg + scenario.camera.pitch_up_deg) * std::numbers::pi / 180.0);
-    report.reach_top_m = scenario.mission.max_flight_height_m + scenario.camera.mount_xyz_m.z() +
+    const sim::CameraModel camera(scenario.camera);  // the ground truth's inspectable set uses the same model
+    const double up_rad = std::min(0.5 * std::numbers::pi, camera.pitch_up_rad + camera.half_vfov_rad);
+    report.reach_top_m = scenario.mission.max_flight_height_m + camera.body_to_camera.position.z() +
                          report.delta_max_m * std::sin(up_rad) + 0.5 * resolution_m;
     vc.exclude_z_band(report.reach_top_m, 1e300);
   }

@@ -13,7 +13,9 @@
 #include "integration/inspect/gvi_flight.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -82,6 +84,17 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double corner_sharpness = mission::GuidanceConfig{}.corner_sharpness;
   double max_accel = mission::GuidanceConfig{}.max_accel_mps2;
   std::vector<std::string> wanted;
+  // A value that is not a finite number is refused by name (std::stod would throw out of the bench).
+  std::string bad_value;
+  auto number = [&bad_value](const std::string& name, const std::string& text) {
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+      if (bad_value.empty()) bad_value = name + " '" + text + "' is not a number";
+      return 0.0;
+    }
+    return v;
+  };
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
@@ -90,15 +103,15 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     } else if (a == "--compartment" && has_value) {
       compartment = args[++i];
     } else if (a == "--resolution" && has_value) {
-      resolution_m = std::stod(args[++i]);
+      resolution_m = number(a, args[++i]);
     } else if (a == "--columns" && has_value) {
-      columns = std::stoi(args[++i]);
+      columns = static_cast<int>(number(a, args[++i]));
     } else if (a == "--passes" && has_value) {
-      passes = std::max(1, std::stoi(args[++i]));
+      passes = std::max(1, static_cast<int>(number(a, args[++i])));
     } else if (a == "--max-accel" && has_value) {
-      max_accel = std::stod(args[++i]);
+      max_accel = number(a, args[++i]);
     } else if (a == "--corner-sharpness" && has_value) {
-      corner_sharpness = std::stod(args[++i]);
+      corner_sharpness = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
@@ -107,6 +120,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
                   "--max-accel A --variant NAME)");
     }
   }
+  if (!bad_value.empty()) return fail(bad_value);
   auto loaded = sim::load_scenario(sim::resolve_scenario(scenario_name));
   if (!loaded.ok()) return fail(loaded.error().message);
   sim::Scenario scenario = loaded.value();
