@@ -34,6 +34,8 @@ const char* to_string(RouteStatus status) {
       return "no free target";
     case RouteStatus::kTooLong:
       return "route too long";
+    case RouteStatus::kEdgesStale:
+      return "every route found crossed blocked edges";
   }
   return "?";
 }
@@ -51,6 +53,9 @@ Status validate(const GlobalGraphConfig& c) {
   }
   if (!positive_finite(c.endpoint_radius_m)) return bad("endpoint_radius_m", "> 0 and finite", c.endpoint_radius_m);
   if (c.max_endpoint_links < 1) return bad("max_endpoint_links", ">= 1", count(c.max_endpoint_links));
+  if (!(c.bare_link_penalty_m >= 0.0 && std::isfinite(c.bare_link_penalty_m))) {
+    return bad("bare_link_penalty_m", ">= 0 and finite", c.bare_link_penalty_m);
+  }
   if (!positive_finite(c.target_search_step_m)) {
     return bad("target_search_step_m", "> 0 and finite", c.target_search_step_m);
   }
@@ -154,9 +159,23 @@ std::size_t GlobalGraph::link(const map::VoxelMap& map, const Eigen::Vector3d& p
     }
   };
   try_links(robot_);
-  // The robot may stand closer to a surface than its margin (tracking error): it may leave along a segment that
-  // is free for the bare box. Targets are always held to the full margin.
-  if (links_.empty() && !reached_only) try_links(bare_robot_);
+  if (!reached_only) {
+    // The robot may stand closer to a surface than its margin (tracking error, or what the map learnt in flight
+    // about the structure it stopped by): it may leave along a segment free for the bare box. Those links join
+    // the search at bare_link_penalty_m more, so they are taken only when the full-margin links lead nowhere
+    // useful — e.g. to the few vertices added where it stopped, whose edges the updated map blocks.
+    // Targets are always held to the full margin.
+    const std::size_t full = links_.size();
+    for (std::size_t k = 0; k < tries; ++k) {
+      const Link& n = near_[k];
+      const bool linked = std::any_of(links_.begin(), links_.begin() + static_cast<std::ptrdiff_t>(full),
+                                      [&n](const Link& l) { return l.vertex == n.vertex; });
+      if (linked) continue;
+      if (map::segment_collision(map, p, graph_.position(n.vertex), bare_robot_) == map::CollisionStatus::kFree) {
+        links_.push_back({n.distance_m + config_.bare_link_penalty_m, n.vertex});
+      }
+    }
+  }
   return links_.size();
 }
 
@@ -184,16 +203,20 @@ RouteStatus GlobalGraph::build_route(const map::VoxelMap& map, const Eigen::Vect
   if (exit != kNoVertex) {
     const std::size_t n = tree_.path_to(exit, ids_);
     if (n > ids_.size()) return RouteStatus::kTooLong;
-    for (std::size_t j = 0; j < n; ++j) {
-      // Edges were free when added; check them against today's map and drop a stale one.
-      if (j > 0 && map::segment_collision(map, graph_.position(ids_[j - 1]), graph_.position(ids_[j]), robot_) !=
-                       map::CollisionStatus::kFree) {
+    // Edges were free when added; check them against today's map and drop every stale one on the route at
+    // once (one re-search per route, not per edge: a compartment mapped in finer detail since can leave
+    // many edges stale).
+    bool stale = false;
+    for (std::size_t j = 1; j < n; ++j) {
+      if (map::segment_collision(map, graph_.position(ids_[j - 1]), graph_.position(ids_[j]), robot_) !=
+          map::CollisionStatus::kFree) {
         graph_.remove_edge(ids_[j - 1], ids_[j]);
         ++edges_invalidated_;
-        return kRetry;
+        stale = true;
       }
-      poly_a_[m++] = graph_.position(ids_[j]);
     }
+    if (stale) return kRetry;
+    for (std::size_t j = 0; j < n; ++j) poly_a_[m++] = graph_.position(ids_[j]);
   }
   poly_a_[m++] = target;
   m = shortcut_polyline(map, robot_, {poly_a_.data(), m}, poly_b_);
@@ -224,7 +247,7 @@ RouteStatus GlobalGraph::finish(const map::VoxelMap& map, const Eigen::Vector3d&
     const RouteStatus s = build_route(map, from, exit, target);
     if (s != kRetry) return s;
   }
-  return RouteStatus::kTargetNotLinked;
+  return RouteStatus::kEdgesStale;
 }
 
 RouteStatus GlobalGraph::plan_to_point(const map::VoxelMap& map, const Eigen::Vector3d& from,

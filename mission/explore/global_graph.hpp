@@ -39,6 +39,8 @@ struct GlobalGraphConfig {
   std::size_t max_free_targets_tried = 64;   ///< ≥ 1: free lattice points tried for a link before giving up
   std::size_t max_route_vertices = 2048;     ///< ≥ 2: longest route (vertices)
   std::size_t max_revalidations = 8;         ///< ≥ 0: edge removals and re-searches per query
+  /// ≥ 0: the robot's links that are free only for the bare box (no margin) join a search this much longer (m).
+  double bare_link_penalty_m = 8.0;
 };
 
 Status validate(const GlobalGraphConfig& config);
@@ -50,6 +52,7 @@ enum class RouteStatus : std::uint8_t {
   kTargetNotLinked,  ///< no free straight segment from the target to a vertex the robot reaches
   kNoFreeTarget,     ///< plan_to_box: no point of the box is free for the robot box
   kTooLong,          ///< the route has more than max_route_vertices vertices
+  kEdgesStale,       ///< each of max_revalidations + 1 routes found crossed edges today's map blocks
 };
 const char* to_string(RouteStatus status);
 

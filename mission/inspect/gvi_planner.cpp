@@ -117,12 +117,22 @@ Status validate(const GviConfig& c) {
 }
 
 GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
+  // The camera turns to every viewpoint's heading on the way: the box holds the body at any heading, with half
+  // the margin (0.05 m at 45°, 0.13 m square to a wall; the axis-aligned box left 0.02 m at 45°). The full margin
+  // (0.74 m across) does not pass the 1.0 m rings of web frames in a 2 m wide compartment (exp3 K3: 496 of 772
+  // viewpoints unreachable); half of it (0.64 m) does. The height keeps the whole margin (the turn is about z).
+  c.robot = map::any_heading(c.robot);
+  const double half_margin = 0.5 * c.robot.margin_m;
+  c.robot.size_m.z() += 2.0 * half_margin;
+  c.robot.margin_m = half_margin;
   c.delta_min_m = c.robot.half_extents_m().z() + 0.03;
   c.boundary_layers = true;
   c.boundary_layer_step_m = std::max(0.05, 0.5 * map_resolution_m);
   c.yaws_per_point = 4;
   c.grid_spacing_m = 0.35;
   c.gain_distance_margin_m = 0.5 * std::sqrt(3.0) * map_resolution_m;
+  // gains_by_face stays off: measured on sim18 K1 at 0.1 m (docs/planning.md) it buys +1.1 points of coverage
+  // for 21 % more flight, where the ground truth's misses are mostly not a voxel's hidden second face.
   // Γ_v,min as an area: 0.05 m² of surface (20 voxels at 0.05 m): the long tail of viewpoints that add a few
   // voxels each costs more flight than it buys coverage; the residual pass picks up what is left.
   c.min_gain_voxels = static_cast<std::uint32_t>(std::ceil(0.05 / (map_resolution_m * map_resolution_m) - 1e-9));
@@ -383,20 +393,29 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
   scratch.touched_.clear();
   const map::GridGeometry& grid = map.grid();
   const map::IndexBox ibox = grid.index_box_of(box);
-  assert(scratch.visible_.voxel_count() >= map.voxel_count());
-  assert(ibox.voxel_count() <= scratch.element_of_local_.size());
+  const std::uint32_t per_voxel = config.gains_by_face ? map::VoxelMap::kFaces : 1U;
+  assert(scratch.visible_.voxel_count() >= map.voxel_count() * per_voxel);
+  assert(ibox.voxel_count() * per_voxel <= scratch.element_of_local_.size());
   const map::Index3 d = ibox.dims();
   std::uint32_t next_element = 0;
   for (std::size_t i = 0; i < viewpoints.size(); ++i) {
     scratch.members_.clear();
     if (i < active.size() && active[i] != 0 && !ibox.empty()) {
-      map::visual_gain(map, rays, camera_pose(viewpoints[i], config),
-                       config.delta_max_m - config.gain_distance_margin_m, vc, scratch.visible_);
-      for (const map::VoxelIndex v : scratch.visible_.indices()) {
+      const Pose camera = camera_pose(viewpoints[i], config);
+      const double within_m = config.delta_max_m - config.gain_distance_margin_m;
+      if (config.gains_by_face) {
+        map::visual_gain_faces(map, rays, camera, within_m, vc, scratch.visible_);
+      } else {
+        map::visual_gain(map, rays, camera, within_m, vc, scratch.visible_);
+      }
+      for (const map::VoxelIndex e : scratch.visible_.indices()) {
+        const map::VoxelIndex v = e / per_voxel;  // an element: a voxel, or a voxel's face
         const map::Index3 c = grid.unlinear(v);
         if (!ibox.contains(c)) continue;  // another compartment's surface, seen through an opening
         const auto local =
-            static_cast<std::uint32_t>((c.x - ibox.min.x) + d.x * ((c.y - ibox.min.y) + d.y * (c.z - ibox.min.z)));
+            static_cast<std::uint32_t>((c.x - ibox.min.x) + d.x * ((c.y - ibox.min.y) + d.y * (c.z - ibox.min.z))) *
+                per_voxel +
+            e % per_voxel;
         std::int32_t& element = scratch.element_of_local_[local];
         if (element < 0) {
           element = static_cast<std::int32_t>(next_element++);
@@ -604,8 +623,9 @@ Result<GviPlanner> GviPlanner::create(const map::GridGeometry& grid, const Eigen
   auto esdf = map::Esdf::create(grid, box_voxel_capacity(esdf_size, grid.resolution_m()));
   if (!esdf.ok()) return Error{"gvi: " + esdf.error().message};
   planner.esdf_ = std::move(esdf).value();
-  planner.gain_scratch_ =
-      GainScratch(grid.voxel_count(), camera_rays, box_voxel_capacity(box_size, grid.resolution_m()));
+  const std::size_t per_voxel = config.gains_by_face ? map::VoxelMap::kFaces : 1;
+  planner.gain_scratch_ = GainScratch(grid.voxel_count() * per_voxel, camera_rays,
+                                      box_voxel_capacity(box_size, grid.resolution_m()) * per_voxel);
   return planner;
 }
 

@@ -77,6 +77,11 @@ struct GviConfig {
   /// voxel centre, the inspection at the surface itself: a voxel seen at δ_max from its centre holds surface
   /// up to half a voxel diagonal farther away. 0 = the paper.
   double gain_distance_margin_m = 0.0;
+  /// true: an element of the gains is a face of a V_C voxel (map::visual_gain_faces), not the voxel: a web or
+  /// a flange 10 mm thick lies inside one voxel and shows one face to each side, and seen from one side the
+  /// voxel is not inspected on the other. Pair it with the coverage camera's side_range_m = δ_max − the margin
+  /// above (what the map marks as seen per face). false = the paper (per voxel).
+  bool gains_by_face = false;
   // ── lines 5–10: greedy cover ──
   std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
   // ── line 12: ordering ──
@@ -110,7 +115,9 @@ struct GviConfig {
 
 /// The settings the mission flies GVI with (docs/planning.md, GVI "Parameters"; measured with
 /// `ballast-bench gvi_flight`), applied to `c`, whose scenario and vehicle fields (δ_max, max_height_m, robot,
-/// body_to_camera, nominal_speed_mps) the caller has set: δ_min just above the robot box's half height (a
+/// body_to_camera, nominal_speed_mps) the caller has set: the robot box grown to hold the body at any heading
+/// (map::any_heading: the camera turns to each viewpoint's yaw on the way) with half the margin, δ_min just above
+/// its half height (a
 /// ceiling plate is visible only from within δ_max·sin 32° ≈ 0.66 m below it), boundary layers, 4 headings per
 /// point on a 0.35 m grid, a gain distance margin of half a voxel diagonal of `map_resolution_m`, Γ_v,min =
 /// 0.05 m² of surface in voxels, flight-time ordering at 0.7 rad/s and viewpoints flown through. The camera

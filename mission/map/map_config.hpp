@@ -36,7 +36,7 @@ struct MapConfig {
   double no_return_carve_range_m = 0.0;  ///< [0, max_range_m]
   /// Largest scan, in points (rings × columns: OS0-128 at 2048 columns is 262144). Larger scans are refused.
   std::size_t max_points_per_scan = 262'144;  ///< > 0
-  /// Refuse maps larger than this (memory guard): 10 bytes per voxel (VoxelMap::kBytesPerVoxel).
+  /// Refuse maps larger than this (memory guard): 11 bytes per voxel (VoxelMap::kBytesPerVoxel).
   std::size_t max_voxels = 200'000'000;
 };
 

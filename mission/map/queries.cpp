@@ -30,6 +30,24 @@ double squared_distance_to_center(const Eigen::Vector3d& origin_grid, const std:
   return dx * dx + dy * dy + dz * dz;
 }
 
+/// Tracks the voxel a ray walk came from, for the face it enters the next one through (VoxelMap::kFaces).
+struct EntryFace {
+  std::int32_t prev[3];
+  explicit EntryFace(const Eigen::Vector3d& origin_grid)
+      : prev{static_cast<std::int32_t>(std::floor(origin_grid.x())),
+             static_cast<std::int32_t>(std::floor(origin_grid.y())),
+             static_cast<std::int32_t>(std::floor(origin_grid.z()))} {}
+  /// The face `cur` is entered through (the walk steps one axis at a time); then `cur` becomes the previous one.
+  std::uint32_t step(const std::int32_t cur[3]) {
+    std::uint32_t face = VoxelMap::kFaces;  // the walk's first voxel: no face
+    for (std::uint32_t a = 0; a < 3; ++a) {
+      if (cur[a] != prev[a] && face == VoxelMap::kFaces) face = 2 * a + (cur[a] < prev[a] ? 1U : 0U);
+      prev[a] = cur[a];
+    }
+    return face;
+  }
+};
+
 }  // namespace
 
 // ---- VoxelSet ------------------------------------------------------------------------------------------------
@@ -241,6 +259,38 @@ std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose&
   return out.size();
 }
 
+std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
+                              double delta_max_m, const SurfaceFilter& filter, VoxelSet& out) {
+  out.clear();
+  const GridGeometry& grid = map.grid();
+  const Eigen::Vector3d origin = grid.to_grid(camera_pose_world.position);
+  if (!origin.allFinite() || !inside_grid(origin, grid.dims()) || !(delta_max_m > 0.0)) return 0;
+  const double limit = std::min(delta_max_m, rays.model().max_range_m) * grid.inv_resolution();  // voxels
+  const double limit_sq = limit * limit;
+  const bool unknown_occludes = rays.model().unknown_occludes;
+  const Eigen::Matrix3d rotation_grid =
+      camera_pose_world.orientation.normalized().toRotationMatrix() * (limit + kHalfDiagonal);
+  const std::uint8_t* state = map.state_bytes().data();
+  for (const Eigen::Vector3f& dir : rays.directions_camera()) {
+    const Eigen::Vector3d end = origin + rotation_grid * dir.cast<double>();
+    EntryFace entry(origin);
+    cast_ray(grid, origin, end, [&](std::int64_t idx, const std::int32_t cur[3]) {
+      const std::uint32_t face = entry.step(cur);
+      const std::uint8_t s = state[idx];
+      if ((s & VoxelMap::kStateOccupied) != 0) {
+        const auto v = static_cast<VoxelIndex>(idx);
+        if (face < VoxelMap::kFaces && squared_distance_to_center(origin, cur) <= limit_sq &&
+            (map.seen_faces(v) & (1U << face)) == 0 && filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}))) {
+          out.insert(static_cast<VoxelIndex>(v * VoxelMap::kFaces + face));
+        }
+        return false;
+      }
+      return !((s & VoxelMap::kStateKnown) == 0 && unknown_occludes);
+    });
+  }
+  return out.size();
+}
+
 CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world) {
   CoverageStats stats;
   const GridGeometry& grid = map.grid();
@@ -256,10 +306,14 @@ CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, cons
       camera_pose_world.orientation.normalized().toRotationMatrix() * (limit + kHalfDiagonal);
   const std::uint8_t* state = map.state_bytes().data();
   const double res = grid.resolution_m();
+  const double side_range = rays.model().side_range_m > 0.0 ? rays.model().side_range_m : rays.model().max_range_m;
+  const double side_limit_sq = side_range * grid.inv_resolution() * side_range * grid.inv_resolution();
   for (const Eigen::Vector3f& dir : rays.directions_camera()) {
     ++stats.rays;
     const Eigen::Vector3d end = origin + rotation_grid * dir.cast<double>();
+    EntryFace entry(origin);
     cast_ray(grid, origin, end, [&](std::int64_t idx, const std::int32_t cur[3]) {
+      const std::uint32_t face = entry.step(cur);
       const std::uint8_t s = state[idx];
       if ((s & VoxelMap::kStateOccupied) != 0) {
         const double d2 = squared_distance_to_center(origin, cur);
@@ -267,6 +321,7 @@ CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, cons
           const auto v = static_cast<VoxelIndex>(idx);
           const std::uint16_t before = map.view_distance_mm(v);
           map.mark_seen(v, std::sqrt(d2) * res);
+          if (d2 <= side_limit_sq && face < VoxelMap::kFaces) map.mark_face_seen(v, face);
           ++stats.voxels_hit;
           if (map.view_distance_mm(v) < before) ++stats.distance_improved;
         }

@@ -12,6 +12,7 @@
 // Rays are walked with ray.hpp from the sensor position; a ray stops at the first occupied voxel (and at the
 // first unknown one when the camera model says unknown occludes).
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -92,6 +93,18 @@ struct RobotBox {
   [[nodiscard]] Eigen::Vector3d half_extents_m() const { return 0.5 * size_m + Eigen::Vector3d::Constant(margin_m); }
 };
 
+/// The box that holds `box` turned to any heading about z: its xy footprint grown to the footprint's
+/// diagonal (a 0.38 m square body reaches 0.27 m from its centre at 45°, not 0.19 m), height and margin
+/// unchanged. For paths flown with a free yaw (GVI turns the camera to each viewpoint's heading): the
+/// axis-aligned box would leave only margin − 0.08 m to a wall the turning body swings towards.
+[[nodiscard]] inline RobotBox any_heading(const RobotBox& box) {
+  RobotBox out = box;
+  const double diagonal = std::hypot(box.size_m.x(), box.size_m.y());
+  out.size_m.x() = diagonal;
+  out.size_m.y() = diagonal;
+  return out;
+}
+
 /// Worst voxel under the box, in this priority: occupied, outside the map, unknown, free.
 enum class CollisionStatus : std::uint8_t { kFree, kUnknown, kOutside, kOccupied };
 const char* to_string(CollisionStatus s);
@@ -126,6 +139,14 @@ std::size_t volume_gain(const VoxelMap& map, const LidarRays& rays, const Pose& 
 std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world, double delta_max_m,
                         const SurfaceFilter& filter, VoxelSet& out);
 
+/// VisualGain per voxel face: the same rays and tests as visual_gain, but an element is a face of an occupied
+/// V_C voxel — v · VoxelMap::kFaces + the face the ray enters v through — not yet marked seen through that face
+/// (VoxelMap::seen_faces; the side range of the coverage camera stands in for delta_max_m there). A 10 mm web
+/// inside one voxel is then two elements, one per side, where visual_gain counts the voxel seen from either.
+/// Precondition: `out` was made for voxel_count() · kFaces elements.
+std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
+                              double delta_max_m, const SurfaceFilter& filter, VoxelSet& out);
+
 struct CoverageStats {
   std::uint32_t rays = 0;
   std::uint32_t voxels_hit = 0;         ///< ray hits on occupied voxels within max range (not unique)
@@ -134,7 +155,8 @@ struct CoverageStats {
 };
 
 /// Camera coverage: marks every occupied voxel a ray of `rays` hits first within max_range_m as seen and keeps
-/// its smallest viewing distance δ (camera position to voxel centre). Never allocates.
+/// its smallest viewing distance δ (camera position to voxel centre); within side_range_m it also marks the face
+/// the ray entered the voxel through. Never allocates.
 CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world);
 
 }  // namespace ballast::map

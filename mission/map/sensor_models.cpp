@@ -28,6 +28,9 @@ Result<CameraRays> CameraRays::create(const CameraModel& m) {
   if (!(std::isfinite(m.max_range_m) && m.max_range_m > 0.0)) {
     return field_error("camera.max_range_m", m.max_range_m, "must be > 0");
   }
+  if (!(std::isfinite(m.side_range_m) && m.side_range_m >= 0.0)) {
+    return field_error("camera.side_range_m", m.side_range_m, "must be >= 0");
+  }
   if (m.image_width_px == 0) return field_error("camera.image_width_px", 0, "must be > 0");
   if (m.image_height_px == 0) return field_error("camera.image_height_px", 0, "must be > 0");
   if (m.pixel_step_px == 0) return field_error("camera.pixel_step_px", 0, "must be > 0");

@@ -22,7 +22,10 @@ namespace ballast::map {
 struct CameraModel {
   double hfov_rad = 85.0 * std::numbers::pi / 180.0;  ///< (0, π): horizontal field of view
   double vfov_rad = 64.0 * std::numbers::pi / 180.0;  ///< (0, π): vertical field of view
-  double max_range_m = 5.0;             ///< > 0: farthest surface the camera resolves; coverage marks up to here
+  double max_range_m = 5.0;  ///< > 0: farthest surface the camera resolves; coverage marks up to here
+  /// ≥ 0: coverage also marks the face a ray enters a voxel through (VoxelMap::seen_faces) when the voxel
+  /// centre is within this; 0 = max_range_m. Set it to the distance the planner's gains count within.
+  double side_range_m = 0.0;
   std::uint32_t image_width_px = 720;   ///< > 0
   std::uint32_t image_height_px = 540;  ///< > 0
   std::uint32_t pixel_step_px = 8;      ///< > 0: one ray every pixel_step_px pixels on both axes

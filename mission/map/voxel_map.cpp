@@ -74,6 +74,7 @@ Result<VoxelMap> VoxelMap::create(const MapConfig& config) {
   m.state_.assign(n, 0);
   m.log_odds_.assign(n, 0.0F);
   m.view_mm_.assign(n, kUnseenMm);
+  m.sides_.assign(n, 0);
   m.points_.assign(n, 0);
   m.marks_.assign(n, 0);
   m.end_voxels_.assign(config.max_points_per_scan, 0);
@@ -82,7 +83,7 @@ Result<VoxelMap> VoxelMap::create(const MapConfig& config) {
 }
 
 std::size_t VoxelMap::memory_bytes() const {
-  return state_.size() + log_odds_.size() * sizeof(float) + view_mm_.size() * sizeof(std::uint16_t) +
+  return state_.size() + log_odds_.size() * sizeof(float) + view_mm_.size() * sizeof(std::uint16_t) + sides_.size() +
          points_.size() * sizeof(std::uint16_t) + marks_.size() + end_voxels_.size() * sizeof(VoxelIndex) +
          task_counters_.size() * sizeof(TaskCounters);
 }
@@ -110,12 +111,14 @@ void VoxelMap::clear() {
   std::fill(state_.begin(), state_.end(), std::uint8_t{0});
   std::fill(log_odds_.begin(), log_odds_.end(), 0.0F);
   std::fill(view_mm_.begin(), view_mm_.end(), kUnseenMm);
+  std::fill(sides_.begin(), sides_.end(), std::uint8_t{0});
   std::fill(points_.begin(), points_.end(), std::uint16_t{0});
   std::fill(marks_.begin(), marks_.end(), std::uint8_t{0});
 }
 
 void VoxelMap::clear_coverage() {
   std::fill(view_mm_.begin(), view_mm_.end(), kUnseenMm);
+  std::fill(sides_.begin(), sides_.end(), std::uint8_t{0});
   for (auto& s : state_) s = static_cast<std::uint8_t>(s & ~kStateSeen);
 }
 
@@ -128,6 +131,7 @@ Status VoxelMap::copy_from(const VoxelMap& other) {
   std::copy(other.state_.begin(), other.state_.end(), state_.begin());
   std::copy(other.log_odds_.begin(), other.log_odds_.end(), log_odds_.begin());
   std::copy(other.view_mm_.begin(), other.view_mm_.end(), view_mm_.begin());
+  std::copy(other.sides_.begin(), other.sides_.end(), sides_.begin());
   std::copy(other.points_.begin(), other.points_.end(), points_.begin());
   return {};
 }

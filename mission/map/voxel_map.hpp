@@ -7,6 +7,7 @@
 //   state        1 B  known / occupied / seen bits (the planners' view; kState* below)
 //   log-odds     4 B  float, as OcTreeNode, so updates are bit-for-bit OctoMap's arithmetic
 //   view mm      2 B  smallest camera viewing distance δ in mm (0xFFFF: never seen)
+//   sides        1 B  faces the camera saw the voxel through from within its side range (kFace* bits)
 //   points       2 B  LiDAR returns that fell in the voxel (saturating), for ϱ
 //   scan mark    1 B  per-scan scratch (miss / hit), zero between scans; written with plain stores while tracing
 // = kBytesPerVoxel, plus 4 B per point of the largest scan (map.max_points_per_scan). All of it is allocated by
@@ -66,13 +67,17 @@ struct ScanStats {
 
 class VoxelMap {
  public:
-  static constexpr std::size_t kBytesPerVoxel = 10;
+  static constexpr std::size_t kBytesPerVoxel = 11;
   static constexpr std::uint16_t kUnseenMm = 0xFFFF;
   // Bits of the state byte (state_bytes()).
   static constexpr std::uint8_t kStateKnown = 1U << 0;
   static constexpr std::uint8_t kStateOccupied = 1U << 1;  ///< only with kStateKnown
   static constexpr std::uint8_t kStateSeen = 1U << 2;      ///< seen by the camera from some distance
   static constexpr std::size_t kMaxTasks = 64;
+  /// Voxel faces, by the axis and the side a ray enters through: face = 2·axis + (ray moving down that axis),
+  /// i.e. 0 the −x face (entered moving +x), 1 the +x face, 2 −y, 3 +y, 4 −z, 5 +z. A thin plate inside one
+  /// voxel shows the camera one face from each side: coverage per face tells them apart.
+  static constexpr std::uint32_t kFaces = 6;
 
   /// Validates `config` (map_config.hpp) and allocates every buffer. The only call that allocates.
   static Result<VoxelMap> create(const MapConfig& config);
@@ -101,6 +106,8 @@ class VoxelMap {
     return view_mm_[v] == kUnseenMm ? std::numeric_limits<double>::infinity() : 1e-3 * view_mm_[v];
   }
   [[nodiscard]] std::uint16_t view_distance_mm(VoxelIndex v) const { return view_mm_[v]; }
+  /// Bit f set: the camera saw voxel v through its face f (kFaces) from within the side range.
+  [[nodiscard]] std::uint8_t seen_faces(VoxelIndex v) const { return sides_[v]; }
   /// LiDAR returns that fell in the voxel over the map's life (saturates at 65535).
   [[nodiscard]] std::uint16_t point_count(VoxelIndex v) const { return points_[v]; }
   /// The state bytes (kState* bits), for planners' inner loops.
@@ -142,6 +149,10 @@ class VoxelMap {
   void set_point_count(VoxelIndex v, std::uint16_t count) { points_[v] = count; }
   /// Records that the camera saw voxel v from `distance_m`; keeps the minimum.
   void mark_seen(VoxelIndex v, double distance_m);
+  /// Records that the camera saw voxel v through face `face` (< kFaces) from within the side range.
+  void mark_face_seen(VoxelIndex v, std::uint32_t face) {
+    sides_[v] = static_cast<std::uint8_t>(sides_[v] | (1U << face));
+  }
   /// Every voxel back to unknown, unseen, no points. Keeps the memory.
   void clear();
   /// Camera coverage only (seen bits and δ) back to unseen.
@@ -174,6 +185,7 @@ class VoxelMap {
   std::vector<std::uint8_t> state_;
   std::vector<float> log_odds_;
   std::vector<std::uint16_t> view_mm_;
+  std::vector<std::uint8_t> sides_;
   std::vector<std::uint16_t> points_;
   std::vector<std::uint8_t> marks_;     // per scan: 0, miss or hit
   std::vector<VoxelIndex> end_voxels_;  // per scan, per point: the voxel of a return (or none)

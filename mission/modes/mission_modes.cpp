@@ -250,7 +250,8 @@ Transition MissionModes::handle(Event event, TimeNs now_ns, const NextCompartmen
       break;
     case Mode::kInspect:
       if (event == Event::kInspected || event == Event::kInspectionFailed) {
-        states_[static_cast<std::size_t>(compartment_)] = CompartmentState::kInspected;
+        states_[static_cast<std::size_t>(compartment_)] =
+            event == Event::kInspected ? CompartmentState::kInspected : CompartmentState::kInspectionFailed;
         return choose_next(now_ns, event, next);
       }
       break;

@@ -87,7 +87,9 @@ struct Transition {
   std::int32_t target_compartment = -1;  ///< the compartment being moved to, or -1
 };
 
-enum class CompartmentState : std::uint8_t { kUnvisited, kExplored, kInspected, kUnreachable };
+/// kInspectionFailed: explored, but no inspection path could be planned or flown there (the reason is in the
+/// mission's events); the mission goes on but does not count it as inspected.
+enum class CompartmentState : std::uint8_t { kUnvisited, kExplored, kInspected, kUnreachable, kInspectionFailed };
 
 /// What the machine needs to choose the next compartment, provided by the planners each time.
 struct NextCompartmentQuery {

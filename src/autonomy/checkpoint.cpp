@@ -25,6 +25,8 @@ const char* compartment_state_name(mission::CompartmentState s) {
       return "inspected";
     case mission::CompartmentState::kUnreachable:
       return "unreachable";
+    case mission::CompartmentState::kInspectionFailed:
+      return "inspection_failed";
   }
   return "?";
 }
@@ -33,7 +35,8 @@ namespace {
 
 bool state_from(const std::string& s, mission::CompartmentState* out) {
   for (const auto c : {mission::CompartmentState::kUnvisited, mission::CompartmentState::kExplored,
-                       mission::CompartmentState::kInspected, mission::CompartmentState::kUnreachable}) {
+                       mission::CompartmentState::kInspected, mission::CompartmentState::kUnreachable,
+                       mission::CompartmentState::kInspectionFailed}) {
     if (s == compartment_state_name(c)) {
       *out = c;
       return true;

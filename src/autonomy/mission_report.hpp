@@ -32,6 +32,7 @@ struct MissionReport {
   std::size_t compartments_total = 0;
   std::size_t compartments_inspected = 0;
   std::size_t compartments_unreachable = 0;
+  std::size_t compartments_inspection_failed = 0;
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
   bool returned_home = false;

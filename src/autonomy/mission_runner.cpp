@@ -380,7 +380,17 @@ bool MissionRunner::open_windows(std::size_t from, std::size_t to, const Eigen::
 
 bool MissionRunner::route_through_window(std::size_t from, std::size_t to, mission::Path& route) {
   std::vector<std::array<Eigen::Vector3d, 3>> windows;
-  if (!adjacent(from, to) || !open_windows(from, to, h_.pose().position, windows)) return false;
+  window_failure_.clear();
+  if (!adjacent(from, to)) {
+    window_failure_ = "the compartments share no wall";
+    return false;
+  }
+  if (!open_windows(from, to, h_.pose().position, windows)) {
+    window_failure_ = "no free window in the mapped wall";
+    return false;
+  }
+  std::size_t blocked = 0;
+  mission::RouteStatus front_status = mission::RouteStatus::kOk;
   // The nearest windows first, at most 8: a web or a bracket may hide the global graph from one window's
   // front, while the next one links (the front is also tried farther out on the window's axis).
   std::size_t tried = 0;
@@ -391,14 +401,18 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
       through =
           through && map::segment_collision(h_.map(), w[k - 1], w[k], h_.robot_box()) == map::CollisionStatus::kFree;
     }
-    if (!through) continue;
+    if (!through) {
+      ++blocked;
+      continue;
+    }
     const Eigen::Vector3d axis = (w[1] - w[0]).normalized();
     bool linked = false;
     for (const double d : {0.8, 1.2, 1.6}) {
       const Eigen::Vector3d front = w[1] - d * axis;
       if (d > 0.8 && map::segment_collision(h_.map(), front, w[0], h_.robot_box()) != map::CollisionStatus::kFree)
         break;
-      if (global_->plan_to_point(h_.map(), h_.pose().position, front) == mission::RouteStatus::kOk) {
+      front_status = global_->plan_to_point(h_.map(), h_.pose().position, front);
+      if (front_status == mission::RouteStatus::kOk) {
         linked = true;
         break;
       }
@@ -414,6 +428,9 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
     last_window_ = w[1];
     return true;
   }
+  const std::size_t tried_n = std::min<std::size_t>(windows.size(), 8);
+  window_failure_ = fmt("%zu free window(s), %zu tried: %zu with the way through blocked, the others' fronts: %s",
+                        windows.size(), tried_n, blocked, blocked == tried_n ? "-" : mission::to_string(front_status));
   return false;
 }
 
@@ -461,6 +478,7 @@ mission::NextCompartmentQuery MissionRunner::next_query() {
     double best = kInf;
     for (std::size_t v = 0; v < priors_.size(); ++v) {
       const bool visited = v == physical_ || modes_.state(v) == mission::CompartmentState::kInspected ||
+                           modes_.state(v) == mission::CompartmentState::kInspectionFailed ||
                            modes_.state(v) == mission::CompartmentState::kExplored;
       if (!visited || !adjacent(v, c)) continue;
       const double cost = passage_route_cost_m(physical_, v) + (centre(priors_[c]) - centre(priors_[v])).norm();
@@ -548,11 +566,19 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
     const std::size_t to = reverse ? passage.from : passage.to;
     const map::Aabb inner = priors_[to].inflated(-0.4);
     mission::Path route;
-    if (global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) == mission::RouteStatus::kOk) {
+    const mission::RouteStatus s = global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_);
+    if (s == mission::RouteStatus::kOk) {
       route = global_->route();
     } else if (route_through_window(reverse ? passage.to : passage.from, to, route)) {
       announce_window(reverse ? passage.to : passage.from, to);
     } else {
+      const std::size_t from = reverse ? passage.to : passage.from;
+      emit("no_route",
+           fmt("through the large opening %s -> %s from (%.2f, %.2f, %.2f): %s; windows: %s", ids_[from].c_str(),
+               ids_[to].c_str(), h_.pose().position.x(), h_.pose().position.y(), h_.pose().position.z(),
+               mission::to_string(s), window_failure_.c_str()),
+           fmt("\"what\":\"large opening\",\"from\":\"%s\",\"to\":\"%s\",\"status\":\"%s\"", ids_[from].c_str(),
+               ids_[to].c_str(), mission::to_string(s)));
       return false;
     }
     if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) return false;
@@ -710,6 +736,18 @@ mission::Event MissionRunner::inspect() {
   for (std::uint32_t pass = 0; pass < config_.gvi_passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     auto plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
+    if (!plan.ok() && !any) {
+      // GVI's graph holds the robot box at any heading; where exploration stopped (by a wall, a web) that box
+      // may not fit, or no free edge leaves it. Plan again from the middle of the compartment.
+      emit("gvi_plan_failed", ids_[c] + ": " + plan.error().message + "; again from the compartment's centre");
+      Eigen::Vector3d centre = 0.5 * (prior.min_m + prior.max_m);
+      centre.z() = std::min(centre.z(), max_height_m_ - 0.5);
+      if (!fly_to_point(centre, config_.transit_timeout_s, "to the compartment's centre")) {
+        if (battery_preempted_) return mission::Event::kBatteryReserve;
+      }
+      if (h_.collisions() > 0) return mission::Event::kInspectionFailed;
+      plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
+    }
     if (!plan.ok()) {
       emit("gvi_plan_failed", ids_[c] + ": " + plan.error().message);
       if (!any) return mission::Event::kInspectionFailed;
@@ -1009,6 +1047,7 @@ std::size_t MissionRunner::progress_score() const {
         break;
       case mission::CompartmentState::kInspected:
       case mission::CompartmentState::kUnreachable:
+      case mission::CompartmentState::kInspectionFailed:
         n += 2;
         break;
     }
@@ -1095,7 +1134,16 @@ MissionOutcome MissionRunner::run() {
         break;
     }
     if (h_.collisions() > 0 && modes_.mode() != mission::Mode::kLand && modes_.mode() != mission::Mode::kReturnHome) {
-      emit("collision", fmt("%zu contact(s) with the structure", h_.collisions()));
+      const sim::CollisionEvent& c = h_.simulator().collisions().front();
+      emit("collision",
+           fmt("%zu contact(s) with the structure; first: %s at (%.2f, %.2f, %.2f), body at (%.2f, %.2f, %.2f), "
+               "%.2f m/s",
+               h_.collisions(), sim::label_name(c.label), c.contact_point_m.x(), c.contact_point_m.y(),
+               c.contact_point_m.z(), c.robot_position_m.x(), c.robot_position_m.y(), c.robot_position_m.z(),
+               c.speed_mps),
+           fmt(R"("label":"%s","contact_m":[%.3f,%.3f,%.3f],"body_m":[%.3f,%.3f,%.3f],"speed_mps":%.3f)",
+               sim::label_name(c.label), c.contact_point_m.x(), c.contact_point_m.y(), c.contact_point_m.z(),
+               c.robot_position_m.x(), c.robot_position_m.y(), c.robot_position_m.z(), c.speed_mps));
       e = mission::Event::kFatalFault;
     }
     const bool needs_next = e == mission::Event::kInspected || e == mission::Event::kInspectionFailed ||
@@ -1118,6 +1166,7 @@ MissionOutcome MissionRunner::run() {
   for (std::size_t c = 0; c < priors_.size(); ++c) {
     out.compartment_states.push_back(modes_.state(c));
     if (modes_.state(c) == mission::CompartmentState::kUnreachable) ++out.compartments_unreachable;
+    if (modes_.state(c) == mission::CompartmentState::kInspectionFailed) ++out.compartments_inspection_failed;
   }
   out.compartment_ids = ids_;
   // Distinct manholes found and flown (a known one flown again, e.g. on the way home, is not counted again).
@@ -1143,6 +1192,8 @@ MissionOutcome MissionRunner::run() {
     out.reason = "time limit reached with work left";
   } else if (out.compartments_unreachable > 0) {
     out.reason = fmt("%zu compartment(s) unreachable", out.compartments_unreachable);
+  } else if (out.compartments_inspection_failed > 0) {
+    out.reason = fmt("%zu compartment(s) not inspected (no inspection path)", out.compartments_inspection_failed);
   } else {
     out.reason = "battery swaps used up with work left";
   }

@@ -126,6 +126,7 @@ struct MissionOutcome {
   std::size_t compartments_total = 0;
   std::size_t compartments_inspected = 0;
   std::size_t compartments_unreachable = 0;
+  std::size_t compartments_inspection_failed = 0;  ///< explored, but no inspection path planned or flown
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
   bool returned_home = false;
@@ -242,6 +243,7 @@ class MissionRunner {
   bool battery_preempted_ = false;
   std::optional<mission::OpeningCandidate> chosen_opening_;
   Eigen::Vector3d last_window_ = Eigen::Vector3d::Zero();  ///< centre of route_through_window's window
+  std::string window_failure_;                             ///< why route_through_window found no route (for the event)
   std::function<void()> checkpoint_hook_;
   bool restored_ = false;
   std::string end_reason_;

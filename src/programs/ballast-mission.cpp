@@ -236,6 +236,7 @@ int main(int argc, char** argv) {
   report.compartments_total = outcome.compartments_total;
   report.compartments_inspected = outcome.compartments_inspected;
   report.compartments_unreachable = outcome.compartments_unreachable;
+  report.compartments_inspection_failed = outcome.compartments_inspection_failed;
   report.manholes_traversed = outcome.manholes_traversed;
   report.traversal_aborts = outcome.traversal_aborts;
   report.returned_home = outcome.returned_home;

@@ -212,6 +212,11 @@ Result<std::unique_ptr<Harness>> Harness::create(const sim::Scenario& scenario, 
   camera.hfov_rad = scenario.camera.hfov_deg * std::numbers::pi / 180.0;
   camera.vfov_rad = scenario.camera.vfov_deg * std::numbers::pi / 180.0;
   camera.max_range_m = options.camera_range_m > 0.0 ? options.camera_range_m : scenario.mission.delta_max_m + 1.0;
+  // Faces count as seen within the distance GVI's gains count within (mission::with_mission_settings: δ_max
+  // less half a voxel diagonal, the surface's offset from the voxel centre at worst).
+  camera.side_range_m = std::min(
+      camera.max_range_m, std::max(0.5 * map_config.resolution_m,
+                                   scenario.mission.delta_max_m - 0.5 * std::sqrt(3.0) * map_config.resolution_m));
   auto camera_rays = map::CameraRays::create(camera);
   if (!camera_rays.ok()) return Error{"harness: " + camera_rays.error().message};
   h->camera_rays_ = std::make_unique<map::CameraRays>(std::move(camera_rays.value()));

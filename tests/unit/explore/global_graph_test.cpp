@@ -110,6 +110,40 @@ TEST_F(GlobalGraphTest, DropsAnEdgeThatIsNoLongerFree) {
   EXPECT_LT((route.back() - poses.front()).norm(), 1e-9);
 }
 
+TEST(GlobalGraph, ARobotWhoseFullMarginLinksLeadNowhereLeavesWithTheBareBox) {
+  // A wall at x 2.0–2.2 with a door 0.5 m wide: the bare box (0.38 m) passes, the box with its margin (0.58 m)
+  // does not. The robot stands west of it on a vertex of its own that has no edges (e.g. added where it stopped,
+  // its edges blocked by what the map learnt in flight); the graph goes on east of the door. The only full-box
+  // link from the robot is that dead end, which must not hide the bare-box way out (taken at a penalty).
+  test::explore::BoxWorld world;
+  world.room = {{0.0, 0.0, 0.0}, {4.0, 3.5, 3.0}};
+  world.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, 1.5, 3.0}});
+  world.obstacles.push_back({{2.0, 2.0, 0.0}, {2.2, 3.5, 3.0}});
+  world.obstacles.push_back({{2.0, 1.5, 0.0}, {2.2, 2.0, 0.8}});
+  world.obstacles.push_back({{2.0, 1.5, 1.7}, {2.2, 2.0, 3.0}});
+  map::VoxelMap m = test::make_map(test::explore::room_map_config(world, 0.1));
+  test::paint_world(m, world);
+  const map::RobotBox robot{};
+  auto made = GlobalGraph::create({}, robot);
+  ASSERT_TRUE(made.ok());
+  GlobalGraph g = std::move(made).value();
+  const Vector3d robot_at(1.5, 1.75, 1.25);
+  const Vector3d east(2.7, 1.75, 1.25);
+  const Vector3d target(3.3, 1.75, 1.25);
+  ASSERT_EQ(map::segment_collision(m, robot_at, east, robot), map::CollisionStatus::kOccupied);
+  map::RobotBox bare = robot;
+  bare.margin_m = 0.0;
+  ASSERT_EQ(map::segment_collision(m, robot_at, east, bare), map::CollisionStatus::kFree);
+  ASSERT_NE(g.add_position(m, robot_at), kNoVertex);  // home: no edges (nothing else yet, and the door is narrow)
+  ASSERT_NE(g.add_position(m, east), kNoVertex);
+  ASSERT_NE(g.add_position(m, target), kNoVertex);
+  ASSERT_EQ(g.plan_to_point(m, robot_at, target), RouteStatus::kOk);
+  const std::vector<Vector3d> route = points_of(g.route());
+  ASSERT_GE(route.size(), 2U);
+  EXPECT_LT((route.back() - target).norm(), 1e-9);
+  EXPECT_TRUE(test::explore::polyline_clear_by_sampling(m, bare, route));
+}
+
 TEST_F(GlobalGraphTest, PlansIntoABoxAtItsCentreOrTheNearestFreePoint) {
   GlobalGraph g = make_graph();
   for (const Vector3d& p : flight()) g.add_position(map_, p);

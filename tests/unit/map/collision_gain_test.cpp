@@ -1,4 +1,5 @@
 // Robot-box collision and VolumeGain (queries.hpp).
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -29,6 +30,27 @@ TEST(Collision, BoxAtAWallCollidesOnlyWhenItOverlapsIt) {
   EXPECT_EQ(box_collision(m, {2.0, 2.0, 0.12 + 0.1 - 0.02}, robot), CollisionStatus::kOccupied);  // floor
   EXPECT_EQ(segment_collision(m, {2.0, 2.0, 1.5}, {3.9, 2.0, 1.5}, robot), CollisionStatus::kOccupied);
   EXPECT_EQ(segment_collision(m, {1.0, 1.0, 1.0}, {3.0, 3.0, 2.0}, robot), CollisionStatus::kFree);
+}
+
+TEST(Collision, TheAnyHeadingBoxHoldsTheBodyTurnedTo45DegreesWithItsMargin) {
+  // The 0.38 m square body turned 45° reaches 0.19·√2 = 0.269 m from its centre: 0.02 m of a 0.1 m margin
+  // would be left by the axis-aligned box. any_heading keeps the whole margin at every heading.
+  const RobotBox robot;
+  const RobotBox turning = any_heading(robot);
+  EXPECT_NEAR(turning.size_m.x(), 0.38 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(turning.size_m.y(), 0.38 * std::sqrt(2.0), 1e-12);
+  EXPECT_EQ(turning.size_m.z(), robot.size_m.z());
+  EXPECT_EQ(turning.margin_m, robot.margin_m);
+  for (int k = 0; k <= 8; ++k) {  // the body's reach along x at any yaw fits inside the box less its margin
+    const double yaw = k * M_PI / 16.0;
+    const double reach = 0.19 * (std::abs(std::cos(yaw)) + std::abs(std::sin(yaw)));
+    EXPECT_LE(reach, turning.half_extents_m().x() - turning.margin_m + 1e-12) << yaw;
+  }
+  VoxelMap m = make_map(room_config(0.05));
+  paint_world(m, room_world());
+  const Eigen::Vector3d near_wall{4.0 - 0.30, 2.0, 1.5};  // free for the axis-aligned box, not when turning
+  EXPECT_EQ(box_collision(m, near_wall, robot), CollisionStatus::kFree);
+  EXPECT_EQ(box_collision(m, near_wall, turning), CollisionStatus::kOccupied);
 }
 
 test::map_scene::BoxWorld wall_with_door(double door_width_m) {

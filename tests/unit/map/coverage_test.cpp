@@ -156,6 +156,45 @@ TEST(VisualGain, SeenOnlyFromFartherThanDeltaMaxStillCounts) {
   EXPECT_EQ(visual_gain(m, rays, near, 1.5, {}, gain), before);
 }
 
+TEST(VisualGain, AVoxelSeenFromOneSideStillCountsItsOtherFace) {
+  // A plate one voxel thick across the room at x = 2.0–2.1 (a web inside a voxel): a camera on its −x side
+  // marks the voxels' −x faces only; from the +x side the faces there still count, per face, not per voxel.
+  test::map_scene::BoxWorld world = room_world();
+  world.obstacles.push_back({{2.0, 1.0, 0.0}, {2.1, 3.0, 3.0}});
+  VoxelMap m = make_map(room_config(0.1));
+  paint_world(m, world);
+  const CameraRays rays = camera();
+  const VoxelIndex plate = voxel_at(m, {2.05, 2.05, 1.55});
+  const Pose west = Pose::from_position_yaw({1.2, 2.0, 1.5}, 0.0);   // facing +x
+  const Pose east = Pose::from_position_yaw({2.9, 2.0, 1.5}, M_PI);  // facing −x
+  VoxelSet faces(m.voxel_count() * VoxelMap::kFaces, 100'000);
+  VoxelSet voxels(m.voxel_count(), 100'000);
+  ASSERT_GT(visual_gain_faces(m, rays, west, 1.5, {}, faces), 0U);
+  EXPECT_TRUE(faces.contains(plate * VoxelMap::kFaces + 0));  // entered moving +x: the −x face
+  EXPECT_FALSE(faces.contains(plate * VoxelMap::kFaces + 1));
+  update_camera_coverage(m, rays, west);
+  EXPECT_EQ(m.seen_faces(plate), 1U << 0);
+  EXPECT_FALSE(faces.contains(plate * VoxelMap::kFaces + 1));
+  // Per voxel the plate is done; per face its +x side is not.
+  visual_gain(m, rays, east, 1.5, {}, voxels);
+  EXPECT_FALSE(voxels.contains(plate));
+  visual_gain_faces(m, rays, east, 1.5, {}, faces);
+  EXPECT_TRUE(faces.contains(plate * VoxelMap::kFaces + 1));
+  EXPECT_FALSE(faces.contains(plate * VoxelMap::kFaces + 0));
+  update_camera_coverage(m, rays, east);
+  EXPECT_EQ(m.seen_faces(plate), (1U << 0) | (1U << 1));
+  visual_gain_faces(m, rays, east, 1.5, {}, faces);
+  EXPECT_FALSE(faces.contains(plate * VoxelMap::kFaces + 1));
+  // The side range bounds what is marked per face; clear_coverage clears the faces too.
+  m.clear_coverage();
+  EXPECT_EQ(m.seen_faces(plate), 0U);
+  CameraModel short_sides;
+  short_sides.side_range_m = 0.5;  // the plate is 0.85 m from the west camera
+  update_camera_coverage(m, CameraRays::create(short_sides).value(), west);
+  EXPECT_NE(m.view_distance_mm(plate), VoxelMap::kUnseenMm);
+  EXPECT_EQ(m.seen_faces(plate), 0U);
+}
+
 TEST(VisualGain, RespectsTheSurfaceFilter) {
   VoxelMap m = make_map(room_config(0.05));
   paint_world(m, room_world());

@@ -103,6 +103,9 @@ TEST(MissionModes, ExplorationThatStallsStillInspectsWhatWasMapped) {
   const Transition t = m.handle(Event::kInspectionFailed, 2, row(1, 0).query());
   EXPECT_EQ(t.to, Mode::kReturnHome);
   EXPECT_EQ(t.reason, Reason::kAllCompartmentsDone);
+  // Done with, but not inspected: the report must not count it.
+  EXPECT_EQ(m.state(0), CompartmentState::kInspectionFailed);
+  EXPECT_EQ(m.inspected_count(), 0U);
 }
 
 TEST(MissionModes, AFullMissionOfThreeCompartmentsEndsHomeAndLanded) {
