@@ -30,6 +30,12 @@ double squared_distance_to_center(const Eigen::Vector3d& origin_grid, const std:
   return dx * dx + dy * dy + dz * dz;
 }
 
+/// The voxel directly above `idx` (at lattice index `cur`) is occupied (SurfaceFilter::keep_risers).
+bool occupied_above(const GridGeometry& grid, const std::uint8_t* state, std::int64_t idx, const std::int32_t cur[3]) {
+  if (cur[2] + 1 >= grid.dims().z) return false;
+  return (state[idx + grid.stride_z()] & VoxelMap::kStateOccupied) != 0;
+}
+
 /// Tracks the voxel a ray walk came from, for the face it enters the next one through (VoxelMap::kFaces).
 struct EntryFace {
   std::int32_t prev[3];
@@ -83,10 +89,11 @@ bool SurfaceFilter::exclude_z_band(double z_min_m, double z_max_m) {
   return exclude({{-kEverywhere, -kEverywhere, z_min_m}, {kEverywhere, kEverywhere, z_max_m}});
 }
 
-bool SurfaceFilter::accepts(const Eigen::Vector3d& c) const {
+bool SurfaceFilter::accepts(const Eigen::Vector3d& c, bool occupied_above) const {
   bool in = include_count_ == 0;
   for (std::size_t k = 0; k < include_count_ && !in; ++k) in = include_[k].contains(c);
   if (!in) return false;
+  if (keep_risers_ && occupied_above) return true;
   for (std::size_t k = 0; k < exclude_count_; ++k) {
     if (exclude_[k].contains(c)) return false;
   }
@@ -248,7 +255,7 @@ std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose&
         const auto v = static_cast<VoxelIndex>(idx);
         if (squared_distance_to_center(origin, cur) <= limit_sq &&
             (view_mm[v] == VoxelMap::kUnseenMm || view_mm[v] > delta_max_mm) &&
-            filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}))) {
+            filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}), occupied_above(grid, state, idx, cur))) {
           out.insert(v);
         }
         return false;
@@ -280,7 +287,8 @@ std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const
       if ((s & VoxelMap::kStateOccupied) != 0) {
         const auto v = static_cast<VoxelIndex>(idx);
         if (face < VoxelMap::kFaces && squared_distance_to_center(origin, cur) <= limit_sq &&
-            (map.seen_faces(v) & (1U << face)) == 0 && filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}))) {
+            (map.seen_faces(v) & (1U << face)) == 0 &&
+            filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}), occupied_above(grid, state, idx, cur))) {
           out.insert(static_cast<VoxelIndex>(v * VoxelMap::kFaces + face));
         }
         return false;

@@ -75,13 +75,19 @@ class SurfaceFilter {
   bool exclude(const Aabb& box_world);
   /// Excludes the horizontal band z_min_m <= z <= z_max_m everywhere (e.g. the floor, where the robot lands).
   bool exclude_z_band(double z_min_m, double z_max_m);
-  [[nodiscard]] bool accepts(const Eigen::Vector3d& center_world_m) const;
+  /// true: an excluded voxel whose neighbour directly above is occupied is accepted after all (if an include
+  /// box, when any, accepts it): structure standing on an excluded floor — the lowest voxels of a floor
+  /// longitudinal's web or of a bracket — is not the floor plate, which has free space above it.
+  void keep_risers(bool keep) { keep_risers_ = keep; }
+  [[nodiscard]] bool keeps_risers() const { return keep_risers_; }
+  [[nodiscard]] bool accepts(const Eigen::Vector3d& center_world_m, bool occupied_above = false) const;
 
  private:
   std::array<Aabb, kMaxBoxes> include_{};
   std::array<Aabb, kMaxBoxes> exclude_{};
   std::size_t include_count_ = 0;
   std::size_t exclude_count_ = 0;
+  bool keep_risers_ = false;
 };
 
 // ---- collision ---------------------------------------------------------------------------------------------

@@ -33,10 +33,21 @@ struct Coverage {
   double seen_m2 = 0.0;
   std::array<double, sim::kLabelCount> missed_m2{};  ///< inspectable but not seen, per label
   double missed_above_cap_m2 = 0.0;                  ///< ... of it on surfaces above the height cap
+  /// ... by what the robot's map holds at the surface (the voxel just behind it): [0] not occupied (unmapped,
+  /// or carved free), [1] occupied but not seen within δ_max by the map's camera model, [2] occupied and seen
+  /// within δ_max — the map believes it inspected. (With a map only; else zero.)
+  std::array<double, 3> missed_by_map_m2{};
+  /// ... by the way the surface faces: [0] up (normal z > 0.7), [1] down (< −0.7), [2] sideways.
+  std::array<double, 3> missed_by_facing_m2{};
+  /// ... of missed_by_map_m2[1] (the map knows it unseen), by height in the compartment: [0] within 0.3 m of
+  /// its floor, [1] within 0.5 m of its ceiling, [2] between.
+  std::array<double, 3> known_unseen_by_height_m2{};
   [[nodiscard]] double ratio() const { return inspectable_m2 > 0.0 ? seen_m2 / inspectable_m2 : 0.0; }
 };
 
-inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t compartment) {
+inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t compartment,
+                                     const map::VoxelMap* map = nullptr) {
+  const double delta_max_m = sim.scenario().mission.delta_max_m;
   const sim::Aabb& interior = sim.scenario().compartments[compartment].interior;
   const double cap_m = sim.scenario().mission.max_flight_height_m;
   const auto& samples = sim.samples().samples();
@@ -55,6 +66,22 @@ inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t comp
     } else {
       c.missed_m2[static_cast<std::size_t>(s.label)] += a;
       if (static_cast<double>(s.position_m.z()) > cap_m) c.missed_above_cap_m2 += a;
+      const float nz = s.normal.z();
+      c.missed_by_facing_m2[nz > 0.7F ? 0 : (nz < -0.7F ? 1 : 2)] += a;
+      if (map != nullptr) {
+        const Eigen::Vector3d behind = (s.position_m - 0.005F * s.normal).cast<double>();
+        map::Index3 cell;
+        std::size_t k = 0;
+        if (map->grid().index_of(behind, &cell)) {
+          const map::VoxelIndex v = map->grid().linear(cell);
+          if (map->occupancy(v) == map::Occupancy::kOccupied) k = map->view_distance_m(v) <= delta_max_m ? 2 : 1;
+        }
+        c.missed_by_map_m2[k] += a;
+        if (k == 1) {
+          const double z = static_cast<double>(s.position_m.z());
+          c.known_unseen_by_height_m2[z < interior.min.z() + 0.3 ? 0 : (z > interior.max.z() - 0.5 ? 1 : 2)] += a;
+        }
+      }
     }
   }
   return c;
@@ -160,7 +187,7 @@ inline map::CameraRays gain_rays(const sitl::Harness& h) {
 inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::GviConfig& config, int max_passes) {
   Inspection out;
   const map::CameraRays rays = gain_rays(h);
-  out.before = compartment_coverage(h.simulator(), index);
+  out.before = compartment_coverage(h.simulator(), index, &h.map());
   const map::Aabb prior = prior_of(h, index);
   auto planner = mission::GviPlanner::create(h.map().grid(), prior.size_m(), rays.directions_camera().size(), config);
   if (!planner.ok()) {
@@ -211,7 +238,7 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
     }
     p.free_when_planned = p.first_blocked_segment == 0;
     p.flight = h.fly(plan->path, 600 * kNsPerS);
-    p.after = compartment_coverage(h.simulator(), index);
+    p.after = compartment_coverage(h.simulator(), index, &h.map());
     out.passes.push_back(p);
     if (p.flight.outcome != sitl::FlightOutcome::kCompleted) break;
   }
@@ -235,6 +262,14 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
         p.stats.graph_vertices, p.stats.graph_edges, p.stats.selected, p.stats.path_m, p.stops, p.planning_ms,
         1e-9 * static_cast<double>(p.flight.duration_ns), sitl::to_string(p.flight.outcome), 100.0 * p.after.ratio(),
         missed_by_label(p.after).c_str(), p.after.missed_above_cap_m2);
+    const Coverage& a = p.after;
+    std::printf(
+        "[ gvi ]     missed m2 by the map there: not occupied %.3f, occupied unseen %.3f, occupied and seen within "
+        "delta_max %.3f (of the unseen: floor 0.3 m %.3f, ceiling 0.5 m %.3f, between %.3f); by facing: up %.3f, "
+        "down %.3f, sideways %.3f\n",
+        a.missed_by_map_m2[0], a.missed_by_map_m2[1], a.missed_by_map_m2[2], a.known_unseen_by_height_m2[0],
+        a.known_unseen_by_height_m2[1], a.known_unseen_by_height_m2[2], a.missed_by_facing_m2[0],
+        a.missed_by_facing_m2[1], a.missed_by_facing_m2[2]);
   }
   std::printf("[ gvi ]   total: %zu passes, path %.1f m, GVI flight %.1f s, coverage %.2f %%, collisions %zu\n",
               r.passes.size(), r.path_m(), r.flight_s(), 100.0 * r.final_coverage().ratio(), r.collisions);

@@ -217,6 +217,43 @@ TEST(VisualGain, RespectsTheSurfaceFilter) {
   for (VoxelIndex v : gain.indices()) ASSERT_TRUE(one_patch.accepts(m.grid().center_of(v)));
 }
 
+TEST(VisualGain, AnExcludedFloorKeepsTheStructureStandingOnIt) {
+  // A floor web 0.3 m tall, one voxel thick, across the room at x = 1.9–2.0. V_C is everything but the floor
+  // band (z ≤ 0.15 m); with keep_risers the web's voxels inside the band (something occupied above them) count,
+  // the floor plate's (free above) do not.
+  test::map_scene::BoxWorld world = room_world();
+  world.obstacles.push_back({{1.9, 1.0, 0.0}, {2.0, 3.0, 0.3}});
+  VoxelMap m = make_map(room_config(0.1));
+  paint_world(m, world);
+  const CameraRays rays = camera();
+  Pose cam;
+  cam.position = {1.2, 2.0, 0.8};
+  cam.orientation = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitY());  // looking +x, 45° down
+  SurfaceFilter band;
+  ASSERT_TRUE(band.exclude_z_band(-10.0, 0.15));
+  SurfaceFilter risers = band;
+  risers.keep_risers(true);
+  const VoxelIndex web_root = voxel_at(m, {1.95, 2.05, 0.05});
+  const VoxelIndex floor_plate = voxel_at(m, {1.55, 2.05, -0.05});
+  ASSERT_EQ(m.occupancy(web_root), Occupancy::kOccupied);
+  ASSERT_EQ(m.occupancy(floor_plate), Occupancy::kOccupied);
+  VoxelSet all(m.voxel_count(), 100'000);
+  visual_gain(m, rays, cam, 1.5, {}, all);
+  ASSERT_TRUE(all.contains(web_root));
+  ASSERT_TRUE(all.contains(floor_plate));
+  VoxelSet gain(m.voxel_count(), 100'000);
+  visual_gain(m, rays, cam, 1.5, band, gain);
+  EXPECT_FALSE(gain.contains(web_root));
+  EXPECT_FALSE(gain.contains(floor_plate));
+  visual_gain(m, rays, cam, 1.5, risers, gain);
+  EXPECT_TRUE(gain.contains(web_root));
+  EXPECT_FALSE(gain.contains(floor_plate));
+  VoxelSet faces(m.voxel_count() * VoxelMap::kFaces, 100'000);
+  visual_gain_faces(m, rays, cam, 1.5, risers, faces);
+  EXPECT_TRUE(faces.contains(web_root * VoxelMap::kFaces + 0));  // its −x face, towards the camera
+  for (std::uint32_t f = 0; f < VoxelMap::kFaces; ++f) EXPECT_FALSE(faces.contains(floor_plate * VoxelMap::kFaces + f));
+}
+
 TEST(VisualGain, QueriesDoNotAllocate) {
   VoxelMap m = make_map(room_config(0.05));
   paint_world(m, room_world());
