@@ -117,14 +117,9 @@ Status validate(const GviConfig& c) {
 }
 
 GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
-  // The camera turns to every viewpoint's heading on the way: the box holds the body at any heading, with half
-  // the margin (0.05 m at 45°, 0.13 m square to a wall; the axis-aligned box left 0.02 m at 45°). The full margin
-  // (0.74 m across) does not pass the 1.0 m rings of web frames in a 2 m wide compartment (exp3 K3: 496 of 772
-  // viewpoints unreachable); half of it (0.64 m) does. The height keeps the whole margin (the turn is about z).
-  c.robot = map::any_heading(c.robot);
-  const double half_margin = 0.5 * c.robot.margin_m;
-  c.robot.size_m.z() += 2.0 * half_margin;
-  c.robot.margin_m = half_margin;
+  // The camera turns to every viewpoint's heading on the way (map::turning_box: the axis-aligned box left 0.02 m
+  // at 45°; with the whole margin across, exp3 K3's 1.0 m web-frame rings left 496 of 772 viewpoints unreachable).
+  c.robot = map::turning_box(c.robot);
   c.delta_min_m = c.robot.half_extents_m().z() + 0.03;
   c.boundary_layers = true;
   c.boundary_layer_step_m = std::max(0.05, 0.5 * map_resolution_m);

@@ -111,6 +111,18 @@ struct RobotBox {
   return out;
 }
 
+/// The box the planners of free-yaw flight (VE flies with the yaw along its path, GVI turns to each viewpoint's
+/// heading) check: any_heading with half the margin across — 0.05 m at 45° and 0.13 m square to a wall for the
+/// RMF-Owl's 0.1 m; the whole margin across (0.74 m) does not pass the 1.0 m rings of web frames in a 2 m wide
+/// compartment — and the whole margin in height (the turn is about z).
+[[nodiscard]] inline RobotBox turning_box(const RobotBox& box) {
+  RobotBox out = any_heading(box);
+  const double half_margin = 0.5 * box.margin_m;
+  out.size_m.z() += 2.0 * half_margin;
+  out.margin_m = half_margin;
+  return out;
+}
+
 /// Worst voxel under the box, in this priority: occupied, outside the map, unknown, free.
 enum class CollisionStatus : std::uint8_t { kFree, kUnknown, kOutside, kOccupied };
 const char* to_string(CollisionStatus s);

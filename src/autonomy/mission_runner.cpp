@@ -136,8 +136,9 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   r->gain_rays_ = std::make_unique<map::LidarRays>(std::move(gain_rays.value()));
   mission::VeConfig ve = config.ve;
   if (!ve.now_ns) ve.now_ns = [&harness] { return harness.now_ns(); };
-  auto explorer = mission::VolumetricExplorer::create(ve, harness.map(), harness.robot_box(), *r->gain_rays_,
-                                                      harness.body_to_lidar());
+  // VE flies with the yaw along its path: its box holds the turning body (map::turning_box), as GVI's does.
+  auto explorer = mission::VolumetricExplorer::create(ve, harness.map(), map::turning_box(harness.robot_box()),
+                                                      *r->gain_rays_, harness.body_to_lidar());
   if (!explorer.ok()) return Error{"mission: " + explorer.error().message};
   r->explorer_ = std::make_unique<mission::VolumetricExplorer>(std::move(explorer.value()));
 
