@@ -233,41 +233,14 @@ std::size_t volume_gain(const VoxelMap& map, const LidarRays& rays, const Pose& 
   return out.size();
 }
 
-std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world, double delta_max_m,
-                        const SurfaceFilter& filter, VoxelSet& out) {
-  out.clear();
-  const GridGeometry& grid = map.grid();
-  const Eigen::Vector3d origin = grid.to_grid(camera_pose_world.position);
-  if (!origin.allFinite() || !inside_grid(origin, grid.dims()) || !(delta_max_m > 0.0)) return 0;
-  const double limit = std::min(delta_max_m, rays.model().max_range_m) * grid.inv_resolution();  // voxels
-  const double limit_sq = limit * limit;
-  const double delta_max_mm = delta_max_m * 1000.0;
-  const bool unknown_occludes = rays.model().unknown_occludes;
-  const Eigen::Matrix3d rotation_grid =
-      camera_pose_world.orientation.normalized().toRotationMatrix() * (limit + kHalfDiagonal);
-  const std::uint8_t* state = map.state_bytes().data();
-  const std::uint16_t* view_mm = map.view_distances_mm().data();
-  for (const Eigen::Vector3f& dir : rays.directions_camera()) {
-    const Eigen::Vector3d end = origin + rotation_grid * dir.cast<double>();
-    cast_ray(grid, origin, end, [&](std::int64_t idx, const std::int32_t cur[3]) {
-      const std::uint8_t s = state[idx];
-      if ((s & VoxelMap::kStateOccupied) != 0) {
-        const auto v = static_cast<VoxelIndex>(idx);
-        if (squared_distance_to_center(origin, cur) <= limit_sq &&
-            (view_mm[v] == VoxelMap::kUnseenMm || view_mm[v] > delta_max_mm) &&
-            filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}), occupied_above(grid, state, idx, cur))) {
-          out.insert(v);
-        }
-        return false;
-      }
-      return !((s & VoxelMap::kStateKnown) == 0 && unknown_occludes);
-    });
-  }
-  return out.size();
-}
+namespace {
 
-std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
-                              double delta_max_m, const SurfaceFilter& filter, VoxelSet& out) {
+/// VisualGain's walk, shared by the per-voxel and the per-face gain: for each camera ray, the first occupied
+/// voxel within min(delta_max_m, max range) of the camera whose centre `filter` accepts is passed to
+/// hit(voxel, entry face) (kFaces for none); unknown voxels occlude when the model says so.
+template <class Hit>
+std::size_t camera_first_hits(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
+                              double delta_max_m, const SurfaceFilter& filter, VoxelSet& out, Hit&& hit) {
   out.clear();
   const GridGeometry& grid = map.grid();
   const Eigen::Vector3d origin = grid.to_grid(camera_pose_world.position);
@@ -285,11 +258,9 @@ std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const
       const std::uint32_t face = entry.step(cur);
       const std::uint8_t s = state[idx];
       if ((s & VoxelMap::kStateOccupied) != 0) {
-        const auto v = static_cast<VoxelIndex>(idx);
-        if (face < VoxelMap::kFaces && squared_distance_to_center(origin, cur) <= limit_sq &&
-            (map.seen_faces(v) & (1U << face)) == 0 &&
+        if (squared_distance_to_center(origin, cur) <= limit_sq &&
             filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}), occupied_above(grid, state, idx, cur))) {
-          out.insert(static_cast<VoxelIndex>(v * VoxelMap::kFaces + face));
+          hit(static_cast<VoxelIndex>(idx), face);
         }
         return false;
       }
@@ -297,6 +268,28 @@ std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const
     });
   }
   return out.size();
+}
+
+}  // namespace
+
+std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world, double delta_max_m,
+                        const SurfaceFilter& filter, VoxelSet& out) {
+  const double delta_max_mm = delta_max_m * 1000.0;
+  const std::uint16_t* view_mm = map.view_distances_mm().data();
+  return camera_first_hits(map, rays, camera_pose_world, delta_max_m, filter, out,
+                           [&](VoxelIndex v, std::uint32_t /*face*/) {
+                             if (view_mm[v] == VoxelMap::kUnseenMm || view_mm[v] > delta_max_mm) out.insert(v);
+                           });
+}
+
+std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
+                              double delta_max_m, const SurfaceFilter& filter, VoxelSet& out) {
+  return camera_first_hits(map, rays, camera_pose_world, delta_max_m, filter, out,
+                           [&](VoxelIndex v, std::uint32_t face) {
+                             if (face < VoxelMap::kFaces && (map.seen_faces(v) & (1U << face)) == 0) {
+                               out.insert(static_cast<VoxelIndex>(v * VoxelMap::kFaces + face));
+                             }
+                           });
 }
 
 CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world) {
