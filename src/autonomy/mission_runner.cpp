@@ -796,13 +796,17 @@ mission::Event MissionRunner::transit() {
   if (!fly_route(route, config_.transit_timeout_s, "transit")) {
     return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
   }
+  return arrived_through_open_space(physical_, target);
+}
+
+mission::Event MissionRunner::arrived_through_open_space(std::size_t from, std::size_t to) {
   // The way back is the same open space: kept as a passage without a through path.
   Passage open;
-  open.from = physical_;
-  open.to = target;
+  open.from = from;
+  open.to = to;
   open.open = true;
   passages_.push_back(std::move(open));
-  physical_ = target;
+  physical_ = to;
   return mission::Event::kArrived;
 }
 
@@ -888,13 +892,7 @@ mission::Event MissionRunner::approach_manhole() {
       if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) {
         return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
       }
-      Passage open;
-      open.from = from;
-      open.to = target;
-      open.open = true;
-      passages_.push_back(std::move(open));
-      physical_ = target;
-      return mission::Event::kArrived;
+      return arrived_through_open_space(from, target);
     }
   }
   const DetectStats& d = detect_stats_;

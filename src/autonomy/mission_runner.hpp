@@ -196,6 +196,8 @@ class MissionRunner {
   /// then through it; false when there is none.
   bool route_through_window(std::size_t from, std::size_t to, mission::Path& route);
   void announce_window(std::size_t from, std::size_t to);  ///< the "open_window" event of the last route
+  /// Records the large opening `from` → `to` just flown as an open passage, the robot now in `to`: kArrived.
+  mission::Event arrived_through_open_space(std::size_t from, std::size_t to);
   /// Flies compartment by compartment through known passages to `compartment`; false if there is no route
   /// or a flight fails.
   bool fly_to_compartment(std::size_t compartment);
