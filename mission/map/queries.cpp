@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "mission/map/ray.hpp"
 
@@ -206,6 +207,43 @@ CollisionStatus segment_collision(const VoxelMap& map, const Eigen::Vector3d& fr
                                   const Eigen::Vector3d& to_world_m, const RobotBox& robot,
                                   const CollisionOptions& options) {
   return swept_box(map, from_world_m, to_world_m, robot, options);
+}
+
+std::optional<Eigen::Vector3d> nearest_free_position(const VoxelMap& map, const Eigen::Vector3d& from_world_m,
+                                                     const RobotBox& robot, double max_distance_m, double step_m,
+                                                     const CollisionOptions& options) {
+  if (!from_world_m.allFinite() || !(step_m > 0.0) || !(max_distance_m >= 0.0) || !std::isfinite(max_distance_m)) {
+    return std::nullopt;
+  }
+  const int n = static_cast<int>(std::floor(max_distance_m / step_m + 1e-9));
+  struct Offset {
+    double d2;
+    int i, j, k;
+  };
+  std::vector<Offset> offsets;
+  offsets.reserve(static_cast<std::size_t>(2 * n + 1) * (2 * n + 1) * (2 * n + 1));
+  const double r2 = max_distance_m * max_distance_m + 1e-12;
+  for (int k = -n; k <= n; ++k) {
+    for (int j = -n; j <= n; ++j) {
+      for (int i = -n; i <= n; ++i) {
+        const double d2 = step_m * step_m * (i * i + j * j + k * k);
+        if (d2 <= r2) offsets.push_back({d2, i, j, k});
+      }
+    }
+  }
+  // Nearest first; among equals, horizontal moves before vertical ones (k last), then a fixed lattice order.
+  std::sort(offsets.begin(), offsets.end(), [](const Offset& a, const Offset& b) {
+    if (a.d2 != b.d2) return a.d2 < b.d2;
+    if (std::abs(a.k) != std::abs(b.k)) return std::abs(a.k) < std::abs(b.k);
+    if (a.k != b.k) return a.k < b.k;
+    if (a.j != b.j) return a.j < b.j;
+    return a.i < b.i;
+  });
+  for (const Offset& o : offsets) {
+    const Eigen::Vector3d p = from_world_m + step_m * Eigen::Vector3d(o.i, o.j, o.k);
+    if (box_collision(map, p, robot, options) == CollisionStatus::kFree) return p;
+  }
+  return std::nullopt;
 }
 
 // ---- gains and coverage ---------------------------------------------------------------------------------------

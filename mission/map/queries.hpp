@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -141,6 +142,14 @@ CollisionStatus box_collision(const VoxelMap& map, const Eigen::Vector3d& center
 CollisionStatus segment_collision(const VoxelMap& map, const Eigen::Vector3d& from_world_m,
                                   const Eigen::Vector3d& to_world_m, const RobotBox& robot,
                                   const CollisionOptions& options = {});
+/// Step clear: the nearest point to `from_world_m`, no farther than `max_distance_m`, where the box is free
+/// (kFree under `options`), searched on a lattice of `step_m` around `from_world_m` in order of distance (ties in a
+/// fixed order: deterministic). nullopt when no lattice point within reach is free. For a robot the map puts in
+/// collision (tracking error, or new voxels mapped beside it): every planner refuses a start whose box overlaps the
+/// map, and the shortest way out is the safest one. Allocates its candidate list (not for real-time tasks).
+std::optional<Eigen::Vector3d> nearest_free_position(const VoxelMap& map, const Eigen::Vector3d& from_world_m,
+                                                     const RobotBox& robot, double max_distance_m, double step_m,
+                                                     const CollisionOptions& options = {});
 
 // ---- gains ---------------------------------------------------------------------------------------------------
 

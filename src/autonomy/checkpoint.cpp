@@ -81,6 +81,7 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
   j["digest"] = c.digest;
   j["manholes_traversed"] = c.manholes_traversed;
   j["traversal_aborts"] = c.traversal_aborts;
+  j["step_clears"] = c.step_clears;
   for (const auto s : c.states) j["states"].push_back(compartment_state_name(s));
   j["compartment_seconds"] = c.compartment_seconds;
   j["passages"] = nlohmann::json::array();
@@ -158,6 +159,7 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     c.digest = j.at("digest").get<std::uint64_t>();
     c.manholes_traversed = j.at("manholes_traversed").get<std::uint32_t>();
     c.traversal_aborts = j.at("traversal_aborts").get<std::uint32_t>();
+    if (j.contains("step_clears")) c.step_clears = j.at("step_clears").get<std::uint32_t>();  // absent before 2026-12
     for (const auto& s : j.at("states")) {
       mission::CompartmentState state{};
       if (!state_from(s.get<std::string>(), &state)) {

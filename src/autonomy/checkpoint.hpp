@@ -29,6 +29,7 @@ struct Checkpoint {
   std::vector<mission::CompartmentState> states;
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
+  std::uint32_t step_clears = 0;
   std::vector<Passage> passages;
   std::vector<double> compartment_seconds;
 };

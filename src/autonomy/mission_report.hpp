@@ -35,6 +35,7 @@ struct MissionReport {
   std::size_t compartments_inspection_failed = 0;
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
+  std::uint32_t step_clears = 0;
   bool returned_home = false;
   double home_error_m = 0.0;
   std::uint32_t sorties = 1;

@@ -506,17 +506,63 @@ bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, cons
                            modes_.mode() != mission::Mode::kManholeTraverse;
   const sitl::FlightResult r = h_.fly(route, seconds_to_ns(timeout_s), preemptible ? monitor : sitl::FlightMonitor{});
   global_->add_path(h_.map(), route);
-  global_->add_position(h_.map(), h_.pose().position);
-  if (r.outcome == sitl::FlightOutcome::kCompleted) return true;
   if (r.outcome == sitl::FlightOutcome::kAborted) {
     // The battery check stopped the flight mid-leg, the vehicle still moving: brake and settle where it is
     // before the caller plans the next route from here (a route begun at speed overshoots its first corner).
     h_.hover(kNsPerS);
-    return false;
   }
+  // Every flight that can end beside structure (not a manhole traversal, which ends clear beyond it, nor the
+  // landing) leaves the robot where the next plan can start.
+  if (modes_.mode() != mission::Mode::kManholeTraverse && modes_.mode() != mission::Mode::kLand) step_clear(what);
+  global_->add_position(h_.map(), h_.pose().position);
+  if (r.outcome == sitl::FlightOutcome::kCompleted) return true;
+  if (r.outcome == sitl::FlightOutcome::kAborted) return false;
   emit("flight_failed", fmt("%s: %s after %.1f s", what, sitl::to_string(r.outcome), ns_to_seconds(r.duration_ns)),
        fmt("\"what\":\"%s\",\"outcome\":\"%s\"", what, sitl::to_string(r.outcome)));
   return false;
+}
+
+bool MissionRunner::step_clear(const char* after) {
+  if (h_.collisions() > 0) return false;  // a contact ends the mission's flying; nothing to plan from
+  const map::RobotBox bare{h_.robot_box().size_m, 0.0};
+  const map::RobotBox turning = map::turning_box(h_.robot_box());
+  const Eigen::Vector3d here = h_.pose().position;
+  if (map::box_collision(h_.map(), here, turning) != map::CollisionStatus::kOccupied) return true;
+  // Half a voxel finds the first free centre to within a few centimetres; the turning box first (every planner
+  // can start there), the bare box if the turning box fits nowhere within reach (the global graph's bare links).
+  // Unknown counts as free for the target: within step_clear_max_m of the body is the LiDAR's blind zone, which
+  // the body itself occupies (the planners clear the unknown voxels under the robot box the same way).
+  const double step_m = 0.5 * h_.map().grid().resolution_m();
+  map::CollisionOptions blind_zone;
+  blind_zone.unknown_is_free = true;
+  std::optional<Eigen::Vector3d> to =
+      map::nearest_free_position(h_.map(), here, turning, config_.step_clear_max_m, step_m, blind_zone);
+  const char* box = "turning";
+  if (!to) {
+    // No room for the turning box within reach: where the bare box is clear the global graph's bare links leave.
+    if (map::box_collision(h_.map(), here, bare) != map::CollisionStatus::kOccupied) return true;
+    to = map::nearest_free_position(h_.map(), here, bare, config_.step_clear_max_m, step_m, blind_zone);
+    box = "bare";
+  }
+  if (!to) {
+    emit("step_clear_failed",
+         fmt("after %s: the map puts the robot box in collision at (%.2f, %.2f, %.2f) and no free point is within "
+             "%.2f m",
+             after, here.x(), here.y(), here.z(), config_.step_clear_max_m),
+         fmt("\"after\":\"%s\",\"position\":[%.3f,%.3f,%.3f]", after, here.x(), here.y(), here.z()));
+    return false;
+  }
+  ++step_clears_;
+  const double distance_m = (*to - here).norm();
+  emit("step_clear",
+       fmt("after %s: the map puts the robot's turning box in collision at (%.2f, %.2f, %.2f); moving %.2f m to "
+           "where the %s box is free",
+           after, here.x(), here.y(), here.z(), distance_m, box),
+       fmt("\"after\":\"%s\",\"from\":[%.3f,%.3f,%.3f],\"to\":[%.3f,%.3f,%.3f],\"box\":\"%s\"", after, here.x(),
+           here.y(), here.z(), to->x(), to->y(), to->z(), box));
+  // Slow and with the yaw held: the body does not turn towards what it is beside.
+  const sitl::FlightResult r = h_.fly(single_stop(*to, h_.pose().yaw_rad(), 0.2), seconds_to_ns(10.0));
+  return r.outcome == sitl::FlightOutcome::kCompleted;
 }
 
 bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s, const char* what) {
@@ -677,6 +723,7 @@ mission::Event MissionRunner::explore() {
   for (; iterations < config_.ve_max_iterations; ++iterations) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     if (ns_to_seconds(h_.now_ns() - start_ns) > config_.ve_max_seconds) break;
+    if (iterations == 0) step_clear("arriving to explore");  // e.g. a start beside structure
     mission::VeRequest request;
     request.robot_pose_world = h_.pose();
     request.compartment_world = priors_[c];
@@ -1019,7 +1066,7 @@ mission::Event MissionRunner::land() {
 }
 
 bool MissionRunner::restore(std::span<const mission::CompartmentState> states, std::uint32_t manholes_traversed,
-                            std::uint32_t traversal_aborts, std::vector<Passage> passages,
+                            std::uint32_t traversal_aborts, std::uint32_t step_clears, std::vector<Passage> passages,
                             std::vector<double> compartment_seconds, std::uint32_t sorties, TimeNs mission_time_ns) {
   if (states.size() != priors_.size() || compartment_seconds.size() != priors_.size()) return false;
   for (const Passage& p : passages) {
@@ -1027,6 +1074,7 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   }
   if (!modes_.restore(states, manholes_traversed)) return false;
   traversal_aborts_ = traversal_aborts;
+  step_clears_ = step_clears;
   passages_ = std::move(passages);
   compartment_seconds_ = std::move(compartment_seconds);
   sortie_ = sorties;
@@ -1172,6 +1220,7 @@ MissionOutcome MissionRunner::run() {
   out.manholes_traversed = static_cast<std::uint32_t>(
       std::count_if(passages_.begin(), passages_.end(), [](const Passage& p) { return !p.open; }));
   out.traversal_aborts = traversal_aborts_;
+  out.step_clears = step_clears_;
   out.home_error_m = (h_.pose().position - home_).head<2>().norm();
   out.returned_home = modes_.finished() && out.home_error_m <= 0.5;
   out.sorties = sortie_;

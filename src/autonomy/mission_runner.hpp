@@ -66,6 +66,7 @@ struct MissionConfig {
 
   mission::GlobalGraphConfig global;
   double transit_timeout_s = 120.0;
+  double step_clear_max_m = 0.3;      ///< farthest a step clear moves the robot (the turning box's margin and more)
   double transit_clearance_m = 0.25;  ///< around the robot box along a transit route (else: a manhole approach)
 
   mission::ManholeDetectorParams detector;
@@ -129,6 +130,7 @@ struct MissionOutcome {
   std::size_t compartments_inspection_failed = 0;  ///< explored, but no inspection path planned or flown
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
+  std::uint32_t step_clears = 0;  ///< moves out of a spot where the map put the robot's turning box in collision
   bool returned_home = false;
   double home_error_m = 0.0;
   std::uint32_t sorties = 1;
@@ -157,10 +159,11 @@ class MissionRunner {
   /// and time flown. The map and the ground truth are restored by the caller. run() then starts a new sortie
   /// from home. False when the checkpoint does not fit this scenario.
   bool restore(std::span<const mission::CompartmentState> states, std::uint32_t manholes_traversed,
-               std::uint32_t traversal_aborts, std::vector<Passage> passages, std::vector<double> compartment_seconds,
-               std::uint32_t sorties, TimeNs mission_time_ns);
+               std::uint32_t traversal_aborts, std::uint32_t step_clears, std::vector<Passage> passages,
+               std::vector<double> compartment_seconds, std::uint32_t sorties, TimeNs mission_time_ns);
   [[nodiscard]] std::uint32_t sortie() const { return sortie_; }
   [[nodiscard]] std::uint32_t traversal_aborts() const { return traversal_aborts_; }
+  [[nodiscard]] std::uint32_t step_clears() const { return step_clears_; }
   [[nodiscard]] const std::vector<Passage>& passages() const { return passages_; }
   [[nodiscard]] const std::vector<double>& compartment_seconds() const { return compartment_seconds_; }
   /// Simulated flight time so far, over all sorties (and runs, when resumed).
@@ -207,6 +210,10 @@ class MissionRunner {
   double passage_route_cost_m(std::size_t from, std::size_t to) const;
   bool fly_route(const mission::Path& route, double timeout_s, const char* what);
   bool fly_to_point(const Eigen::Vector3d& target, double timeout_s, const char* what);
+  /// After a flight: when the map puts the robot's turning box in collision (tracking error, or structure mapped
+  /// beside it in flight), every planner refuses to start there; fly slowly, yaw held, to the nearest point
+  /// within step_clear_max_m where the turning box (else the bare box) is free. False when there is none.
+  bool step_clear(const char* after);
   bool battery_low();
   void emit(const std::string& kind, const std::string& detail, const std::string& json = {});
   void progress();
@@ -239,6 +246,7 @@ class MissionRunner {
   std::uint64_t ve_iteration_ = 0;
   std::uint32_t sortie_ = 1;
   std::uint32_t traversal_aborts_ = 0;
+  std::uint32_t step_clears_ = 0;
   TimeNs flight_ns_ = 0;  ///< simulated time of previous sorties
   TimeNs sortie_start_ns_ = 0;
   bool time_limit_hit_ = false;

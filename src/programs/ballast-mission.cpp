@@ -196,8 +196,8 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (!h.restore_seen(seen) ||
-        !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->passages, c->compartment_seconds,
-                            c->sortie, seconds_to_ns(c->mission_time_s))) {
+        !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->step_clears, c->passages,
+                            c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s))) {
       options.error((out_dir / "checkpoint").string() + ": the checkpoint does not fit scenario " + scenario.name);
       return 2;
     }
@@ -216,6 +216,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < (*runner)->priors().size(); ++i) c.states.push_back((*runner)->modes().state(i));
     c.manholes_traversed = (*runner)->modes().manholes_traversed();
     c.traversal_aborts = (*runner)->traversal_aborts();
+    c.step_clears = (*runner)->step_clears();
     c.passages = (*runner)->passages();
     c.compartment_seconds = (*runner)->compartment_seconds();
     if (Status s = autonomy::write_checkpoint(out_dir, c, h.map(), h.simulator().seen_distance_m()); !s.ok()) {
@@ -239,6 +240,7 @@ int main(int argc, char** argv) {
   report.compartments_inspection_failed = outcome.compartments_inspection_failed;
   report.manholes_traversed = outcome.manholes_traversed;
   report.traversal_aborts = outcome.traversal_aborts;
+  report.step_clears = outcome.step_clears;
   report.returned_home = outcome.returned_home;
   report.home_error_m = outcome.home_error_m;
   report.sorties = outcome.sorties;

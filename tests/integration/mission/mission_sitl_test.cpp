@@ -133,6 +133,24 @@ TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome)
   EXPECT_EQ(f.events.count("manhole_confirmed"), 0U);
 }
 
+TEST(MissionSitl, ARobotTheMapPutsInCollisionStepsClearAndExplores) {
+  // Started 0.2 m above the floor: the bare box's bottom (0.08 m) is in the floor plate's 0.1 m voxel, so every
+  // planner refuses to start there (VE: "start in collision"). The runner steps up to where the turning box is
+  // free and explores; without the step the compartment stalls unexplored.
+  MissionConfig config;
+  config.max_mission_seconds = 40.0;
+  config.max_battery_swaps = 0;
+  sim::Scenario s = load("walled_off.yaml");
+  s.mission.start_position_m.z() = 0.2;
+  const Flown f = fly(s, config);
+  EXPECT_GE(f.events.count("step_clear"), 1U);
+  EXPECT_GE(f.outcome.step_clears, 1U);
+  EXPECT_EQ(f.events.count("step_clear_failed"), 0U);
+  EXPECT_GE(f.events.count("explored"), 1U);
+  EXPECT_EQ(f.events.count("explore_stalled"), 0U);
+  EXPECT_EQ(f.collisions, 0U);
+}
+
 TEST(MissionSitl, SameSeedSameTrajectory) {
   // 40 s of the walled-off mission (explore, the start of the inspection, home) twice, then with another
   // seed: the digest covers the ground-truth pose of every guidance tick.

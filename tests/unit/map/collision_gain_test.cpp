@@ -53,6 +53,35 @@ TEST(Collision, TheAnyHeadingBoxHoldsTheBodyTurnedTo45DegreesWithItsMargin) {
   EXPECT_EQ(box_collision(m, near_wall, turning), CollisionStatus::kOccupied);
 }
 
+TEST(Collision, AStepClearFindsTheNearestFreePointAndSaysWhenThereIsNone) {
+  // The turning box 0.30 m from the wall at x = 4.0 overlaps it (reach 0.27 + 0.05 margin): the nearest free
+  // centre is straight away from the wall, the first lattice step that clears it (x ≤ 4.0 − 0.3187).
+  VoxelMap m = make_map(room_config(0.05));
+  paint_world(m, room_world());
+  const RobotBox turning = turning_box(RobotBox{});
+  const Eigen::Vector3d near_wall{4.0 - 0.30, 2.0, 1.5};
+  ASSERT_EQ(box_collision(m, near_wall, turning), CollisionStatus::kOccupied);
+  const auto out = nearest_free_position(m, near_wall, turning, 0.3, 0.025);
+  ASSERT_TRUE(out.has_value());
+  EXPECT_NEAR(out->x(), 4.0 - 0.325, 1e-9);  // one step of 0.025 m
+  EXPECT_NEAR(out->y(), 2.0, 1e-9);
+  EXPECT_NEAR(out->z(), 1.5, 1e-9);
+  EXPECT_EQ(box_collision(m, *out, turning), CollisionStatus::kFree);
+  // Already free: the point itself.
+  const auto here = nearest_free_position(m, {2.0, 2.0, 1.5}, turning, 0.3, 0.025);
+  ASSERT_TRUE(here.has_value());
+  EXPECT_EQ(*here, Eigen::Vector3d(2.0, 2.0, 1.5));
+  // Out of reach, and a pocket the box cannot fit anywhere: no answer rather than a point in collision.
+  EXPECT_FALSE(nearest_free_position(m, near_wall, turning, 0.02, 0.025).has_value());
+  test::map_scene::BoxWorld pocket = room_world();
+  pocket.obstacles.push_back({{0.0, 0.0, 0.0}, {4.0, 4.0, 1.3}});
+  pocket.obstacles.push_back({{0.0, 0.0, 1.7}, {4.0, 4.0, 3.0}});  // a 0.4 m slot: the 0.44 m tall box never fits
+  VoxelMap slot = make_map(room_config(0.05));
+  paint_world(slot, pocket);
+  EXPECT_FALSE(nearest_free_position(slot, {2.0, 2.0, 1.5}, turning, 0.3, 0.025).has_value());
+  EXPECT_FALSE(nearest_free_position(m, near_wall, turning, 0.3, 0.0).has_value());  // bad step
+}
+
 test::map_scene::BoxWorld wall_with_door(double door_width_m) {
   // A 0.2 m wall at x = 2.0 … 2.2 with a door centred at y = 2.0, z 1.0 … 1.8.
   test::map_scene::BoxWorld w = room_world();
