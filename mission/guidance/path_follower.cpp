@@ -25,6 +25,9 @@ Status validate(const GuidanceConfig& c) {
   if (!std::isfinite(c.corner_sharpness) || c.corner_sharpness < 0.0) {
     return Error{"guidance.corner_sharpness must be >= 0"};
   }
+  if (!std::isfinite(c.max_lateral_accel_mps2) || c.max_lateral_accel_mps2 < 0.0) {
+    return Error{"guidance.max_lateral_accel_mps2 must be >= 0"};
+  }
   if (!positive(c.max_yaw_rate_radps)) return Error{"guidance.max_yaw_rate_radps must be > 0"};
   if (!positive(c.max_lead_m)) return Error{"guidance.max_lead_m must be > 0"};
   if (!positive(c.arrival_tolerance_m)) return Error{"guidance.arrival_tolerance_m must be > 0"};
@@ -55,8 +58,14 @@ double PathFollower::speed_limit_at(std::size_t i) const {
   const Eigen::Vector3d in = w.position_enu_m - path_[i - 1].position_enu_m;
   const Eigen::Vector3d out = path_[i + 1].position_enu_m - w.position_enu_m;
   if (in.norm() > 1e-6 && out.norm() > 1e-6) {
-    const double cos_turn = std::clamp(in.normalized().dot(out.normalized()), 0.0, 1.0);
+    const double cos_turn_signed = std::clamp(in.normalized().dot(out.normalized()), -1.0, 1.0);
+    const double cos_turn = std::max(0.0, cos_turn_signed);
     limit *= std::pow(cos_turn, config_.corner_sharpness);
+    const double half_turn = 0.5 * std::acos(cos_turn_signed);
+    if (config_.max_lateral_accel_mps2 > 0.0 && half_turn > 1e-6) {
+      const double radius_m = 0.5 * std::min(in.norm(), out.norm()) / std::tan(std::min(half_turn, 1.5));
+      limit = std::min(limit, std::sqrt(config_.max_lateral_accel_mps2 * radius_m));
+    }
   }
   return limit;
 }

@@ -21,9 +21,15 @@
 namespace ballast::mission {
 
 struct GuidanceConfig {
-  double nominal_speed_mps = 1.0;     ///< > 0: cruise speed (the paper: 1.0 m/s sim, 0.85 m/s field)
-  double max_accel_mps2 = 1.0;        ///< > 0: along-path acceleration and braking of the reference
-  double corner_sharpness = 4.0;      ///< >= 0: k in v_corner = v · cos(turn)^k (0: corners at full speed)
+  double nominal_speed_mps = 1.0;  ///< > 0: cruise speed (the paper: 1.0 m/s sim, 0.85 m/s field)
+  double max_accel_mps2 = 1.0;     ///< > 0: along-path acceleration and braking of the reference
+  double corner_sharpness = 4.0;   ///< >= 0: k in v_corner = v · cos(turn)^k (0: corners at full speed)
+  /// >= 0: also v_corner ≤ √(a · R), R the radius of the arc a corner of turn θ between segments of lengths
+  /// l₁, l₂ stands for, ½·min(l₁, l₂) / tan(θ/2): a path of many short chords (a rounded corner) turns as sharply
+  /// as its chords are short, which the turn angle of each chord alone does not see. 0 = off. 1 m/s², as along
+  /// the path: at 2 m/s² a GVI flight ran 0.08 m off its path (docs/planning.md); rounded corners flown without it
+  /// overshot a climb's top by 0.17 m into a ceiling longitudinal (sim18 K1, measured).
+  double max_lateral_accel_mps2 = 1.0;
   double max_yaw_rate_radps = 0.8;    ///< > 0: yaw setpoint rate limit
   double max_lead_m = 0.6;            ///< > 0: the reference stops when this far ahead of the vehicle
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance

@@ -110,6 +110,11 @@ Status validate(const GviConfig& c) {
   }
   if (c.tsp_iterations < 0) return bad("tsp_iterations", ">= 0", static_cast<double>(c.tsp_iterations));
   if (c.tsp_time_ns <= 0) return bad("tsp_time_ns", "> 0", static_cast<double>(c.tsp_time_ns));
+  if (!(c.corner_cut_m >= 0.0) || !std::isfinite(c.corner_cut_m)) return bad("corner_cut_m", ">= 0", c.corner_cut_m);
+  if (c.corner_passes < 0 || c.corner_passes > 4) return bad("corner_passes", "in [0, 4]", c.corner_passes);
+  if (!(c.corner_overshoot_m >= 0.0) || !std::isfinite(c.corner_overshoot_m)) {
+    return bad("corner_overshoot_m", ">= 0", c.corner_overshoot_m);
+  }
   if (!(c.viewpoint_dwell_s >= 0.0) || !std::isfinite(c.viewpoint_dwell_s)) {
     return bad("viewpoint_dwell_s", ">= 0", c.viewpoint_dwell_s);
   }
@@ -131,6 +136,9 @@ GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
   // Γ_v,min as an area: 0.05 m² of surface (20 voxels at 0.05 m): the long tail of viewpoints that add a few
   // voxels each costs more flight than it buys coverage; the residual pass picks up what is left.
   c.min_gain_voxels = static_cast<std::uint32_t>(std::ceil(0.05 / (map_resolution_m * map_resolution_m) - 1e-9));
+  // Corners stay sharp (corner_cut_m 0): rounded (0.1 m, two passes, legs capped for 0.6 rad/s, 0.2 m overshoot
+  // check) a sim18 K1 flight took 158.1 s for 174.3 s at 89.31 % for 88.29 %, but in exp2 the vehicle ran 0.3 m
+  // off a rounded diagonal leg and passed 0.012 m from a wall longitudinal (docs/planning.md).
   c.yaw_rate_radps = 0.7;
   c.stop_at_viewpoints = false;
   c.viewpoint_dwell_s = 0.0;
@@ -576,6 +584,61 @@ Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, st
   return path;
 }
 
+Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std::span<const Waypoint> path,
+                       double corner_cut_m, std::int32_t passes, double overshoot_m,
+                       std::vector<std::size_t>* visit_waypoints) {
+  Path current(path.begin(), path.end());
+  if (!(corner_cut_m > 0.0) || passes <= 0 || current.size() < 3) return current;
+  const double min_cos_turn = std::cos(5.0 * std::numbers::pi / 180.0);
+  std::vector<std::size_t> new_index;  // per waypoint of `current`, its first waypoint in `next`
+  Path next;
+  for (std::int32_t pass = 0; pass < passes; ++pass) {
+    next.clear();
+    new_index.assign(current.size(), 0);
+    next.push_back(current.front());
+    for (std::size_t i = 1; i + 1 < current.size(); ++i) {
+      const Waypoint& w = current[i];
+      new_index[i] = next.size();
+      const Eigen::Vector3d& a = current[i - 1].position_enu_m;
+      const Eigen::Vector3d& b = w.position_enu_m;
+      const Eigen::Vector3d& c = current[i + 1].position_enu_m;
+      const double in_m = (b - a).norm();
+      const double out_m = (c - b).norm();
+      bool cut = !w.stop && in_m > 1e-6 && out_m > 1e-6 && (b - a).dot(c - b) < min_cos_turn * in_m * out_m;
+      const double d = std::min({corner_cut_m, 0.25 * in_m, 0.25 * out_m});
+      const Eigen::Vector3d q = b + (d / in_m) * (a - b);
+      const Eigen::Vector3d r = b + (d / out_m) * (c - b);
+      // A corner flown at speed is overshot: the vehicle runs on along its incoming direction before it turns
+      // (exp2, cut without this check: 0.17 m past a rounded 90° corner, into a wall stiffener). Round only
+      // where the box is free that far beyond the corner, straight on and along the bisector of the turn.
+      if (cut && overshoot_m > 0.0) {
+        const Eigen::Vector3d ahead = (b - a) / in_m;
+        const Eigen::Vector3d bisector = (ahead + (c - b) / out_m).normalized();
+        cut = map::segment_collision(map, b, b + overshoot_m * ahead, robot) == map::CollisionStatus::kFree &&
+              map::segment_collision(map, b, b + overshoot_m * bisector, robot) == map::CollisionStatus::kFree;
+      }
+      if (cut) cut = map::segment_collision(map, q, r, robot) == map::CollisionStatus::kFree;
+      if (!cut) {
+        next.push_back(w);
+        continue;
+      }
+      Waypoint first = w;
+      first.position_enu_m = q;
+      Waypoint second = w;
+      second.position_enu_m = r;
+      next.push_back(first);
+      next.push_back(second);
+    }
+    new_index.back() = next.size();
+    next.push_back(current.back());
+    if (visit_waypoints != nullptr) {
+      for (std::size_t& v : *visit_waypoints) v = new_index[v];
+    }
+    current.swap(next);
+  }
+  return current;
+}
+
 const char* to_string(GviStage stage) {
   switch (stage) {
     case GviStage::kEsdf:
@@ -684,6 +747,10 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   plan.order = std::move(order).value();
   lap(GviStage::kOrder);
   plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_, &plan.visit_waypoints);
+  if (config_.corner_cut_m > 0.0) {
+    plan.path = round_gvi_corners(map, config_.robot, plan.path, config_.corner_cut_m, config_.corner_passes,
+                                  config_.corner_overshoot_m, &plan.visit_waypoints);
+  }
   lap(GviStage::kPath);
   for (std::size_t t = 1; t < plan.order.order.size(); ++t) {
     plan.visit_viewpoints.push_back(plan.order.node_viewpoints[static_cast<std::size_t>(plan.order.order[t])]);

@@ -111,16 +111,27 @@ struct GviConfig {
   /// a stop costs ≈ 1 s of braking and accelerating. The first and the last viewpoint are always stops.
   bool stop_at_viewpoints = true;
   double viewpoint_dwell_s = 0.3;  ///< ≥ 0: hold at each stop (≥ one camera period, so a frame is taken there)
+  /// ≥ 0: corner rounding of the flown-through path (round_gvi_corners): each corner that is not a stop is cut
+  /// this far (at most a quarter of either segment) back along both of its segments, where the chord is free for
+  /// `robot`, `corner_passes` times (Chaikin). Guidance brakes for a corner by its turn angle (cos^k), and a tour
+  /// of viewpoints scattered in 3-D turns sharply at nearly every one; a cut corner is two turns of half the
+  /// angle. The camera then passes within cut · cos(θ/2) of the viewpoint instead of through it. 0 = off.
+  double corner_cut_m = 0.0;
+  std::int32_t corner_passes = 2;  ///< [0, 4]: Chaikin passes of corner_cut_m, each on the previous result
+  /// ≥ 0: a corner is rounded only where `robot` is free this far beyond it, straight on and along the turn's
+  /// bisector: the vehicle overshoots a corner it takes at speed (0.17 m measured in exp2); 0 = no check.
+  double corner_overshoot_m = 0.2;
 };
 
 /// The settings the mission flies GVI with (docs/planning.md, GVI "Parameters"; measured with
 /// `ballast-bench gvi_flight`), applied to `c`, whose scenario and vehicle fields (δ_max, max_height_m, robot,
 /// body_to_camera, nominal_speed_mps) the caller has set: the robot box grown to hold the body at any heading
 /// (map::any_heading: the camera turns to each viewpoint's yaw on the way) with half the margin, δ_min just above
-/// its half height (a
-/// ceiling plate is visible only from within δ_max·sin 32° ≈ 0.66 m below it), boundary layers, 4 headings per
-/// point on a 0.35 m grid, a gain distance margin of half a voxel diagonal of `map_resolution_m`, Γ_v,min =
-/// 0.05 m² of surface in voxels, flight-time ordering at 0.7 rad/s and viewpoints flown through. The camera
+/// its half height (a ceiling plate is visible only from within δ_max·sin 32° ≈ 0.66 m below it), boundary
+/// layers, 4 headings per point on a 0.35 m grid, a gain distance margin of half a voxel diagonal of
+/// `map_resolution_m`, Γ_v,min = 0.05 m² of surface in voxels, flight-time ordering at 0.7 rad/s, viewpoints
+/// flown through, corners not rounded (corner_cut_m 0: rounded flights ran off their path, docs/planning.md).
+/// The camera
 /// rays passed to plan() may be coarser than the coverage model's: one ray per 12 px of the 720 × 540 model
 /// (1.4°, ≈ 3 cm apart at δ_max) still resolves 0.05 m voxels, at under half the gain cost of 8 px.
 GviConfig with_mission_settings(GviConfig c, double map_resolution_m);
@@ -247,6 +258,18 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
 Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
                       const VisitOrder& order, std::span<const ShortestPaths> trees, const GviConfig& config,
                       std::vector<std::size_t>* visit_waypoints = nullptr);
+
+/// Line 13, flown: rounds the corners of a GVI path (GviConfig::corner_cut_m, corner_passes). A waypoint that is
+/// a stop, the first and the last stay; another corner p turning by more than 5° becomes two waypoints at
+/// min(corner_cut_m, ¼ of each segment) back along its segments — both carrying p's yaw, yaw mode and speed cap,
+/// so the heading the leg turns to is reached at the first and held to the second — when the chord between them
+/// is free for `robot` (segment_collision, unknown not free) and, with `overshoot_m` > 0, so are the segments
+/// from p `overshoot_m` on along its incoming direction and along the turn's bisector; otherwise p stays. The pieces
+/// before and after the chord lie on the old segments, so the path stays as free as it was. `visit_waypoints`
+/// (optional) is updated to each visit's first waypoint. Returns the new path.
+Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std::span<const Waypoint> path,
+                       double corner_cut_m, std::int32_t passes, double overshoot_m = 0.0,
+                       std::vector<std::size_t>* visit_waypoints = nullptr);
 
 /// Stages of GviPlanner::plan, for GviStats::stage_ns.
 enum class GviStage : std::uint8_t { kEsdf, kViewpoints, kGraph, kExtend, kGains, kCover, kOrder, kPath, kCount };

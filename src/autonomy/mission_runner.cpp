@@ -1240,6 +1240,9 @@ MissionOutcome MissionRunner::run() {
     out.reason = "time limit reached with work left";
   } else if (out.compartments_unreachable > 0) {
     out.reason = fmt("%zu compartment(s) unreachable", out.compartments_unreachable);
+    if (out.compartments_inspection_failed > 0) {
+      out.reason += fmt(", %zu not inspected (no inspection path)", out.compartments_inspection_failed);
+    }
   } else if (out.compartments_inspection_failed > 0) {
     out.reason = fmt("%zu compartment(s) not inspected (no inspection path)", out.compartments_inspection_failed);
   } else {

@@ -9,6 +9,7 @@
 //
 //   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
 //                                      [--columns 512] [--passes 2] [--corner-sharpness 4] [--max-accel 1]
+//                                      [--lateral-accel 0]
 //                                      [--variant NAME]...
 #include "integration/inspect/gvi_flight.hpp"
 
@@ -51,6 +52,13 @@ const Variant kVariants[] = {
        c.stop_at_viewpoints = true;
      }},
     {"mission", "the recommended configuration", [](mission::GviConfig&) {}},
+    {"rounded", "mission with corners rounded 0.1 m back (2 passes) where 0.2 m beyond is free, 0.6 rad/s caps",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.1;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.2;
+       c.yaw_rate_radps = 0.6;
+     }},
     {"no_boundary", "mission without the boundary layers", [](mission::GviConfig& c) { c.boundary_layers = false; }},
     {"no_margin", "mission without the gain distance margin",
      [](mission::GviConfig& c) { c.gain_distance_margin_m = 0.0; }},
@@ -68,6 +76,55 @@ const Variant kVariants[] = {
      [](mission::GviConfig& c) { c.order_accel_mps2 = 1.0; }},
     {"accel_2", "mission ordered by rest-to-rest leg times at 2 m/s²",
      [](mission::GviConfig& c) { c.order_accel_mps2 = 2.0; }},
+    {"round_0.1", "mission with corners rounded 0.1 m back, 2 passes",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.1;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.7;
+     }},
+    {"round_0.2", "mission with corners rounded 0.2 m back, 2 passes",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.2;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.7;
+     }},
+    {"round_0.05", "mission with corners rounded 0.05 m back, 2 passes",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.05;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.7;
+     }},
+    {"round_0.1_yaw_0.5", "mission with corners rounded 0.1 m back, 2 passes, legs capped for 0.5 rad/s",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.1;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.5;
+     }},
+    {"round_0.2_yaw_0.5", "mission with corners rounded 0.2 m back, 2 passes, legs capped for 0.5 rad/s",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.2;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.5;
+     }},
+    {"round_0.1_yaw_0.6", "mission with corners rounded 0.1 m back, 2 passes, legs capped for 0.6 rad/s",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.1;
+       c.corner_passes = 2;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.6;
+     }},
+    {"round_0.2x3", "mission with corners rounded 0.2 m back, 3 passes",
+     [](mission::GviConfig& c) {
+       c.corner_cut_m = 0.2;
+       c.corner_passes = 3;
+       c.corner_overshoot_m = 0.0;
+       c.yaw_rate_radps = 0.7;
+     }},
 };
 
 int fail(const std::string& message) {
@@ -82,6 +139,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   int columns = 512;
   int passes = 2;
   double corner_sharpness = mission::GuidanceConfig{}.corner_sharpness;
+  double lateral_accel = mission::GuidanceConfig{}.max_lateral_accel_mps2;
   double max_accel = mission::GuidanceConfig{}.max_accel_mps2;
   std::vector<std::string> wanted;
   // A value that is not a finite number is refused by name (std::stod would throw out of the bench).
@@ -112,12 +170,14 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       max_accel = number(a, args[++i]);
     } else if (a == "--corner-sharpness" && has_value) {
       corner_sharpness = number(a, args[++i]);
+    } else if (a == "--lateral-accel" && has_value) {
+      lateral_accel = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
       return fail("unknown or incomplete argument '" + a +
                   "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K "
-                  "--max-accel A --variant NAME)");
+                  "--max-accel A --lateral-accel A --variant NAME)");
     }
   }
   if (!bad_value.empty()) return fail(bad_value);
@@ -142,6 +202,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     options.map_resolution_m = resolution_m;
     options.simulator.imu = false;
     options.guidance.corner_sharpness = corner_sharpness;
+    options.guidance.max_lateral_accel_mps2 = lateral_accel;
     options.guidance.max_accel_mps2 = max_accel;
     auto h = sitl::Harness::create(scenario, options);
     if (!h.ok()) return fail(h.error().message);
@@ -169,10 +230,10 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
                     "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
                     "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
                     "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
-                    "\"turn_rad\":%.1f,\"corner_sharpness\":%.1f,\"max_accel\":%.1f}",
+                    "\"turn_rad\":%.1f,\"corner_sharpness\":%.1f,\"max_accel\":%.1f,\"lateral_accel\":%.1f}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
                     flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
-                    corner_sharpness, max_accel);
+                    corner_sharpness, max_accel, lateral_accel);
       std::cout << line << "\n" << std::flush;
     }
   }

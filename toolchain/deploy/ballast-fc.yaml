@@ -76,6 +76,7 @@ guidance:
   nominal_speed_mps: 0.85   # the paper's field speed
   max_accel_mps2: 1.0
   max_yaw_rate_radps: 0.8
+  max_lateral_accel_mps2: 1.0   # corners between short chords (rounded GVI corners): v <= sqrt(a * R)
   max_waypoints: 8192
 
 # path_file: /var/lib/ballast/path.yaml   # waypoints: [{position_enu_m: [x, y, z], yaw_rad, stop, dwell_s}]

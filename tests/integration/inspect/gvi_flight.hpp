@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <initializer_list>
 #include <limits>
 #include <string>
@@ -237,6 +238,15 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
       p.first_blocked_segment = i;
     }
     p.free_when_planned = p.first_blocked_segment == 0;
+    if (const char* dump = std::getenv("BALLAST_GVI_DUMP")) {  // debugging: the planned path, one waypoint a line
+      if (std::FILE* f = std::fopen(dump, "w")) {
+        for (const mission::Waypoint& w : plan->path) {
+          std::fprintf(f, "%.3f %.3f %.3f %.3f %d %.2f\n", w.position_enu_m.x(), w.position_enu_m.y(),
+                       w.position_enu_m.z(), w.yaw_rad, w.stop ? 1 : 0, w.max_speed_mps);
+        }
+        std::fclose(f);
+      }
+    }
     p.flight = h.fly(plan->path, 600 * kNsPerS);
     p.after = compartment_coverage(h.simulator(), index, &h.map());
     out.passes.push_back(p);
@@ -244,6 +254,18 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
   }
   out.collisions = h.collisions();
   return out;
+}
+
+/// Whether every pass's planned path was free on the map it was planned on (else the first blocked segment).
+inline std::string p_free_note(const Inspection& r) {
+  std::string note;
+  for (std::size_t i = 0; i < r.passes.size(); ++i) {
+    if (r.passes[i].planned && !r.passes[i].free_when_planned) {
+      note += "; pass " + std::to_string(i + 1) + " planned through a blocked segment " +
+              std::to_string(r.passes[i].first_blocked_segment);
+    }
+  }
+  return note;
 }
 
 inline void print(const sitl::Harness& h, const std::string& compartment, const Inspection& r) {
@@ -273,6 +295,12 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
   }
   std::printf("[ gvi ]   total: %zu passes, path %.1f m, GVI flight %.1f s, coverage %.2f %%, collisions %zu\n",
               r.passes.size(), r.path_m(), r.flight_s(), 100.0 * r.final_coverage().ratio(), r.collisions);
+  for (const sim::CollisionEvent& e : h.simulator().collisions()) {
+    std::printf("[ gvi ]   collision at %.2f s: %s at (%.3f, %.3f, %.3f), body at (%.3f, %.3f, %.3f), %.2f m/s%s\n",
+                ns_to_seconds(e.stamp_ns), sim::label_name(e.label), e.contact_point_m.x(), e.contact_point_m.y(),
+                e.contact_point_m.z(), e.robot_position_m.x(), e.robot_position_m.y(), e.robot_position_m.z(),
+                e.speed_mps, p_free_note(r).c_str());
+  }
 }
 
 }  // namespace ballast::test::gvi

@@ -176,6 +176,29 @@ TEST(PathFollower, UpdatesWithoutAllocating) {
   EXPECT_EQ(window.allocations(), 0U);
 }
 
+TEST(PathFollower, ALateralAccelerationLimitSlowsACornerBetweenShortChords) {
+  // A 30° bend whose outgoing chord is 0.1 m long stands for an arc of R = ½·0.1 / tan 15° = 0.187 m: at 1 m/s²
+  // of lateral acceleration √(a·R) = 0.432 m/s, below the cos⁴ rule's 0.5625. Off, the cos⁴ rule alone holds.
+  const Eigen::Vector3d bend(5, 0, 1);
+  const Eigen::Vector3d dir(std::cos(0.5236), std::sin(0.5236), 0);
+  const Path bent{at(5, 0), Waypoint{bend + 0.1 * dir}, Waypoint{bend + 5.0 * dir}};
+  for (const double lateral : {0.0, 1.0}) {
+    GuidanceConfig config;
+    config.max_lateral_accel_mps2 = lateral;
+    PathFollower f(config);
+    Vehicle v;
+    v.pose.position = {0, 0, 1};
+    ASSERT_TRUE(f.set_path(bent, v.pose).ok());
+    double bend_speed = -1;
+    ASSERT_TRUE(fly(f, v, 60 * kNsPerS, &bend_speed, bend).finished);
+    EXPECT_NEAR(bend_speed, lateral > 0.0 ? 0.432 : 0.5625, 0.05) << lateral;
+  }
+  GuidanceConfig bad;
+  bad.max_lateral_accel_mps2 = -1.0;
+  ASSERT_FALSE(validate(bad).ok());
+  EXPECT_NE(validate(bad).error().message.find("max_lateral_accel_mps2"), std::string::npos);
+}
+
 TEST(GuidanceConfig, ValidationNamesTheBadField) {
   GuidanceConfig c;
   c.nominal_speed_mps = 0;

@@ -388,6 +388,69 @@ TEST(GviPlan, ShortcutsKeepClearanceAndNeverSkipAViewpoint) {
   }
 }
 
+TEST(GviPlan, RoundedCornersAreCutWhereTheChordIsFreeAndKeepStopsAndYaws) {
+  // An L-shaped leg in the empty room: the corner at (2, 1) turns 90°; cut 0.2 m back along both segments (a
+  // quarter of the 1 m segments caps it at 0.25). Both new waypoints carry the corner's yaw; the stops stay.
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  const map::RobotBox robot = map::turning_box(map::RobotBox{});
+  Path path(4);
+  path[0].position_enu_m = {1.0, 1.0, 1.5};
+  path[0].stop = true;
+  path[1].position_enu_m = {2.0, 1.0, 1.5};
+  path[1].yaw_rad = 0.7;
+  path[1].yaw_mode = YawMode::kFixed;
+  path[1].max_speed_mps = 0.6;
+  path[2].position_enu_m = {2.0, 2.0, 1.5};
+  path[2].stop = true;
+  path[3].position_enu_m = {2.0, 3.0, 1.5};
+  std::vector<std::size_t> visits{1, 2, 3};
+  const Path once = round_gvi_corners(m, robot, path, 0.2, 1, 0.2, &visits);
+  ASSERT_EQ(once.size(), 5U);
+  EXPECT_TRUE(once[1].position_enu_m.isApprox(Eigen::Vector3d(1.8, 1.0, 1.5)));
+  EXPECT_TRUE(once[2].position_enu_m.isApprox(Eigen::Vector3d(2.0, 1.2, 1.5)));
+  for (const std::size_t k : {1U, 2U}) {
+    EXPECT_EQ(once[k].yaw_rad, 0.7);
+    EXPECT_EQ(once[k].yaw_mode, YawMode::kFixed);
+    EXPECT_EQ(once[k].max_speed_mps, 0.6);
+  }
+  EXPECT_TRUE(once[3].stop);  // the stop at (2, 2) is not cut
+  EXPECT_EQ(once[3].position_enu_m, path[2].position_enu_m);
+  EXPECT_EQ(visits, (std::vector<std::size_t>{1, 3, 4}));
+  EXPECT_LT(path_length_m(once), path_length_m(path));
+  // Two passes: the two 45° corners are cut again (a quarter of the 0.28 m chord); never longer, every piece free.
+  const Path twice = round_gvi_corners(m, robot, path, 0.2, 2);
+  EXPECT_EQ(twice.size(), 7U);
+  EXPECT_LT(path_length_m(twice), path_length_m(once));
+  for (std::size_t i = 0; i + 1 < twice.size(); ++i) {
+    EXPECT_EQ(map::segment_collision(m, twice[i].position_enu_m, twice[i + 1].position_enu_m, robot),
+              map::CollisionStatus::kFree);
+  }
+  // A pillar inside the corner blocks the chord: the corner stays.
+  test::map_scene::BoxWorld pillar = room_world();
+  pillar.obstacles.push_back({{1.75, 1.25, 0.0}, {1.85, 1.35, 3.0}});
+  map::VoxelMap blocked = make_map(room_config(kRes));
+  paint_world(blocked, pillar);
+  const Path kept = round_gvi_corners(blocked, robot, path, 0.2, 1);
+  ASSERT_EQ(kept.size(), path.size());
+  EXPECT_EQ(kept[1].position_enu_m, path[1].position_enu_m);
+  // A wall 0.45 m beyond the corner (x = 2.45 … ): the chord is free, but a vehicle overshooting the corner by
+  // 0.2 m would put the box (0.32 m half width) into it — kept sharp with the overshoot check, cut without.
+  test::map_scene::BoxWorld wall = room_world();
+  wall.obstacles.push_back({{2.45, 0.0, 0.0}, {2.6, 4.0, 3.0}});
+  map::VoxelMap near_wall = make_map(room_config(kRes));
+  paint_world(near_wall, wall);
+  ASSERT_EQ(map::segment_collision(near_wall, path[0].position_enu_m, path[1].position_enu_m, robot),
+            map::CollisionStatus::kFree);
+  EXPECT_EQ(round_gvi_corners(near_wall, robot, path, 0.2, 1, 0.2).size(), path.size());
+  EXPECT_EQ(round_gvi_corners(near_wall, robot, path, 0.2, 1, 0.0).size(), path.size() + 1);
+  // Off: the path as it was.
+  EXPECT_EQ(round_gvi_corners(m, robot, path, 0.0, 2).size(), path.size());
+  GviConfig c;
+  c.corner_passes = 5;
+  EXPECT_FALSE(validate(c).ok());
+}
+
 TEST(GviPlan, AfterSeeingFromTheSelectionNoViewpointGainsMinGain) {
   const GviConfig c = test::room_gvi_config();
   RoomPlan r = plan_room(c);
