@@ -32,6 +32,14 @@ struct Variant {
   void (*apply)(mission::GviConfig&);
 };
 
+// Corner rounding of the flown-through tour (session 5): cut, Chaikin passes, overshoot check, the legs' yaw rate.
+void rounded(mission::GviConfig& c, double cut_m, std::int32_t passes, double overshoot_m, double yaw_rate_radps) {
+  c.corner_cut_m = cut_m;
+  c.corner_passes = passes;
+  c.corner_overshoot_m = overshoot_m;
+  c.yaw_rate_radps = yaw_rate_radps;
+}
+
 // The mission configuration (test::gvi::mission_config) is the reference point; each variant changes it.
 const Variant kVariants[] = {
     {"paper", "one ESDF heading per point, δ_min from the scenario, every viewpoint a stop with 0.3 s dwell",
@@ -53,12 +61,7 @@ const Variant kVariants[] = {
      }},
     {"mission", "the recommended configuration", [](mission::GviConfig&) {}},
     {"rounded", "mission with corners rounded 0.1 m back (2 passes) where 0.2 m beyond is free, 0.6 rad/s caps",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.1;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.2;
-       c.yaw_rate_radps = 0.6;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.2, 0.6); }},
     {"no_boundary", "mission without the boundary layers", [](mission::GviConfig& c) { c.boundary_layers = false; }},
     {"no_margin", "mission without the gain distance margin",
      [](mission::GviConfig& c) { c.gain_distance_margin_m = 0.0; }},
@@ -77,54 +80,19 @@ const Variant kVariants[] = {
     {"accel_2", "mission ordered by rest-to-rest leg times at 2 m/s²",
      [](mission::GviConfig& c) { c.order_accel_mps2 = 2.0; }},
     {"round_0.1", "mission with corners rounded 0.1 m back, 2 passes",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.1;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.7;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.0, 0.7); }},
     {"round_0.2", "mission with corners rounded 0.2 m back, 2 passes",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.2;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.7;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.2, 2, 0.0, 0.7); }},
     {"round_0.05", "mission with corners rounded 0.05 m back, 2 passes",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.05;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.7;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.05, 2, 0.0, 0.7); }},
     {"round_0.1_yaw_0.5", "mission with corners rounded 0.1 m back, 2 passes, legs capped for 0.5 rad/s",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.1;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.5;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.0, 0.5); }},
     {"round_0.2_yaw_0.5", "mission with corners rounded 0.2 m back, 2 passes, legs capped for 0.5 rad/s",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.2;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.5;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.2, 2, 0.0, 0.5); }},
     {"round_0.1_yaw_0.6", "mission with corners rounded 0.1 m back, 2 passes, legs capped for 0.6 rad/s",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.1;
-       c.corner_passes = 2;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.6;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.0, 0.6); }},
     {"round_0.2x3", "mission with corners rounded 0.2 m back, 3 passes",
-     [](mission::GviConfig& c) {
-       c.corner_cut_m = 0.2;
-       c.corner_passes = 3;
-       c.corner_overshoot_m = 0.0;
-       c.yaw_rate_radps = 0.7;
-     }},
+     [](mission::GviConfig& c) { rounded(c, 0.2, 3, 0.0, 0.7); }},
 };
 
 int fail(const std::string& message) {
