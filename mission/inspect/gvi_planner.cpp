@@ -267,6 +267,32 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
       }
     }
   }
+  if (!config.boundary_layer_staggered) return stats;
+  // The staggered ceiling layer: the same walk down from Bⁱ's top on the columns half a spacing off the grid in
+  // x and y (the centres of the grid's cells), no lower than the highest point of the four columns around it —
+  // ceiling plate between longitudinals is seen within δ_max only from close under it, and one layer point per
+  // column of the 0.35 m grid leaves strips of it unseen.
+  for (std::int32_t y = 0; y + 1 < n[1]; ++y) {
+    for (std::int32_t x = 0; x + 1 < n[0]; ++x) {
+      double floor_z = -std::numeric_limits<double>::infinity();
+      for (const std::int32_t dy : {0, 1}) {
+        for (const std::int32_t dx : {0, 1}) {
+          const std::size_t col =
+              static_cast<std::size_t>(x + dx) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y + dy);
+          floor_z = std::max(floor_z, high_z[col]);
+        }
+      }
+      for (std::int32_t k = 0; k <= steps; ++k) {
+        const Eigen::Vector3d p(first.x() + s * (x + 0.5), first.y() + s * (y + 0.5), box.max_m.z() - step * k);
+        if (p.z() < floor_z - 0.5 * step) break;  // the neighbours' own height is still the layer
+        ++stats.boundary_points_tried;
+        if (judge_point(map, esdf, p, centre_xy, config, vp) != PointVerdict::kKept) continue;
+        push_headings(vp, config, stats, out);
+        ++stats.boundary_points;
+        break;
+      }
+    }
+  }
   return stats;
 }
 

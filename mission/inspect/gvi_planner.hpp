@@ -66,8 +66,11 @@ struct GviConfig {
   /// of floor structure).
   bool boundary_layers = false;
   double boundary_layer_step_m = 0.05;  ///< > 0: search step of the boundary layers (one voxel is plenty)
-  map::RobotBox robot;                  ///< the robot's box plus margin, for vertices, edges and shortcuts
-  Pose body_to_camera;                  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
+  /// With boundary_layers: also a ceiling layer on the columns half a spacing off the grid in x and y (the grid
+  /// cells' centres), each point no lower than the highest point of the four columns around it.
+  bool boundary_layer_staggered = false;
+  map::RobotBox robot;  ///< the robot's box plus margin, for vertices, edges and shortcuts
+  Pose body_to_camera;  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
   // ── lines 2–3: graph ──
   double edge_range_m = 1.0;                  ///< > 0: ρ, longest straight edge
   std::int32_t max_extension_samples = 1500;  ///< ≥ 0: random samples extendGraph may draw

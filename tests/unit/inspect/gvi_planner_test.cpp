@@ -185,6 +185,41 @@ TEST(GviViewpoints, BoundaryLayersPutAViewpointJustUnderTheCeilingAndAboveTheFlo
   EXPECT_LE(bottom, bottom_limit + c.boundary_layer_step_m + kRes);
 }
 
+TEST(GviViewpoints, TheStaggeredCeilingLayerAddsPointsAtTheCellCentresAtTheLayersHeight) {
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  GviConfig c = test::room_gvi_config();
+  c.delta_min_m = 0.25;
+  c.grid_spacing_m = 0.6;
+  c.boundary_layers = true;
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  std::vector<Viewpoint> plain;
+  const ViewpointStats plain_stats = generate_viewpoints(m, esdf, box, c, plain);
+  c.boundary_layer_staggered = true;
+  std::vector<Viewpoint> vps;
+  const ViewpointStats stats = generate_viewpoints(m, esdf, box, c, vps);
+  ASSERT_GT(stats.boundary_points, plain_stats.boundary_points);
+  ASSERT_EQ(vps.size(), plain.size() + (stats.boundary_points - plain_stats.boundary_points) *
+                                           static_cast<std::size_t>(c.yaws_per_point));
+  double plain_top = -1e9;
+  for (const Viewpoint& vp : plain) plain_top = std::max(plain_top, vp.position_enu_m.z());
+  // Every added point: half a spacing off the grid's columns in x and y, at the ceiling layer's height (a flat
+  // ceiling), and a valid viewpoint.
+  const double s = c.grid_spacing_m;
+  const Eigen::Vector3d first = plain.front().position_enu_m;
+  for (std::size_t i = plain.size(); i < vps.size(); ++i) {
+    const Eigen::Vector3d& p = vps[i].position_enu_m;
+    const double fx = (p.x() - first.x()) / s - std::floor((p.x() - first.x()) / s);
+    const double fy = (p.y() - first.y()) / s - std::floor((p.y() - first.y()) / s);
+    EXPECT_NEAR(fx, 0.5, 1e-9) << p.transpose();
+    EXPECT_NEAR(fy, 0.5, 1e-9) << p.transpose();
+    EXPECT_NEAR(p.z(), plain_top, c.boundary_layer_step_m + 1e-9);
+    EXPECT_GE(vps[i].clearance_m, c.delta_min_m);
+    EXPECT_EQ(map::box_collision(m, p, c.robot), map::CollisionStatus::kFree);
+  }
+}
+
 // ---- lines 2–3 ------------------------------------------------------------------------------------------
 
 /// The room split by a 0.2 m wall at x = 2.0 … 2.2 with a 1.2 × 1.2 m door centred at y = 2, z = 1.5.
