@@ -616,6 +616,7 @@ Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std
   Path current(path.begin(), path.end());
   if (!(corner_cut_m > 0.0) || passes <= 0 || current.size() < 3) return current;
   const double min_cos_turn = std::cos(5.0 * std::numbers::pi / 180.0);
+  const double max_cos_reversal = std::cos(10.0 * std::numbers::pi / 180.0);  // cos of 180° − 170°
   std::vector<std::size_t> new_index;  // per waypoint of `current`, its first waypoint in `next`
   Path next;
   for (std::int32_t pass = 0; pass < passes; ++pass) {
@@ -630,10 +631,10 @@ Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std
       const Eigen::Vector3d& c = current[i + 1].position_enu_m;
       const double in_m = (b - a).norm();
       const double out_m = (c - b).norm();
-      bool cut = !w.stop && in_m > 1e-6 && out_m > 1e-6 && (b - a).dot(c - b) < min_cos_turn * in_m * out_m;
-      const double d = std::min({corner_cut_m, 0.25 * in_m, 0.25 * out_m});
-      const Eigen::Vector3d q = b + (d / in_m) * (a - b);
-      const Eigen::Vector3d r = b + (d / out_m) * (c - b);
+      // A turn of more than 5° and less than 170°: a reversal has no bisector, and its cut points would coincide.
+      const double dot = (b - a).dot(c - b);
+      bool cut = !w.stop && in_m > 1e-6 && out_m > 1e-6 && dot < min_cos_turn * in_m * out_m &&
+                 dot > -max_cos_reversal * in_m * out_m;
       // A corner flown at speed is overshot: the vehicle runs on along its incoming direction before it turns
       // (exp2, cut without this check: 0.17 m past a rounded 90° corner, into a wall stiffener). Round only
       // where the box is free that far beyond the corner, straight on and along the bisector of the turn.
@@ -643,6 +644,9 @@ Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std
         cut = map::segment_collision(map, b, b + overshoot_m * ahead, robot) == map::CollisionStatus::kFree &&
               map::segment_collision(map, b, b + overshoot_m * bisector, robot) == map::CollisionStatus::kFree;
       }
+      const double d = std::min({corner_cut_m, 0.25 * in_m, 0.25 * out_m});
+      const Eigen::Vector3d q = cut ? Eigen::Vector3d(b + (d / in_m) * (a - b)) : b;
+      const Eigen::Vector3d r = cut ? Eigen::Vector3d(b + (d / out_m) * (c - b)) : b;
       if (cut) cut = map::segment_collision(map, q, r, robot) == map::CollisionStatus::kFree;
       if (!cut) {
         next.push_back(w);

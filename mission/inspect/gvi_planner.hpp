@@ -263,7 +263,8 @@ Path compute_gvi_path(const map::VoxelMap& map, const InspectionGraph& graph, st
                       std::vector<std::size_t>* visit_waypoints = nullptr);
 
 /// Line 13, flown: rounds the corners of a GVI path (GviConfig::corner_cut_m, corner_passes). A waypoint that is
-/// a stop, the first and the last stay; another corner p turning by more than 5° becomes two waypoints at
+/// a stop, the first and the last stay; another corner p turning by more than 5° (and less than 170°: a reversal
+/// stays) becomes two waypoints at
 /// min(corner_cut_m, ¼ of each segment) back along its segments — both carrying p's yaw, yaw mode and speed cap,
 /// so the heading the leg turns to is reached at the first and held to the second — when the chord between them
 /// is free for `robot` (segment_collision, unknown not free) and, with `overshoot_m` > 0, so are the segments

@@ -479,6 +479,14 @@ TEST(GviPlan, RoundedCornersAreCutWhereTheChordIsFreeAndKeepStopsAndYaws) {
             map::CollisionStatus::kFree);
   EXPECT_EQ(round_gvi_corners(near_wall, robot, path, 0.2, 1, 0.2).size(), path.size());
   EXPECT_EQ(round_gvi_corners(near_wall, robot, path, 0.2, 1, 0.0).size(), path.size() + 1);
+  // A reversal (out and straight back) has no bisector: it stays, nothing becomes NaN.
+  Path back_again(3);
+  back_again[0].position_enu_m = {1.0, 1.0, 1.5};
+  back_again[1].position_enu_m = {2.0, 1.0, 1.5};
+  back_again[2].position_enu_m = {1.0, 1.0, 1.5};
+  const Path reversed = round_gvi_corners(m, robot, back_again, 0.2, 2, 0.2);
+  ASSERT_EQ(reversed.size(), back_again.size());
+  EXPECT_EQ(reversed[1].position_enu_m, back_again[1].position_enu_m);
   // Off: the path as it was.
   EXPECT_EQ(round_gvi_corners(m, robot, path, 0.0, 2).size(), path.size());
   GviConfig c;
