@@ -55,7 +55,22 @@ void AutopilotSession::set_setpoint(const PositionSetpointEnu& sp) {
   setpoint_ned_.y = static_cast<float>(p_ned.y());
   setpoint_ned_.z = static_cast<float>(p_ned.z());
   setpoint_ned_.yaw = static_cast<float>(frames::yaw_enu_to_ned(sp.yaw_enu_rad));
-  std::uint16_t mask = ml::kIgnoreAcceleration | ml::kIgnoreYawRate;
+  std::uint16_t mask = 0;
+  if (sp.acceleration_enu_mps2) {
+    const Eigen::Vector3d a_ned = frames::enu_to_ned(*sp.acceleration_enu_mps2);
+    setpoint_ned_.afx = static_cast<float>(a_ned.x());
+    setpoint_ned_.afy = static_cast<float>(a_ned.y());
+    setpoint_ned_.afz = static_cast<float>(a_ned.z());
+  } else {
+    setpoint_ned_.afx = setpoint_ned_.afy = setpoint_ned_.afz = 0.0F;
+    mask |= ml::kIgnoreAcceleration;
+  }
+  if (sp.yaw_rate_enu_radps) {
+    setpoint_ned_.yaw_rate = static_cast<float>(-*sp.yaw_rate_enu_radps);  // NED yaw turns the other way
+  } else {
+    setpoint_ned_.yaw_rate = 0.0F;
+    mask |= ml::kIgnoreYawRate;
+  }
   if (sp.velocity_enu_mps) {
     const Eigen::Vector3d v_ned = frames::enu_to_ned(*sp.velocity_enu_mps);
     setpoint_ned_.vx = static_cast<float>(v_ned.x());

@@ -56,7 +56,9 @@ const char* to_string(OffboardPhase phase);
 struct PositionSetpointEnu {
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
   double yaw_enu_rad = 0.0;
-  std::optional<Eigen::Vector3d> velocity_enu_mps;  ///< feed-forward when set
+  std::optional<Eigen::Vector3d> velocity_enu_mps;       ///< feed-forward when set
+  std::optional<Eigen::Vector3d> acceleration_enu_mps2;  ///< feed-forward when set (afx/afy/afz)
+  std::optional<double> yaw_rate_enu_radps;              ///< feed-forward when set (yaw_rate)
 };
 
 struct BatteryState {

@@ -28,6 +28,8 @@ Status validate(const GuidanceConfig& c) {
   if (!std::isfinite(c.max_lateral_accel_mps2) || c.max_lateral_accel_mps2 < 0.0) {
     return Error{"guidance.max_lateral_accel_mps2 must be >= 0"};
   }
+  if (!std::isfinite(c.corner_blend_m) || c.corner_blend_m < 0.0) return Error{"guidance.corner_blend_m must be >= 0"};
+  if (!positive(c.corner_blend_tolerance_m)) return Error{"guidance.corner_blend_tolerance_m must be > 0"};
   if (!positive(c.max_yaw_rate_radps)) return Error{"guidance.max_yaw_rate_radps must be > 0"};
   if (!positive(c.max_lead_m)) return Error{"guidance.max_lead_m must be > 0"};
   if (!positive(c.arrival_tolerance_m)) return Error{"guidance.arrival_tolerance_m must be > 0"};
@@ -41,6 +43,52 @@ PathFollower::PathFollower(const GuidanceConfig& config) : config_(config) {
   path_.resize(config_.max_waypoints + 1);
   s_at_.resize(config_.max_waypoints + 1);
   v_limit_.resize(config_.max_waypoints + 1);
+  blend_m_.resize(config_.max_waypoints + 1);
+}
+
+namespace {
+
+// Turn geometry at an interior waypoint: unit directions in and out and the turn angle (false on a null segment).
+bool corner_geometry(const Eigen::Vector3d& before, const Eigen::Vector3d& at, const Eigen::Vector3d& after,
+                     Eigen::Vector3d& t_in, Eigen::Vector3d& t_out, double& turn_rad) {
+  const Eigen::Vector3d in = at - before;
+  const Eigen::Vector3d out = after - at;
+  if (in.norm() <= 1e-6 || out.norm() <= 1e-6) return false;
+  t_in = in.normalized();
+  t_out = out.normalized();
+  turn_rad = std::acos(std::clamp(t_in.dot(t_out), -1.0, 1.0));
+  return true;
+}
+
+// A blended corner of turn θ and half-width b: the arc's radius b / tan(θ/2) and its length per unit of the
+// polyline it replaces (2b), θ / (2 tan(θ/2)) ≤ 1.
+double arc_radius_m(double half_width_m, double turn_rad) { return half_width_m / std::tan(0.5 * turn_rad); }
+double arc_speed_scale(double turn_rad) { return 0.5 * turn_rad / std::tan(0.5 * turn_rad); }
+
+// Below this reference speed a corner is not worth its arc (2b of path crawled): it stays a polyline corner.
+constexpr double kMinArcSpeedMps = 0.1;
+
+}  // namespace
+
+double PathFollower::blend_half_width(std::size_t i) const {
+  if (!(config_.corner_blend_m > 0.0) || !(config_.max_lateral_accel_mps2 > 0.0) || i == 0 || i + 1 >= count_ ||
+      path_[i].stop) {
+    return 0.0;
+  }
+  Eigen::Vector3d t_in;
+  Eigen::Vector3d t_out;
+  double turn_rad = 0.0;
+  if (!corner_geometry(path_[i - 1].position_enu_m, path_[i].position_enu_m, path_[i + 1].position_enu_m, t_in, t_out,
+                       turn_rad)) {
+    return 0.0;
+  }
+  // Straight on (nothing to blend) or nearly a reversal (the arc's centre runs away; the profile stops there).
+  if (turn_rad < 1e-3 || turn_rad > 170.0 * std::numbers::pi / 180.0) return 0.0;
+  const double half_in = 0.5 * (s_at_[i] - s_at_[i - 1]);
+  const double half_out = 0.5 * (s_at_[i + 1] - s_at_[i]);
+  // The arc's middle lies R (1/cos(θ/2) − 1) = b tan(θ/4) inside the corner point.
+  const double within_tolerance = config_.corner_blend_tolerance_m / std::tan(0.25 * turn_rad);
+  return std::min({config_.corner_blend_m, half_in, half_out, within_tolerance});
 }
 
 double PathFollower::speed_limit_at(std::size_t i) const {
@@ -57,6 +105,14 @@ double PathFollower::speed_limit_at(std::size_t i) const {
   // obstacle is often a few decimetres away.
   const Eigen::Vector3d in = w.position_enu_m - path_[i - 1].position_enu_m;
   const Eigen::Vector3d out = path_[i + 1].position_enu_m - w.position_enu_m;
+  if (blend_m_[i] > 0.0) {
+    // Flown on the arc: the reference's velocity turns smoothly and its centripetal acceleration is fed forward,
+    // so the polyline's cos^k rule does not apply — only (k·v)² / R ≤ a, k the arc's speed scale (the reference
+    // moves k·v along it).
+    const double turn_rad = std::acos(std::clamp(in.normalized().dot(out.normalized()), -1.0, 1.0));
+    return std::min(limit, std::sqrt(config_.max_lateral_accel_mps2 * arc_radius_m(blend_m_[i], turn_rad)) /
+                               arc_speed_scale(turn_rad));
+  }
   if (in.norm() > 1e-6 && out.norm() > 1e-6) {
     const double cos_turn_signed = std::clamp(in.normalized().dot(out.normalized()), -1.0, 1.0);
     const double cos_turn = std::max(0.0, cos_turn_signed);
@@ -93,10 +149,19 @@ Status PathFollower::set_path(std::span<const Waypoint> path, const Pose& vehicl
   for (std::size_t i = 1; i < count_; ++i) {
     s_at_[i] = s_at_[i - 1] + (path_[i].position_enu_m - path_[i - 1].position_enu_m).norm();
   }
-  for (std::size_t i = 0; i < count_; ++i) v_limit_[i] = speed_limit_at(i);
-  // Backward pass: every limit reachable by braking at max_accel from the next one.
+  for (std::size_t i = 0; i < count_; ++i) blend_m_[i] = blend_half_width(i);
+  for (std::size_t i = 0; i < count_; ++i) {
+    v_limit_[i] = speed_limit_at(i);
+    if (blend_m_[i] > 0.0 && v_limit_[i] < kMinArcSpeedMps) {
+      // An arc this slow would be crawled (a near-reversal inside the tolerance): the corner stays sharp.
+      blend_m_[i] = 0.0;
+      v_limit_[i] = speed_limit_at(i);
+    }
+  }
+  // Backward pass: every limit reachable by braking at max_accel from the next one. A corner's limit holds on its
+  // whole arc, so the braking distance runs from the end of one arc to the start of the next.
   for (std::size_t i = count_ - 1; i-- > 0;) {
-    const double d = s_at_[i + 1] - s_at_[i];
+    const double d = std::max(0.0, s_at_[i + 1] - s_at_[i] - blend_m_[i] - blend_m_[i + 1]);
     v_limit_[i] =
         std::min(v_limit_[i], std::sqrt(v_limit_[i + 1] * v_limit_[i + 1] + 2.0 * config_.max_accel_mps2 * d));
   }
@@ -111,11 +176,22 @@ Status PathFollower::set_path(std::span<const Waypoint> path, const Pose& vehicl
   return {};
 }
 
+Status PathFollower::set_config(const GuidanceConfig& config) {
+  if (Status s = validate(config); !s.ok()) return s;
+  if (config.max_waypoints != config_.max_waypoints) {
+    return Error{"guidance: set_config cannot change max_waypoints (" + std::to_string(config_.max_waypoints) + " -> " +
+                 std::to_string(config.max_waypoints) + ")"};
+  }
+  config_ = config;
+  return {};
+}
+
 void PathFollower::hold(const Eigen::Vector3d& position_enu_m, double yaw_rad) {
   path_[0] = Waypoint{position_enu_m, yaw_rad, YawMode::kFixed, 0.0, true, 0.0};
   count_ = 1;
   s_at_[0] = 0.0;
   v_limit_[0] = 0.0;
+  blend_m_[0] = 0.0;
   segment_ = 0;
   s_m_ = 0.0;
   v_mps_ = 0.0;
@@ -132,6 +208,43 @@ Eigen::Vector3d PathFollower::point_at(double s_m) const {
   return path_[i].position_enu_m + t * (path_[i + 1].position_enu_m - path_[i].position_enu_m);
 }
 
+PathFollower::Reference PathFollower::reference_at(double s_m) const {
+  Reference r;
+  r.position = point_at(s_m);
+  if (count_ < 2) return r;
+  const std::size_t i = segment_;
+  const Eigen::Vector3d direction = path_[i + 1].position_enu_m - path_[i].position_enu_m;
+  if (direction.norm() > 1e-9) r.tangent = direction.normalized();
+  // On a corner's arc? The incoming half of the next waypoint's, or the outgoing half of this one's.
+  std::size_t corner = 0;
+  double u = 0.0;  // 0 at the arc's start, ½ at the corner's middle, 1 at its end
+  if (blend_m_[i + 1] > 0.0 && s_m >= s_at_[i + 1] - blend_m_[i + 1]) {
+    corner = i + 1;
+    u = 0.5 * (s_m - (s_at_[i + 1] - blend_m_[i + 1])) / blend_m_[i + 1];
+  } else if (blend_m_[i] > 0.0 && s_m <= s_at_[i] + blend_m_[i]) {
+    corner = i;
+    u = 0.5 + 0.5 * (s_m - s_at_[i]) / blend_m_[i];
+  } else {
+    return r;
+  }
+  Eigen::Vector3d t_in;
+  Eigen::Vector3d t_out;
+  double turn_rad = 0.0;
+  corner_geometry(path_[corner - 1].position_enu_m, path_[corner].position_enu_m, path_[corner + 1].position_enu_m,
+                  t_in, t_out, turn_rad);  // true: blend_m_ > 0 only where it was
+  const double b = blend_m_[corner];
+  const double radius = arc_radius_m(b, turn_rad);
+  const Eigen::Vector3d normal = (t_out - std::cos(turn_rad) * t_in).normalized();  // towards the centre at the start
+  const Eigen::Vector3d centre = path_[corner].position_enu_m - b * t_in + radius * normal;
+  const double phi = std::clamp(u, 0.0, 1.0) * turn_rad;
+  const Eigen::Vector3d inward = std::cos(phi) * normal - std::sin(phi) * t_in;
+  r.position = centre - radius * inward;
+  r.tangent = std::sin(phi) * normal + std::cos(phi) * t_in;
+  r.curvature = inward / radius;
+  r.speed_scale = arc_speed_scale(turn_rad);
+  return r;
+}
+
 GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_enu) {
   const double dt_s = last_ns_ < 0 ? 0.0 : std::max(0.0, ns_to_seconds(now_ns - last_ns_));
   last_ns_ = now_ns;
@@ -139,18 +252,21 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
   if (count_ == 0) {
     hold(vehicle_pose_enu.position, vehicle_pose_enu.yaw_rad());
   }
+  const double yaw_before_rad = yaw_rad_;
+  // The yaw setpoint's rate this step, fed forward (the autopilot's yaw loop otherwise lags a turning setpoint).
+  const auto yaw_rate = [&]() { return dt_s > 0.0 ? wrap_angle_rad(yaw_rad_ - yaw_before_rad) / dt_s : 0.0; };
   if (count_ == 1) {
     sp.position_enu_m = path_[0].position_enu_m;
     yaw_rad_ = approach_yaw(yaw_rad_, path_[0].yaw_rad, config_.max_yaw_rate_radps * dt_s);
     sp.yaw_rad = yaw_rad_;
+    sp.yaw_rate_radps = yaw_rate();
     tracking_error_m_ = (vehicle_pose_enu.position - sp.position_enu_m).norm();
     return sp;
   }
 
   const std::size_t next = segment_ + 1;
   const Waypoint& target = path_[next];
-  const Eigen::Vector3d reference = point_at(s_m_);
-  tracking_error_m_ = (vehicle_pose_enu.position - reference).norm();
+  tracking_error_m_ = (vehicle_pose_enu.position - reference_at(s_m_).position).norm();
 
   if (at_stop_) {
     // At a stop (or the end): hold, turn to the yaw, dwell, then go on.
@@ -172,15 +288,20 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
     }
     sp.position_enu_m = target.position_enu_m;
     sp.yaw_rad = yaw_rad_;
+    sp.yaw_rate_radps = yaw_rate();
     return sp;
   }
 
   // Advance the reference: accelerate towards the limit, brake for the next limit, wait for the vehicle.
+  // A corner's arc is flown at the corner's limit: braking ends where the next arc begins.
   const double s_next = s_at_[next];
-  const double brake_limit =
-      std::sqrt(v_limit_[next] * v_limit_[next] + 2.0 * config_.max_accel_mps2 * std::max(0.0, s_next - s_m_));
+  const double brake_limit = std::sqrt(v_limit_[next] * v_limit_[next] +
+                                       2.0 * config_.max_accel_mps2 * std::max(0.0, s_next - blend_m_[next] - s_m_));
   double segment_limit = config_.nominal_speed_mps;
   if (target.max_speed_mps > 0.0) segment_limit = std::min(segment_limit, target.max_speed_mps);
+  if (blend_m_[segment_] > 0.0 && s_m_ < s_at_[segment_] + blend_m_[segment_]) {
+    segment_limit = std::min(segment_limit, v_limit_[segment_]);
+  }
   double v = std::min({v_mps_ + config_.max_accel_mps2 * dt_s, segment_limit, brake_limit});
   if (tracking_error_m_ > config_.max_lead_m) v = 0.0;  // wait for the vehicle
   const double accel_mps2 =
@@ -188,9 +309,8 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
   v_mps_ = v;
   s_m_ = std::min(s_m_ + v * dt_s, s_next);
 
-  const Eigen::Vector3d direction = path_[next].position_enu_m - path_[segment_].position_enu_m;
-  const double length = direction.norm();
-  const Eigen::Vector3d tangent = length > 1e-9 ? Eigen::Vector3d(direction / length) : Eigen::Vector3d::Zero();
+  const Reference ref = reference_at(s_m_);
+  const Eigen::Vector3d& tangent = ref.tangent;
 
   // Yaw: along the horizontal direction of travel, or towards the waypoint's fixed yaw.
   double yaw_goal = yaw_rad_;
@@ -210,10 +330,14 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
     }
   }
 
-  sp.position_enu_m = point_at(s_m_);
-  sp.velocity_enu_mps = tangent * v;
-  sp.acceleration_enu_mps2 = tangent * accel_mps2;
+  // On an arc the reference moves k·v along it; its acceleration adds the centripetal (k·v)²/R. (`ref` is taken
+  // before the step onto the next segment: at the corner point both give the same arc point.)
+  const double arc_speed = ref.speed_scale * v;
+  sp.position_enu_m = ref.position;
+  sp.velocity_enu_mps = ref.tangent * arc_speed;
+  sp.acceleration_enu_mps2 = ref.tangent * (ref.speed_scale * accel_mps2) + ref.curvature * (arc_speed * arc_speed);
   sp.yaw_rad = yaw_rad_;
+  sp.yaw_rate_radps = yaw_rate();
   return sp;
 }
 

@@ -30,6 +30,19 @@ struct GuidanceConfig {
   /// the path: at 2 m/s² a GVI flight ran 0.08 m off its path (docs/planning.md); rounded corners flown without it
   /// overshot a climb's top by 0.17 m into a ceiling longitudinal (sim18 K1, measured).
   double max_lateral_accel_mps2 = 1.0;
+  /// >= 0: the largest half-width b of the arc a fly-through corner is flown on (0 = off: the reference turns on
+  /// the corner point, so every corner is flown at the speed its turn allows on a polyline). With b > 0 the
+  /// reference leaves the incoming segment b before the corner and joins the outgoing one b after it on the circle
+  /// tangent to both, and the setpoint carries the arc's centripetal acceleration as feed-forward — a rounded path
+  /// of short chords is then one smooth curve instead of many small kinks the position loop must absorb. b is also
+  /// at most half of either segment (arcs never overlap) and small enough that the arc stays within
+  /// `corner_blend_tolerance_m` of the corner point. An arc is flown at v ≤ √(a·R)/k (a = max_lateral_accel_mps2,
+  /// R = b / tan(θ/2), k = θ / (2 tan(θ/2)) the arc's length per unit of the polyline it replaces) instead of the
+  /// polyline's cos^k rule; a stop, a near-reversal (> 170°) and a corner whose arc would be flown below 0.1 m/s
+  /// stay sharp. Needs max_lateral_accel_mps2 > 0.
+  double corner_blend_m = 0.0;
+  /// > 0: how far inside a corner its arc may pass (m): the distance from the corner point to the arc's middle.
+  double corner_blend_tolerance_m = 0.02;
   double max_yaw_rate_radps = 0.8;    ///< > 0: yaw setpoint rate limit
   double max_lead_m = 0.6;            ///< > 0: the reference stops when this far ahead of the vehicle
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
@@ -44,6 +57,7 @@ struct GuidanceSetpoint {
   Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();       ///< feed-forward
   Eigen::Vector3d acceleration_enu_mps2 = Eigen::Vector3d::Zero();  ///< feed-forward (along the path)
   double yaw_rad = 0.0;
+  double yaw_rate_radps = 0.0;  ///< feed-forward: the yaw setpoint's rate (SET_POSITION_TARGET_LOCAL_NED yaw_rate)
 };
 
 class PathFollower {
@@ -54,6 +68,10 @@ class PathFollower {
   /// path holds the current pose. Fails (and keeps the previous path) if the path exceeds max_waypoints or
   /// holds a non-finite coordinate.
   Status set_path(std::span<const Waypoint> path, const Pose& vehicle_pose_enu);
+  /// Replaces the tunables (speeds, corners, tolerances) between paths, without allocating: refuses an invalid
+  /// config or one with a different max_waypoints (the storage is sized at construction). Takes effect with the
+  /// next set_path.
+  Status set_config(const GuidanceConfig& config);
   /// Holds `position` with `yaw` (a path of one stop).
   void hold(const Eigen::Vector3d& position_enu_m, double yaw_rad);
 
@@ -74,11 +92,22 @@ class PathFollower {
  private:
   [[nodiscard]] double speed_limit_at(std::size_t waypoint) const;
   [[nodiscard]] Eigen::Vector3d point_at(double s_m) const;
+  /// The corner arc at waypoint i (its half-width b along the path; 0 = none) for the current path.
+  [[nodiscard]] double blend_half_width(std::size_t i) const;
+  struct Reference {
+    Eigen::Vector3d position = Eigen::Vector3d::Zero();
+    Eigen::Vector3d tangent = Eigen::Vector3d::Zero();    ///< unit direction of travel (zero on a null segment)
+    Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  ///< d tangent / d(arc length): towards the centre, 1/R
+    double speed_scale = 1.0;                             ///< arc length per unit of path parameter s
+  };
+  /// The reference at path parameter s on the current segment: the polyline, or a corner's arc within b of it.
+  [[nodiscard]] Reference reference_at(double s_m) const;
 
   GuidanceConfig config_;
   std::vector<Waypoint> path_;   // capacity max_waypoints
   std::vector<double> s_at_;     // arc length at each waypoint
   std::vector<double> v_limit_;  // speed limit at each waypoint after the backward braking pass
+  std::vector<double> blend_m_;  // half-width of the corner arc at each waypoint (0 = a sharp corner)
   std::size_t count_ = 0;
   std::size_t segment_ = 0;  // the reference is on [segment_, segment_ + 1]
   double s_m_ = 0.0;

@@ -796,6 +796,37 @@ mission::Event MissionRunner::inspect() {
       if (h_.collisions() > 0) return mission::Event::kInspectionFailed;
       plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
     }
+    if (plan.ok() && !any &&
+        2 * static_cast<std::int64_t>(plan->stats.extension.viewpoints_unreachable) >
+            static_cast<std::int64_t>(plan->stats.viewpoints)) {
+      // Most viewpoints outside the robot's component: where exploration left the robot (by a web frame's ring,
+      // just through a manhole) the graph could not reach the rest of the compartment (exp3 K3: 836 of 856 once,
+      // 100–120 usually). Try from the middle, and keep the plan that covers more.
+      const Eigen::Vector3d here = h_.pose().position;
+      emit("gvi_plan_partial",
+           fmt("%s: %d of %u viewpoints unreachable from here; again from the compartment's centre", ids_[c].c_str(),
+               plan->stats.extension.viewpoints_unreachable, plan->stats.viewpoints));
+      Eigen::Vector3d centre = 0.5 * (prior.min_m + prior.max_m);
+      centre.z() = std::min(centre.z(), max_height_m_ - 0.5);
+      if (fly_to_point(centre, config_.transit_timeout_s, "to the compartment's centre")) {
+        auto again = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
+        if (again.ok() && again->stats.covered_voxels > plan->stats.covered_voxels) {
+          plan = std::move(again);
+        } else {
+          // The first plan starts where it was planned: go back there (the way just flown is free).
+          emit("gvi_plan_partial", ids_[c] + ": no better from the centre; back to the first plan's start");
+          if (!fly_to_point(here, config_.transit_timeout_s, "back to the GVI plan's start")) {
+            if (battery_preempted_) return mission::Event::kBatteryReserve;
+          }
+          plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
+        }
+      } else if (battery_preempted_) {
+        return mission::Event::kBatteryReserve;
+      } else {
+        plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);  // from wherever it stopped
+      }
+      if (h_.collisions() > 0) return mission::Event::kInspectionFailed;
+    }
     if (!plan.ok()) {
       emit("gvi_plan_failed", ids_[c] + ": " + plan.error().message);
       if (!any) return mission::Event::kInspectionFailed;
@@ -811,7 +842,17 @@ mission::Event MissionRunner::inspect() {
              s.covered_voxels, s.coverable_voxels));
     if (plan->path.size() < 2 || (pass > 0 && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
     any = true;
-    if (!fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path")) {
+    // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
+    const mission::GuidanceConfig sharp = h_.guidance();
+    mission::GuidanceConfig arcs = sharp;
+    arcs.corner_blend_m = config_.gvi_corner_blend_m;
+    arcs.corner_blend_tolerance_m = config_.gvi_corner_blend_tolerance_m;
+    arcs.max_lateral_accel_mps2 = config_.gvi_lateral_accel_mps2;
+    if (Status g = h_.set_guidance(arcs); !g.ok())
+      emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
+    const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path");
+    (void)h_.set_guidance(sharp);  // the config it had: valid
+    if (!flown) {
       if (battery_preempted_) return mission::Event::kBatteryReserve;
       if (h_.collisions() > 0) break;
     }

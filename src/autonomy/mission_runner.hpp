@@ -63,6 +63,13 @@ struct MissionConfig {
   std::uint32_t gvi_passes = 1;
   std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
   double gvi_flight_timeout_s = 600.0;
+  /// Guidance's corner arcs on GVI flights (GuidanceConfig::corner_blend_m / corner_blend_tolerance_m /
+  /// max_lateral_accel_mps2; the other flights keep sharp corners: a manhole's 0.11 m a side leaves nothing to
+  /// cut). Measured with `ballast-bench gvi_flight` at 0.1 m (docs/planning.md, "Corner arcs"): 16–31 % less GVI
+  /// flight for 0.1–1.1 points of coverage in sim18 K1, exp1 K2, exp2 K2, and no closer approach. 0 = sharp.
+  double gvi_corner_blend_m = 0.3;
+  double gvi_corner_blend_tolerance_m = 0.04;
+  double gvi_lateral_accel_mps2 = 2.0;  ///< GuidanceConfig::max_lateral_accel_mps2 on GVI flights (the arcs' speed)
 
   mission::GlobalGraphConfig global;
   double transit_timeout_s = 120.0;

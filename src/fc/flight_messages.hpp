@@ -37,7 +37,9 @@ struct SetpointSample {
   TimeNs stamp_ns = 0;
   std::array<double, 3> position_enu_m{};
   std::array<double, 3> velocity_enu_mps{};
+  std::array<double, 3> acceleration_enu_mps2{};  ///< feed-forward (the path's, with a corner arc's centripetal)
   double yaw_enu_rad = 0.0;
+  double yaw_rate_enu_radps = 0.0;  ///< feed-forward
 };
 
 /// The autopilot session's state for the other tasks.

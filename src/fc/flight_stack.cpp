@@ -238,6 +238,9 @@ struct FlightStack::Impl {
         out.position_enu_m = {sp.position_enu_m[0], sp.position_enu_m[1], sp.position_enu_m[2]};
         out.yaw_enu_rad = sp.yaw_enu_rad;
         out.velocity_enu_mps = Eigen::Vector3d(sp.velocity_enu_mps[0], sp.velocity_enu_mps[1], sp.velocity_enu_mps[2]);
+        out.acceleration_enu_mps2 =
+            Eigen::Vector3d(sp.acceleration_enu_mps2[0], sp.acceleration_enu_mps2[1], sp.acceleration_enu_mps2[2]);
+        out.yaw_rate_enu_radps = sp.yaw_rate_enu_radps;
         s->session->set_setpoint(out);
       }
       // The offboard sequence needs a streaming setpoint first (autopilot_session.hpp); after a failure
@@ -321,7 +324,10 @@ struct FlightStack::Impl {
       sp.stamp_ns = now;
       sp.position_enu_m = {g.position_enu_m.x(), g.position_enu_m.y(), g.position_enu_m.z()};
       sp.velocity_enu_mps = {g.velocity_enu_mps.x(), g.velocity_enu_mps.y(), g.velocity_enu_mps.z()};
+      sp.acceleration_enu_mps2 = {g.acceleration_enu_mps2.x(), g.acceleration_enu_mps2.y(),
+                                  g.acceleration_enu_mps2.z()};
       sp.yaw_enu_rad = g.yaw_rad;
+      sp.yaw_rate_enu_radps = g.yaw_rate_radps;
       s->setpoint.publish(sp);
       s->bump(kSetpointsPublished);
     }

@@ -112,13 +112,15 @@ std::optional<Setpoint> setpoint_from_mavlink(const ml::SetPositionTargetLocalNe
   const bool use_velocity = (sp.type_mask & ml::kIgnoreVelocity) == 0;
   const bool use_acceleration = (sp.type_mask & ml::kIgnoreAcceleration) == 0;
   const bool use_yaw = (sp.type_mask & ml::kIgnoreYaw) == 0;
+  const bool use_yaw_rate = (sp.type_mask & ml::kIgnoreYawRate) == 0;
   if (!use_position && !use_velocity) {
     refusal = SetpointRefusal::kNothingToTrack;
     return std::nullopt;
   }
   if ((use_position && !(finite(sp.x) && finite(sp.y) && finite(sp.z))) ||
       (use_velocity && !(finite(sp.vx) && finite(sp.vy) && finite(sp.vz))) ||
-      (use_acceleration && !(finite(sp.afx) && finite(sp.afy) && finite(sp.afz))) || (use_yaw && !finite(sp.yaw))) {
+      (use_acceleration && !(finite(sp.afx) && finite(sp.afy) && finite(sp.afz))) || (use_yaw && !finite(sp.yaw)) ||
+      (use_yaw_rate && !finite(sp.yaw_rate))) {
     refusal = SetpointRefusal::kNotFinite;
     return std::nullopt;
   }
@@ -128,6 +130,7 @@ std::optional<Setpoint> setpoint_from_mavlink(const ml::SetPositionTargetLocalNe
   if (use_velocity) s.velocity_enu_mps = frames::ned_to_enu({sp.vx, sp.vy, sp.vz});
   if (use_acceleration) s.acceleration_enu_mps2 = frames::ned_to_enu({sp.afx, sp.afy, sp.afz});
   s.yaw_rad = use_yaw ? frames::yaw_ned_to_enu(sp.yaw) : hold_yaw_rad;
+  if (use_yaw_rate) s.yaw_rate_radps = -static_cast<double>(sp.yaw_rate);  // NED → ENU: the other way round
   return s;
 }
 

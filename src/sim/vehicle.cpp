@@ -87,7 +87,8 @@ void Multirotor::step(double dt_s) {
   const double a_att = 1.0 - std::exp(-dt_s / v.attitude_time_constant_s);
   const Eigen::Vector3d body_z = (r_old.col(2) + a_att * (z_des - r_old.col(2))).normalized();
   const double max_rate = v.max_yaw_rate_deg_s * kDegToRad;
-  const double yaw_rate = std::clamp(v.yaw_gain * wrap_angle_rad(setpoint_.yaw_rad - yaw_rad_), -max_rate, max_rate);
+  const double yaw_rate = std::clamp(
+      v.yaw_gain * wrap_angle_rad(setpoint_.yaw_rad - yaw_rad_) + setpoint_.yaw_rate_radps, -max_rate, max_rate);
   yaw_rad_ = wrap_angle_rad(yaw_rad_ + yaw_rate * dt_s);
   const Eigen::Matrix3d r_new = attitude_from_z_and_yaw(body_z, yaw_rad_);
   const Eigen::AngleAxisd delta(r_old.transpose() * r_new);

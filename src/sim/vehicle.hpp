@@ -30,6 +30,9 @@ struct Setpoint {
   /// output as PX4's mc_pos_control does with its trajectory's acceleration.
   Eigen::Vector3d acceleration_enu_mps2 = Eigen::Vector3d::Zero();
   double yaw_rad = 0;
+  /// Feed-forward yaw rate (SET_POSITION_TARGET_LOCAL_NED yaw_rate, ENU), added to the yaw loop's P term as PX4's
+  /// attitude controller adds its setpoint's yawspeed.
+  double yaw_rate_radps = 0;
 };
 
 struct VehicleState {

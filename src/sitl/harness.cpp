@@ -161,6 +161,7 @@ struct Harness::Tasks {
     sp.velocity_enu_mps = g.velocity_enu_mps;
     sp.acceleration_enu_mps2 = g.acceleration_enu_mps2;
     sp.yaw_rad = g.yaw_rad;
+    sp.yaw_rate_radps = g.yaw_rate_radps;
     owner->sim_->set_setpoint(sp);
     if (tick_listener) tick_listener(now, owner->sim_->state().pose);
   }
@@ -334,6 +335,8 @@ void Harness::hover(TimeNs duration_ns) {
   if (!follower_->finished()) follower_->hold(odometry_pose_.position, odometry_pose_.yaw_rad());
   run_ticks_until(sim_->now_ns() + duration_ns, false, nullptr, nullptr);
 }
+
+Status Harness::set_guidance(const mission::GuidanceConfig& guidance) { return follower_->set_config(guidance); }
 
 void Harness::swap_battery() { sim_->swap_battery(); }
 void Harness::set_scan_listener(ScanListener listener) { tasks_->scan_listener = std::move(listener); }

@@ -82,6 +82,10 @@ class Harness {
 
   /// Flies `path` with guidance until it ends, `timeout_ns` passes, or a collision happens.
   FlightResult fly(std::span<const mission::Waypoint> path, TimeNs timeout_ns, const FlightMonitor& monitor = {});
+  /// Replaces guidance's tunables for the flights that follow (PathFollower::set_config), as given: start from
+  /// guidance() to keep the scenario's speed.
+  Status set_guidance(const mission::GuidanceConfig& guidance);
+  [[nodiscard]] const mission::GuidanceConfig& guidance() const { return follower_->config(); }
   /// Holds the current position (or `position`) for `duration_ns`, mapping all the while.
   void hover(TimeNs duration_ns);
   /// Replaces the battery with a full one (between sorties, on the ground at home).

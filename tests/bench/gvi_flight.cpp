@@ -9,7 +9,7 @@
 //
 //   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
 //                                      [--columns 512] [--passes 2] [--corner-sharpness 4] [--max-accel 1]
-//                                      [--lateral-accel 0]
+//                                      [--lateral-accel 1] [--corner-blend 0] [--blend-tolerance 0.02]
 //                                      [--variant NAME]...
 #include "integration/inspect/gvi_flight.hpp"
 
@@ -79,6 +79,9 @@ const Variant kVariants[] = {
      [](mission::GviConfig& c) { c.order_distance_weight = 1.0; }},
     {"yaw_0.8", "mission planning with guidance's full 0.8 rad/s",
      [](mission::GviConfig& c) { c.yaw_rate_radps = 0.8; }},
+    {"yaw_0.6", "mission planning legs for 0.6 rad/s (guidance turns at 0.8: the heading is reached earlier)",
+     [](mission::GviConfig& c) { c.yaw_rate_radps = 0.6; }},
+    {"yaw_0.5", "mission planning legs for 0.5 rad/s", [](mission::GviConfig& c) { c.yaw_rate_radps = 0.5; }},
     {"accel_1", "mission ordered by rest-to-rest leg times at 1 m/s²",
      [](mission::GviConfig& c) { c.order_accel_mps2 = 1.0; }},
     {"accel_2", "mission ordered by rest-to-rest leg times at 2 m/s²",
@@ -113,6 +116,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double corner_sharpness = mission::GuidanceConfig{}.corner_sharpness;
   double lateral_accel = mission::GuidanceConfig{}.max_lateral_accel_mps2;
   double max_accel = mission::GuidanceConfig{}.max_accel_mps2;
+  double corner_blend = mission::GuidanceConfig{}.corner_blend_m;
+  double blend_tolerance = mission::GuidanceConfig{}.corner_blend_tolerance_m;
   std::vector<std::string> wanted;
   // A value that is not a finite number is refused by name (std::stod would throw out of the bench).
   std::string bad_value;
@@ -144,12 +149,16 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       corner_sharpness = number(a, args[++i]);
     } else if (a == "--lateral-accel" && has_value) {
       lateral_accel = number(a, args[++i]);
+    } else if (a == "--corner-blend" && has_value) {
+      corner_blend = number(a, args[++i]);
+    } else if (a == "--blend-tolerance" && has_value) {
+      blend_tolerance = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
       return fail("unknown or incomplete argument '" + a +
                   "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K "
-                  "--max-accel A --lateral-accel A --variant NAME)");
+                  "--max-accel A --lateral-accel A --corner-blend M --blend-tolerance M --variant NAME)");
     }
   }
   if (!bad_value.empty()) return fail(bad_value);
@@ -173,15 +182,20 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     sitl::HarnessOptions options;
     options.map_resolution_m = resolution_m;
     options.simulator.imu = false;
-    options.guidance.corner_sharpness = corner_sharpness;
-    options.guidance.max_lateral_accel_mps2 = lateral_accel;
-    options.guidance.max_accel_mps2 = max_accel;
     auto h = sitl::Harness::create(scenario, options);
     if (!h.ok()) return fail(h.error().message);
     sitl::Harness& harness = **h;
     harness.hover(kNsPerS);
+    // The survey with the default guidance: every variant plans on the same map.
     const sitl::FlightResult s = harness.fly(loop, 60 * kNsPerS);
     if (s.outcome != sitl::FlightOutcome::kCompleted) return fail(std::string("survey: ") + to_string(s.outcome));
+    mission::GuidanceConfig guidance = harness.guidance();
+    guidance.corner_sharpness = corner_sharpness;
+    guidance.max_lateral_accel_mps2 = lateral_accel;
+    guidance.max_accel_mps2 = max_accel;
+    guidance.corner_blend_m = corner_blend;
+    guidance.corner_blend_tolerance_m = blend_tolerance;
+    if (Status g = harness.set_guidance(guidance); !g.ok()) return fail(g.error().message);
     mission::GviConfig config = test::gvi::mission_config(harness);
     v.apply(config);
     const test::gvi::Inspection r = test::gvi::inspect(harness, *index, config, passes);
@@ -190,6 +204,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     double flight_s = 0.0;
     std::uint32_t selected = 0;
     std::size_t stops = 0;
+    double max_track_m = 0.0;
     for (std::size_t p = 0; p < r.passes.size(); ++p) {
       const test::gvi::Pass& pass = r.passes[p];
       if (!pass.planned) return fail(v.name + std::string(": ") + pass.error);
@@ -197,15 +212,18 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       flight_s += 1e-9 * static_cast<double>(pass.flight.duration_ns);
       selected += pass.stats.selected;
       stops += pass.stops;
-      char line[512];
+      max_track_m = std::max(max_track_m, pass.flight.max_tracking_error_m);
+      char line[640];
       std::snprintf(line, sizeof line,
                     "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
                     "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
                     "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
-                    "\"turn_rad\":%.1f,\"corner_sharpness\":%.1f,\"max_accel\":%.1f,\"lateral_accel\":%.1f}",
+                    "\"turn_rad\":%.1f,\"max_track_m\":%.3f,\"closest_m\":%.3f,\"corner_sharpness\":%.1f,"
+                    "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
                     flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
-                    corner_sharpness, max_accel, lateral_accel);
+                    max_track_m, harness.simulator().min_clearance_m(), corner_sharpness, max_accel, lateral_accel,
+                    corner_blend, blend_tolerance);
       std::cout << line << "\n" << std::flush;
     }
   }

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "autonomy/mission_runner.hpp"
 #include "mission/explore/path_ops.hpp"
 #include "mission/inspect/gvi_planner.hpp"
 #include "sim/ground_truth.hpp"
@@ -111,6 +112,18 @@ inline mission::GviConfig mission_config(const sitl::Harness& h) {
   c.body_to_camera = h.body_to_camera();
   c.nominal_speed_mps = m.nominal_speed_mps;
   return mission::with_mission_settings(c, h.map().grid().resolution_m());
+}
+
+/// Guidance as the mission flies GVI paths (autonomy::MissionConfig's gvi_corner_blend_m,
+/// gvi_corner_blend_tolerance_m, gvi_lateral_accel_mps2), for the flights that follow: call after the survey.
+inline void use_mission_gvi_guidance(sitl::Harness& h) {
+  const autonomy::MissionConfig m;
+  mission::GuidanceConfig g = h.guidance();
+  g.corner_blend_m = m.gvi_corner_blend_m;
+  g.corner_blend_tolerance_m = m.gvi_corner_blend_tolerance_m;
+  g.max_lateral_accel_mps2 = m.gvi_lateral_accel_mps2;
+  const Status s = h.set_guidance(g);
+  if (!s.ok()) std::fprintf(stderr, "[ gvi ] mission guidance refused: %s\n", s.error().message.c_str());
 }
 
 /// V_C in the robot's map: every occupied voxel but the floor's (mission.inspect_floor false), the floor being

@@ -54,18 +54,20 @@ TEST(GviFlight, Sim18CompartmentIsCoveredWithinDeltaMaxWithoutCollision) {
   // K1 is x 0…4, y 0…3.5, z 0…3 m; the start is (1.0, 1.75, 1.0).
   survey(harness, polyline({{1.2, 1.2, 1.2}, {2.8, 1.2, 1.6}, {2.8, 2.3, 2.0}, {1.2, 2.3, 1.6}, {1.2, 1.75, 1.4}}));
   const std::size_t k1 = *harness.scenario().find("K1");
+  use_mission_gvi_guidance(harness);
   const Inspection r = inspect(harness, k1, mission_config(harness), 2);
   print(harness, "K1", r);
   expect_clean_passes(r);
   EXPECT_GT(r.final_coverage().inspectable_m2, 30.0);  // the compartment's walls, ceiling and structure
-  // Issue 7 asks for ≥ 99 % within ≤ 45 s of flight; measured: 92.2 % after the first pass, 93.1 % after the
-  // residual pass, 238 s of flight (docs/planning.md "GVI: measured" has the analysis of both gaps). These
-  // bounds guard what is achieved.
+  // Issue 7 asks for ≥ 99 % within ≤ 45 s of flight; measured with the mission's GVI guidance (corner arcs,
+  // session 6): 91.7 % after the first pass, 92.9 % after the residual pass, 178.6 s of flight (sharp corners:
+  // 92.9 %, 264.2 s; docs/planning.md "GVI: measured" has the analysis of both gaps). These bounds guard what is
+  // achieved.
   ASSERT_EQ(r.passes.size(), 2U);
   EXPECT_GT(r.passes[1].after.ratio(), r.passes[0].after.ratio());        // the residual pass adds coverage
   EXPECT_LT(r.passes[1].stats.selected, r.passes[0].stats.selected / 2);  // ... planning only the residual
   EXPECT_GE(r.final_coverage().ratio(), 0.92);
-  EXPECT_LE(r.flight_s(), 260.0);  // 238 s measured (188 s with guidance at 2 m/s², not adopted: docs/planning.md)
+  EXPECT_LE(r.flight_s(), 200.0);
 }
 
 // exp1 under the trials' 3 m height cap, in a 5 m tall compartment. The ground truth's inspectable set is made
@@ -106,13 +108,16 @@ TEST(GviFlight, Exp1CompartmentUnderA3mCapCoversWhatTheCapAllows) {
   survey(harness, polyline({{1.3, 1.3, 1.3}, {4.2, 1.3, 1.8}, {4.2, 2.9, 2.4}, {1.3, 2.9, 1.8}, {1.3, 2.1, 1.4}}));
   mission::GviConfig config = mission_config(harness);
   ASSERT_EQ(config.max_height_m, 3.0);
+  use_mission_gvi_guidance(harness);
   const Inspection r = inspect(harness, k1, config, 1);
   print(harness, "K1", r);
   expect_clean_passes(r);
   for (const Pass& p : r.passes) EXPECT_LE(p.max_waypoint_z_m, 3.0);
   EXPECT_GT(r.final_coverage().inspectable_m2, 40.0);
-  // Measured 89.7 % in one pass, 182 s of flight (docs/planning.md); the issue asks ≥ 99 %.
+  // Measured 90.7 % in one pass, 142.5 s of flight with the mission's GVI guidance (sharp corners: 89.7 %,
+  // 182 s; docs/planning.md); the issue asks ≥ 99 %.
   EXPECT_GE(r.final_coverage().ratio(), 0.88);
+  EXPECT_LE(r.flight_s(), 165.0);
 }
 
 }  // namespace

@@ -167,13 +167,148 @@ TEST(PathFollower, EmptyPathHoldsTheCurrentPose) {
 }
 
 TEST(PathFollower, UpdatesWithoutAllocating) {
+  GuidanceConfig blended;
+  blended.corner_blend_m = 0.3;
+  for (const GuidanceConfig& config : {GuidanceConfig{}, blended}) {
+    PathFollower f(config);
+    Vehicle v;
+    const Path path{at(3, 0), at(3, 3), at(0, 3)};
+    test::AllocationWindow window;
+    ASSERT_TRUE(f.set_path(path, v.pose).ok());
+    for (TimeNs t = 0; t < 20 * kNsPerS; t += 20 * kNsPerMs) v.step(f.update(t, v.pose), 0.02);
+    ASSERT_TRUE(f.set_config(config).ok());
+    EXPECT_EQ(window.allocations(), 0U) << config.corner_blend_m;
+  }
+}
+
+// What the setpoints of one flight did at a corner: the closest the reference came to the corner point, its speed
+// there, the largest acceleration across the direction of travel, the largest step between two setpoints.
+struct CornerTrace {
+  double closest_m = 1e9;
+  double speed_at_closest_mps = -1.0;
+  double max_normal_accel_mps2 = 0.0;
+  double max_step_m = 0.0;
+  double max_speed_mps = 0.0;
+  TimeNs duration_ns = 0;
+  bool finished = false;
+};
+
+CornerTrace trace_corner(const GuidanceConfig& config, const Path& path, const Eigen::Vector3d& corner) {
+  PathFollower f(config);
+  Pose pose;
+  pose.position = {0, 0, 1};
+  CornerTrace out;
+  if (!f.set_path(path, pose).ok()) return out;
+  Eigen::Vector3d last = pose.position;
+  constexpr TimeNs kStep = 20 * kNsPerMs;
+  for (TimeNs t = 0; t <= 60 * kNsPerS; t += kStep) {
+    const GuidanceSetpoint sp = f.update(t, pose);
+    const double speed = sp.velocity_enu_mps.norm();
+    if ((sp.position_enu_m - corner).norm() < out.closest_m) {
+      out.closest_m = (sp.position_enu_m - corner).norm();
+      out.speed_at_closest_mps = speed;
+    }
+    if (speed > 1e-6) {
+      const Eigen::Vector3d along = sp.velocity_enu_mps / speed;
+      const Eigen::Vector3d normal = sp.acceleration_enu_mps2 - sp.acceleration_enu_mps2.dot(along) * along;
+      out.max_normal_accel_mps2 = std::max(out.max_normal_accel_mps2, normal.norm());
+    }
+    out.max_step_m = std::max(out.max_step_m, (sp.position_enu_m - last).norm());
+    out.max_speed_mps = std::max(out.max_speed_mps, speed);
+    last = sp.position_enu_m;
+    pose.position = sp.position_enu_m;  // a vehicle that tracks perfectly: the reference alone
+    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(sp.yaw_rad, Eigen::Vector3d::UnitZ()));
+    if (f.finished()) {
+      out.finished = true;
+      out.duration_ns = t;
+      break;
+    }
+  }
+  return out;
+}
+
+TEST(PathFollower, ABlendedCornerIsFlownOnAnArcWithinItsToleranceWithTheCentripetalAccelerationFedForward) {
+  // A right angle between 2 m legs. Sharp (the cos⁴ rule), the reference stops on the corner point. Blended with
+  // a 0.04 m tolerance the arc's half-width is b = 0.04 / tan(22.5°) = 0.0966 m, its radius R = b / tan 45° = b,
+  // its speed scale k = (π/2) / (2 tan 45°) = 0.785: the reference passes 0.04 m inside the corner at
+  // v = √(1 · R) / k = 0.396 m/s along the path (0.311 m/s on the arc, 1 m/s² across it), without a jump.
+  const Eigen::Vector3d corner(2, 0, 1);
+  const Path path{at(2, 0), at(2, 2)};
+  GuidanceConfig sharp;
+  const CornerTrace a = trace_corner(sharp, path, corner);
+  ASSERT_TRUE(a.finished);
+  EXPECT_LT(a.closest_m, 1e-9);
+  EXPECT_LT(a.speed_at_closest_mps, 0.1);    // the tick on the corner point: braked to (nearly) rest
+  EXPECT_LT(a.max_normal_accel_mps2, 1e-9);  // a polyline: acceleration only along the path
+
+  GuidanceConfig blended;
+  blended.corner_blend_m = 0.3;
+  blended.corner_blend_tolerance_m = 0.04;
+  const CornerTrace b = trace_corner(blended, path, corner);
+  ASSERT_TRUE(b.finished);
+  EXPECT_NEAR(b.closest_m, 0.04, 2e-3);
+  EXPECT_NEAR(b.speed_at_closest_mps, 0.311, 0.01);
+  EXPECT_GT(b.max_normal_accel_mps2, 0.9);
+  // At most the limit, but for the one tick that enters the arc (it braked on the distance at the tick's start).
+  EXPECT_LT(b.max_normal_accel_mps2, 1.05);
+  EXPECT_LT(b.max_step_m, b.max_speed_mps * 0.02 + 1e-6);  // continuous: no setpoint jumps onto or off the arc
+  // The corner costs ≈ 0.35 s over constant speed instead of ≈ 1 s (v/a, braking to rest and accelerating).
+  EXPECT_LT(b.duration_ns, a.duration_ns - 200 * kNsPerMs);
+
+  // A tighter tolerance gives a smaller arc, a slower corner; a stop is never blended.
+  blended.corner_blend_tolerance_m = 0.01;
+  const CornerTrace c = trace_corner(blended, path, corner);
+  EXPECT_NEAR(c.closest_m, 0.01, 1e-3);
+  EXPECT_LT(c.speed_at_closest_mps, b.speed_at_closest_mps);
+  Path with_stop = path;
+  with_stop[0].stop = true;
+  const CornerTrace d = trace_corner(blended, with_stop, corner);
+  ASSERT_TRUE(d.finished);
+  EXPECT_LT(d.closest_m, 1e-9);
+}
+
+TEST(PathFollower, TheYawSetpointsRateIsFedForward) {
+  // A stop 0.05 m away with a heading 1 rad to the left: the turn runs at the 0.8 rad/s limit and the rate fed
+  // forward is the setpoint's own (+0.8, counter-clockwise), then 0 once the heading is reached.
+  GuidanceConfig config;
+  PathFollower f(config);
+  Pose pose = Pose::from_position_yaw({0, 0, 1}, 0.0);
+  Waypoint turn = at(0.05, 0.0);
+  turn.yaw_mode = YawMode::kFixed;
+  turn.yaw_rad = 1.0;
+  turn.stop = true;
+  ASSERT_TRUE(f.set_path(Path{turn}, pose).ok());
+  double max_rate = 0.0;
+  double last_rate = -1.0;
+  for (TimeNs t = 0; t <= 3 * kNsPerS; t += 20 * kNsPerMs) {
+    const GuidanceSetpoint sp = f.update(t, pose);
+    max_rate = std::max(max_rate, sp.yaw_rate_radps);
+    last_rate = sp.yaw_rate_radps;
+    pose = Pose::from_position_yaw(sp.position_enu_m, sp.yaw_rad);
+  }
+  EXPECT_TRUE(f.finished());
+  EXPECT_NEAR(max_rate, config.max_yaw_rate_radps, 1e-9);
+  EXPECT_NEAR(last_rate, 0.0, 1e-12);
+}
+
+TEST(PathFollower, SetConfigRefusesABadConfigOrANewStorageSize) {
   PathFollower f(GuidanceConfig{});
-  Vehicle v;
-  const Path path{at(3, 0), at(3, 3), at(0, 3)};
-  ASSERT_TRUE(f.set_path(path, v.pose).ok());
-  test::AllocationWindow window;
-  for (TimeNs t = 0; t < 20 * kNsPerS; t += 20 * kNsPerMs) v.step(f.update(t, v.pose), 0.02);
-  EXPECT_EQ(window.allocations(), 0U);
+  GuidanceConfig bad;
+  bad.corner_blend_m = -0.1;
+  ASSERT_FALSE(f.set_config(bad).ok());
+  EXPECT_NE(f.set_config(bad).error().message.find("corner_blend_m"), std::string::npos);
+  bad = GuidanceConfig{};
+  bad.corner_blend_tolerance_m = 0.0;
+  ASSERT_FALSE(validate(bad).ok());
+  EXPECT_NE(validate(bad).error().message.find("corner_blend_tolerance_m"), std::string::npos);
+  GuidanceConfig bigger;
+  bigger.max_waypoints *= 2;
+  ASSERT_FALSE(f.set_config(bigger).ok());
+  EXPECT_NE(f.set_config(bigger).error().message.find("max_waypoints"), std::string::npos);
+  GuidanceConfig slower;
+  slower.nominal_speed_mps = 0.5;
+  ASSERT_TRUE(f.set_config(slower).ok());
+  EXPECT_EQ(f.config().nominal_speed_mps, 0.5);
 }
 
 TEST(PathFollower, ALateralAccelerationLimitSlowsACornerBetweenShortChords) {

@@ -100,6 +100,18 @@ TEST(AutopilotOffboard, EnuSetpointArrivesAsNed) {
   EXPECT_FLOAT_EQ(rig.px4->last_setpoint()->vy, 0.5F);
   EXPECT_FLOAT_EQ(rig.px4->last_setpoint()->vz, -0.1F);
   EXPECT_EQ(rig.px4->last_setpoint()->type_mask & ml::kIgnoreVelocity, 0);
+  // With acceleration and yaw-rate feed-forward (guidance's corner arcs and turns), those bits clear too.
+  PositionSetpointEnu with_ff = with_v;
+  with_ff.acceleration_enu_mps2 = Eigen::Vector3d(0.0, 1.0, -0.5);  // north, down
+  with_ff.yaw_rate_enu_radps = 0.4;                                 // turning left
+  rig.session->set_setpoint(with_ff);
+  rig.run(now, 200 * kNsPerMs, [] { return false; });
+  const auto& got = *rig.px4->last_setpoint();
+  EXPECT_FLOAT_EQ(got.afx, 1.0F);
+  EXPECT_FLOAT_EQ(got.afz, 0.5F);
+  EXPECT_FLOAT_EQ(got.yaw_rate, -0.4F);
+  EXPECT_EQ(got.type_mask & (ml::kIgnoreAcceleration | ml::kIgnoreYawRate), 0);
+  EXPECT_EQ(got.type_mask & ml::kIgnoreVelocity, 0);
 }
 
 TEST(AutopilotOffboard, VehicleStateComesBackInEnuFlu) {

@@ -4,6 +4,7 @@
 #include "sim/serve_devices.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -124,6 +125,25 @@ TEST(ServeDevices, PositionSetpointComesBackInEnu) {
   EXPECT_EQ(s->velocity_enu_mps, Eigen::Vector3d(0.0, 0.5, 0.0));
   EXPECT_EQ(s->acceleration_enu_mps2, Eigen::Vector3d::Zero());
   EXPECT_NEAR(s->yaw_rad, kPi / 2, 1e-12);
+}
+
+TEST(ServeDevices, FeedForwardAccelerationAndYawRateComeBackInEnu) {
+  ml::SetPositionTargetLocalNed sp;
+  sp.afx = 0.5F;       // north
+  sp.afz = -0.25F;     // up
+  sp.yaw_rate = 0.3F;  // NED: turning right (clockwise from above)
+  sp.type_mask = ml::kIgnoreVelocity;
+  SetpointRefusal why = SetpointRefusal::kNone;
+  const auto s = setpoint_from_mavlink(sp, 0.0, why);
+  ASSERT_TRUE(s.has_value()) << to_string(why);
+  EXPECT_EQ(s->acceleration_enu_mps2, Eigen::Vector3d(0.0, 0.5, 0.25));
+  EXPECT_NEAR(s->yaw_rate_radps, -0.3, 1e-7);  // ENU: counter-clockwise positive
+  sp.type_mask |= ml::kIgnoreYawRate;
+  EXPECT_EQ(setpoint_from_mavlink(sp, 0.0, why)->yaw_rate_radps, 0.0);
+  sp.type_mask = ml::kIgnoreVelocity;
+  sp.yaw_rate = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(setpoint_from_mavlink(sp, 0.0, why));
+  EXPECT_EQ(why, SetpointRefusal::kNotFinite);
 }
 
 TEST(ServeDevices, VelocityOnlySetpointIsVelocityModeAndIgnoredYawHolds) {

@@ -85,6 +85,26 @@ TEST(Multirotor, RespectsSpeedTiltAndYawRateLimits) {
   EXPECT_NEAR(m.state().pose.yaw_rad(), 3.0, 1e-3);
 }
 
+TEST(Multirotor, AYawRateFeedForwardRemovesTheLagBehindATurningSetpoint) {
+  // A heading setpoint turning at 0.7 rad/s for 2 s: the P loop alone (MC_YAW_P 2.8) trails it by
+  // 0.7 / 2.8 = 0.25 rad once the ramp is established; with the rate fed forward it keeps up.
+  double lag_rad[2] = {0.0, 0.0};
+  for (const bool feed_forward : {false, true}) {
+    Multirotor m(quiet_spec(), Pose::from_position_yaw({0, 0, 1}, 0.0), 1);
+    Setpoint sp;
+    sp.position_enu_m = {0, 0, 1};
+    for (int i = 1; i <= 800; ++i) {
+      sp.yaw_rad = 0.7 * i * kDt;
+      sp.yaw_rate_radps = feed_forward ? 0.7 : 0.0;
+      m.set_setpoint(sp);
+      m.step(kDt);
+    }
+    lag_rad[feed_forward ? 1 : 0] = wrap_angle_rad(sp.yaw_rad - m.state().pose.yaw_rad());
+  }
+  EXPECT_NEAR(lag_rad[0], 0.25, 0.01);
+  EXPECT_LT(std::abs(lag_rad[1]), 0.01);
+}
+
 TEST(Multirotor, DisturbanceGivesATrackingErrorThatIsSeeded) {
   VehicleSpec spec;
   spec.disturbance_accel_sigma_mps2 = 0.2;
