@@ -796,9 +796,9 @@ mission::Event MissionRunner::inspect() {
       if (h_.collisions() > 0) return mission::Event::kInspectionFailed;
       plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
     }
-    if (plan.ok() && !any &&
-        2 * static_cast<std::int64_t>(plan->stats.extension.viewpoints_unreachable) >
-            static_cast<std::int64_t>(plan->stats.viewpoints)) {
+    if (plan.ok() && !any && config_.gvi_retry_unreachable_share < 1.0 &&
+        static_cast<double>(plan->stats.extension.viewpoints_unreachable) >=
+            config_.gvi_retry_unreachable_share * static_cast<double>(plan->stats.viewpoints)) {
       // Most viewpoints outside the robot's component: where exploration left the robot (by a web frame's ring,
       // just through a manhole) the graph could not reach the rest of the compartment (exp3 K3: 836 of 856 once,
       // 100–120 usually). Try from the middle, and keep the plan that covers more.

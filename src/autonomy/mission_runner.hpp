@@ -69,6 +69,10 @@ struct MissionConfig {
   /// flight for 0.1–1.1 points of coverage in sim18 K1, exp1 K2, exp2 K2, and no closer approach. 0 = sharp.
   double gvi_corner_blend_m = 0.3;
   double gvi_corner_blend_tolerance_m = 0.04;
+  /// A first plan that leaves at least this share of the viewpoints unreachable from where the robot stands is
+  /// tried again from the compartment's centre (event gvi_plan_partial; the plan covering more is flown). 1 = never;
+  /// 0 = always (tests).
+  double gvi_retry_unreachable_share = 0.5;
   double gvi_lateral_accel_mps2 = 2.0;  ///< GuidanceConfig::max_lateral_accel_mps2 on GVI flights (the arcs' speed)
 
   mission::GlobalGraphConfig global;

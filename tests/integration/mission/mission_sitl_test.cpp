@@ -151,6 +151,28 @@ TEST(MissionSitl, ARobotTheMapPutsInCollisionStepsClearAndExplores) {
   EXPECT_EQ(f.collisions, 0U);
 }
 
+TEST(MissionSitl, AGviPlanThatReachesTooFewViewpointsIsTriedAgainFromTheCentre) {
+  // The retry's mechanics, forced (share 0: every first plan counts as partial): the robot flies to the
+  // compartment's centre, plans again, and flies the plan that covers more (back to the first start if that is
+  // the first one) — A is still inspected, with no contact. In a mission it fires when most viewpoints are out of
+  // reach (exp3 K3, 836 of 856, docs/mission.md).
+  MissionConfig config;
+  config.max_mission_seconds = 90.0;
+  config.max_battery_swaps = 0;
+  config.gvi_retry_unreachable_share = 0.0;
+  const Flown f = fly(load("walled_off.yaml"), config);
+  EXPECT_GE(f.events.count("gvi_plan_partial"), 1U);
+  EXPECT_GE(f.events.count("gvi_plan"), 1U);
+  EXPECT_EQ(f.events.count("gvi_plan_failed"), 0U);
+  EXPECT_GE(f.events.count("inspected"), 1U);
+  EXPECT_EQ(f.collisions, 0U);
+  // Never (share 1): no retry.
+  config.gvi_retry_unreachable_share = 1.0;
+  config.max_mission_seconds = 20.0;
+  const Flown g = fly(load("walled_off.yaml"), config);
+  EXPECT_EQ(g.events.count("gvi_plan_partial"), 0U);
+}
+
 TEST(MissionSitl, SameSeedSameTrajectory) {
   // 40 s of the walled-off mission (explore, the start of the inspection, home) twice, then with another
   // seed: the digest covers the ground-truth pose of every guidance tick.
