@@ -1148,6 +1148,12 @@ TimeNs MissionRunner::mission_time_ns() const { return flight_ns_ + (h_.now_ns()
 MissionOutcome MissionRunner::run() {
   MissionOutcome out;
   sortie_start_ns_ = h_.now_ns();
+  if (config_.corner_blend_m > 0.0) {
+    mission::GuidanceConfig arcs = h_.guidance();
+    arcs.corner_blend_m = config_.corner_blend_m;
+    arcs.corner_blend_tolerance_m = config_.corner_blend_tolerance_m;
+    if (Status g = h_.set_guidance(arcs); !g.ok()) emit("guidance_config_refused", "corner arcs: " + g.error().message);
+  }
   if (restored_) {
     emit("resume",
          fmt("%s: resumed after %u sortie(s), %zu of %zu compartments inspected", h_.scenario().name.c_str(), sortie_,

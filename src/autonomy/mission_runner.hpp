@@ -69,11 +69,20 @@ struct MissionConfig {
   /// flight for 0.1–1.1 points of coverage in sim18 K1, exp1 K2, exp2 K2, and no closer approach. 0 = sharp.
   double gvi_corner_blend_m = 0.3;
   double gvi_corner_blend_tolerance_m = 0.04;
+  /// Corner arcs on every other flight too (VE, transit, the way home; a manhole's straight traversal has no
+  /// corner to round): GuidanceConfig::corner_blend_m / corner_blend_tolerance_m at guidance's own lateral limit.
+  /// 0 = sharp (the default). Measured at 0.3 / 0.04 m (docs/mission.md): exp1–exp3 within ±3 % of the time,
+  /// sim18 touched a web frame in a GVI flight (K5, at 1.06 m/s, with 2 m/s² across GVI arcs).
+  double corner_blend_m = 0.0;
+  double corner_blend_tolerance_m = 0.04;
   /// A first plan that leaves at least this share of the viewpoints unreachable from where the robot stands is
   /// tried again from the compartment's centre (event gvi_plan_partial; the plan covering more is flown). 1 = never;
   /// 0 = always (tests).
   double gvi_retry_unreachable_share = 0.5;
-  double gvi_lateral_accel_mps2 = 2.0;  ///< GuidanceConfig::max_lateral_accel_mps2 on GVI flights (the arcs' speed)
+  /// GuidanceConfig::max_lateral_accel_mps2 on GVI flights (the arcs' speed). 1, as elsewhere: at 2 the arcs'
+  /// feed-forward plus the position loop's correction come near the vehicle's 3 m/s², and a sim18 run with 2
+  /// touched a web frame (docs/mission.md).
+  double gvi_lateral_accel_mps2 = 1.0;
 
   mission::GlobalGraphConfig global;
   double transit_timeout_s = 120.0;
