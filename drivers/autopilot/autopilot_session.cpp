@@ -56,29 +56,22 @@ void AutopilotSession::set_setpoint(const PositionSetpointEnu& sp) {
   setpoint_ned_.z = static_cast<float>(p_ned.z());
   setpoint_ned_.yaw = static_cast<float>(frames::yaw_enu_to_ned(sp.yaw_enu_rad));
   std::uint16_t mask = 0;
-  if (sp.acceleration_enu_mps2) {
-    const Eigen::Vector3d a_ned = frames::enu_to_ned(*sp.acceleration_enu_mps2);
-    setpoint_ned_.afx = static_cast<float>(a_ned.x());
-    setpoint_ned_.afy = static_cast<float>(a_ned.y());
-    setpoint_ned_.afz = static_cast<float>(a_ned.z());
-  } else {
-    setpoint_ned_.afx = setpoint_ned_.afy = setpoint_ned_.afz = 0.0F;
-    mask |= ml::kIgnoreAcceleration;
-  }
+  // An optional ENU vector into three NED fields, or zeros and its ignore bit.
+  const auto put_ned = [&mask](const std::optional<Eigen::Vector3d>& enu, float& x, float& y, float& z,
+                               std::uint16_t ignore_bit) {
+    const Eigen::Vector3d ned = enu ? frames::enu_to_ned(*enu) : Eigen::Vector3d::Zero();
+    x = static_cast<float>(ned.x());
+    y = static_cast<float>(ned.y());
+    z = static_cast<float>(ned.z());
+    if (!enu) mask |= ignore_bit;
+  };
+  put_ned(sp.acceleration_enu_mps2, setpoint_ned_.afx, setpoint_ned_.afy, setpoint_ned_.afz, ml::kIgnoreAcceleration);
+  put_ned(sp.velocity_enu_mps, setpoint_ned_.vx, setpoint_ned_.vy, setpoint_ned_.vz, ml::kIgnoreVelocity);
   if (sp.yaw_rate_enu_radps) {
     setpoint_ned_.yaw_rate = static_cast<float>(-*sp.yaw_rate_enu_radps);  // NED yaw turns the other way
   } else {
     setpoint_ned_.yaw_rate = 0.0F;
     mask |= ml::kIgnoreYawRate;
-  }
-  if (sp.velocity_enu_mps) {
-    const Eigen::Vector3d v_ned = frames::enu_to_ned(*sp.velocity_enu_mps);
-    setpoint_ned_.vx = static_cast<float>(v_ned.x());
-    setpoint_ned_.vy = static_cast<float>(v_ned.y());
-    setpoint_ned_.vz = static_cast<float>(v_ned.z());
-  } else {
-    setpoint_ned_.vx = setpoint_ned_.vy = setpoint_ned_.vz = 0.0F;
-    mask |= ml::kIgnoreVelocity;
   }
   setpoint_ned_.type_mask = mask;
   setpoint_ned_.target_system = config_.target_system;

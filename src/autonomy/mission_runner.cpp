@@ -780,6 +780,12 @@ mission::Event MissionRunner::inspect() {
   if (!h_.scenario().mission.inspect_floor) {
     vc.exclude_z_band(prior.min_m.z() - 10.0, prior.min_m.z() + 1.5 * h_.map().grid().resolution_m());
   }
+  // Where GVI plans again when the robot's spot does not serve: the compartment's middle, under the cap.
+  const auto centre = [&]() {
+    Eigen::Vector3d p = 0.5 * (prior.min_m + prior.max_m);
+    p.z() = std::min(p.z(), max_height_m_ - 0.5);
+    return p;
+  };
   bool any = false;
   for (std::uint32_t pass = 0; pass < config_.gvi_passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
@@ -788,9 +794,7 @@ mission::Event MissionRunner::inspect() {
       // GVI's graph holds the robot box at any heading; where exploration stopped (by a wall, a web) that box
       // may not fit, or no free edge leaves it. Plan again from the middle of the compartment.
       emit("gvi_plan_failed", ids_[c] + ": " + plan.error().message + "; again from the compartment's centre");
-      Eigen::Vector3d centre = 0.5 * (prior.min_m + prior.max_m);
-      centre.z() = std::min(centre.z(), max_height_m_ - 0.5);
-      if (!fly_to_point(centre, config_.transit_timeout_s, "to the compartment's centre")) {
+      if (!fly_to_point(centre(), config_.transit_timeout_s, "to the compartment's centre")) {
         if (battery_preempted_) return mission::Event::kBatteryReserve;
       }
       if (h_.collisions() > 0) return mission::Event::kInspectionFailed;
@@ -806,9 +810,7 @@ mission::Event MissionRunner::inspect() {
       emit("gvi_plan_partial",
            fmt("%s: %d of %u viewpoints unreachable from here; again from the compartment's centre", ids_[c].c_str(),
                plan->stats.extension.viewpoints_unreachable, plan->stats.viewpoints));
-      Eigen::Vector3d centre = 0.5 * (prior.min_m + prior.max_m);
-      centre.z() = std::min(centre.z(), max_height_m_ - 0.5);
-      if (fly_to_point(centre, config_.transit_timeout_s, "to the compartment's centre")) {
+      if (fly_to_point(centre(), config_.transit_timeout_s, "to the compartment's centre")) {
         auto again = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
         if (again.ok() && again->stats.covered_voxels > plan->stats.covered_voxels) {
           plan = std::move(again);
