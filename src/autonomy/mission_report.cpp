@@ -118,6 +118,21 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
   out << "  \"returned_home\": " << (r.returned_home ? "true" : "false") << ",\n";
   out << fmt("  \"home_error_m\": %.3f,\n  \"sorties\": %u,\n", r.home_error_m, r.sorties);
   out << fmt("  \"collisions\": %zu,\n  \"min_clearance_m\": %.3f,\n", r.collisions, r.min_clearance_m);
+  {
+    const sim::ClosestApproach& c = r.closest;
+    out << fmt(
+        "  \"closest_approach\": {\"t_s\": %.2f, \"mode\": \"%s\", \"piece\": \"%s\", \"body_m\": [%.3f, %.3f, %.3f], "
+        "\"point_m\": [%.3f, %.3f, %.3f], \"speed_mps\": %.3f},\n",
+        ns_to_seconds(c.stamp_ns), r.closest_mode.c_str(), c.known ? sim::label_name(c.label) : "none",
+        c.robot_position_m.x(), c.robot_position_m.y(), c.robot_position_m.z(), c.point_m.x(), c.point_m.y(),
+        c.point_m.z(), c.speed_mps);
+    out << "  \"min_clearance_by_mode\": {";
+    for (std::size_t k = 0; k < r.clearance_by_mode.size(); ++k) {
+      out << fmt("%s\"%s\": %.3f", k == 0 ? "" : ", ", r.clearance_by_mode[k].first.c_str(),
+                 r.clearance_by_mode[k].second);
+    }
+    out << "},\n";
+  }
   out << fmt("  \"mission_time_s\": %.2f,\n  \"path_length_m\": %.2f,\n", r.mission_time_s, r.path_length_m);
   out << fmt("  \"V_E_tot_m3\": %.2f,\n  \"S_mapped_m2\": %.2f,\n  \"S_C_tot_m2\": %.2f,\n  \"lambda_C\": %.5f,\n",
              m.known_volume_m3, m.mapped_surface_m2, m.inspected_surface_m2, m.coverage_ratio);
@@ -202,8 +217,22 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
   }
   out << "\n\n";
   out << "## Mission\n\n| field | value |\n|---|---|\n";
-  out << fmt("| mission time | %.1f s (simulated) |\n| path length | %.1f m |\n| min clearance | %.3f m |\n",
-             r.mission_time_s, r.path_length_m, r.min_clearance_m);
+  out << fmt("| mission time | %.1f s (simulated) |\n| path length | %.1f m |\n", r.mission_time_s, r.path_length_m);
+  if (r.closest.known) {
+    out << fmt("| min clearance | %.3f m: %s at (%.2f, %.2f, %.2f), t = %.1f s, %s, %.2f m/s |\n", r.min_clearance_m,
+               sim::label_name(r.closest.label), r.closest.point_m.x(), r.closest.point_m.y(), r.closest.point_m.z(),
+               ns_to_seconds(r.closest.stamp_ns), r.closest_mode.c_str(), r.closest.speed_mps);
+  } else {
+    out << fmt("| min clearance | %.3f m |\n", r.min_clearance_m);
+  }
+  if (!r.clearance_by_mode.empty()) {
+    out << "| min clearance by mode |";
+    for (std::size_t k = 0; k < r.clearance_by_mode.size(); ++k) {
+      out << fmt("%s %s %.3f m", k == 0 ? "" : ",", r.clearance_by_mode[k].first.c_str(),
+                 r.clearance_by_mode[k].second);
+    }
+    out << " |\n";
+  }
   out << fmt("| home error | %.2f m |\n| wall time | %.1f s (%.1f× faster than real time) |\n", r.home_error_m,
              r.wall_time_s, r.speed_up);
   out << fmt("| map | %.3f m voxels, %.1f m² mapped V_C surface, %.1f m² inspectable (ground truth) |\n",

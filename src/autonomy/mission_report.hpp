@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "autonomy/mission_log.hpp"
@@ -41,6 +42,11 @@ struct MissionReport {
   std::uint32_t sorties = 1;
   std::size_t collisions = 0;
   double min_clearance_m = 0.0;
+  /// Where and when min_clearance_m happened (this run's simulator) and the mode the robot was in then.
+  sim::ClosestApproach closest;
+  std::string closest_mode;
+  /// The closest approach in each mode the robot flew in (mode name, m), in the modes' order.
+  std::vector<std::pair<std::string, double>> clearance_by_mode;
   double mission_time_s = 0.0;
   double path_length_m = 0.0;
   /// V_E,tot, S (mapped), S_C,tot, λ_C, ϱ from the robot's map, over V_C within the camera's reach: the

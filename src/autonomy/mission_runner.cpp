@@ -649,6 +649,9 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   }
   if (first == std::max<std::size_t>(1, w.size() / 2)) return false;
   w.erase(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(first));
+  if (config_.known_manhole_speed_mps > 0.0) {
+    for (auto& p : w) p.speed_mps = config_.known_manhole_speed_mps;
+  }
   const mission::Path align = single_stop(w.front().position_enu, w.front().yaw_rad, 0.3);
   if (h_.fly(align, seconds_to_ns(10.0)).outcome != sitl::FlightOutcome::kCompleted) return false;
   const sitl::FlightResult r = h_.fly(to_path(w), seconds_to_ns(config_.traverse_timeout_s));
@@ -664,14 +667,20 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   return true;
 }
 
+std::vector<Passage>::iterator MissionRunner::passage_between(std::size_t a, std::size_t b) {
+  return std::find_if(passages_.begin(), passages_.end(),
+                      [&](const Passage& p) { return (p.from == a && p.to == b) || (p.to == a && p.from == b); });
+}
+
 bool MissionRunner::fly_to_compartment(std::size_t compartment) {
   const std::vector<std::size_t> route = passage_route(physical_, compartment);
   if (route.empty()) return false;
   for (std::size_t i = 1; i < route.size(); ++i) {
-    const auto it = std::find_if(passages_.begin(), passages_.end(), [&](const Passage& p) {
-      return (p.from == route[i - 1] && p.to == route[i]) || (p.to == route[i - 1] && p.from == route[i]);
-    });
-    if (it == passages_.end() || !fly_passage(*it, it->from != route[i - 1])) return false;
+    const auto it = passage_between(route[i - 1], route[i]);
+    if (it == passages_.end()) return false;
+    const TimeNs start_ns = h_.now_ns();
+    if (!fly_passage(*it, it->from != route[i - 1])) return false;
+    if (!it->open) it->flown_s = std::max(it->flown_s, ns_to_seconds(h_.now_ns() - start_ns));
   }
   return true;
 }
@@ -680,19 +689,32 @@ bool MissionRunner::battery_low() {
   if (battery_preempted_) return true;
   const sim::BatteryModel& battery = h_.simulator().battery();
   const double usable = (battery.remaining_fraction() - battery.spec().reserve_fraction) * battery.hover_endurance_s();
-  // Time home: the passages back (each flown slowly), then the straight distance home, at the nominal speed.
+  // Time home: the passages back, each as long as its measured flight as a known passage (else estimated
+  // from the compartments' distance, flown slowly), then the straight distance home at the nominal speed.
+  const double speed = h_.scenario().mission.nominal_speed_mps;
   const std::optional<std::size_t> home = compartment_containing(home_);
-  double distance_m = 0.0;
+  double distance_m = 0.0;  // estimated hops and the last leg, in route metres (× 1.3 for the turns)
+  double measured_s = 0.0;  // measured hops
+  double hop_margin_s = 0.0;
   std::size_t passages = 0;
   if (home) {
     const std::vector<std::size_t> route = passage_route(physical_, *home);
     passages = route.empty() ? 0 : route.size() - 1;
-    distance_m = route.empty() ? kInf : passage_route_cost_m(physical_, *home);
+    if (route.empty()) distance_m = kInf;
+    for (std::size_t i = 1; i < route.size(); ++i) {
+      const auto it = passage_between(route[i - 1], route[i]);
+      if (it != passages_.end() && it->flown_s > 0.0) {
+        measured_s += it->flown_s;
+        hop_margin_s += config_.homing_measured_hop_margin_s;
+      } else {
+        distance_m += passage_route_cost_m(route[i - 1], route[i]);
+        hop_margin_s += 8.0;
+      }
+    }
   }
   distance_m += (h_.pose().position - home_).norm() * (passages == 0 ? 1.0 : 0.0) + 2.0;
-  const double speed = h_.scenario().mission.nominal_speed_mps;
-  const mission::HomingDecision d = mission::homing_check(
-      distance_m * 1.3, speed, usable, config_.homing_margin_s + 8.0 * static_cast<double>(passages));
+  const mission::HomingDecision d = mission::homing_check(distance_m * 1.3 + measured_s * speed, speed, usable,
+                                                          config_.homing_margin_s + hop_margin_s);
   if (d.return_now) {
     battery_preempted_ = true;
     emit("battery_reserve",
@@ -850,6 +872,7 @@ mission::Event MissionRunner::inspect() {
     arcs.corner_blend_m = config_.gvi_corner_blend_m;
     arcs.corner_blend_tolerance_m = config_.gvi_corner_blend_tolerance_m;
     arcs.max_lateral_accel_mps2 = config_.gvi_lateral_accel_mps2;
+    if (config_.gvi_max_accel_mps2 > 0.0) arcs.max_accel_mps2 = config_.gvi_max_accel_mps2;
     if (Status g = h_.set_guidance(arcs); !g.ok())
       emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
     const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path");
@@ -904,27 +927,53 @@ mission::Event MissionRunner::approach_manhole() {
   const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
   chosen_opening_.reset();
   if (battery_low()) return mission::Event::kBatteryReserve;
-  // A passage into the target is known from an earlier sortie: fly to its side and take it.
-  for (const Passage& p : passages_) {
+  // A passage into the target may be known from an earlier sortie (the cheapest, if several).
+  // (An index: passages_ may grow while the robot looks for a new one.)
+  std::optional<std::size_t> known;
+  double known_m = kInf;
+  for (std::size_t k = 0; k < passages_.size(); ++k) {
+    const Passage& p = passages_[k];
     if (p.to != target || p.open) continue;
-    if (!fly_to_compartment(p.from)) return mission::Event::kNoPath;
-    chosen_opening_ = p.opening;
-    return mission::Event::kManholeConfirmed;
-  }
-  // Else from the nearest visited compartment that shares a wall with the target.
-  std::size_t from = physical_;
-  if (!adjacent(physical_, target)) {
-    double best = kInf;
-    for (std::size_t v = 0; v < priors_.size(); ++v) {
-      const bool visited = modes_.state(v) != mission::CompartmentState::kUnvisited &&
-                           modes_.state(v) != mission::CompartmentState::kUnreachable;
-      const double cost = passage_route_cost_m(physical_, v);
-      if (visited && adjacent(v, target) && cost < best) {
-        best = cost;
-        from = v;
-      }
+    const double cost =
+        passage_route_cost_m(physical_, p.from) + (centre(priors_[target]) - centre(priors_[p.from])).norm();
+    if (cost < known_m) {
+      known_m = cost;
+      known = k;
     }
-    if (!std::isfinite(best) || !fly_to_compartment(from)) return mission::Event::kNoPath;
+  }
+  const auto known_from = [&]() { return passages_[*known].from; };
+  const auto take_known = [&]() {
+    if (!fly_to_compartment(known_from())) return mission::Event::kNoPath;
+    chosen_opening_ = passages_[*known].opening;
+    return mission::Event::kManholeConfirmed;
+  };
+  // A new manhole from the nearest visited compartment that shares a wall with the target: the robot's own, or
+  // one reached through known passages. Against a known passage it must save more than finding it costs (a
+  // known passage at the far end of the tank's passage tree is often many hops from a neighbour of the target).
+  std::size_t from = physical_;
+  double new_m = kInf;
+  for (std::size_t v = 0; v < priors_.size(); ++v) {
+    const bool visited = v == physical_ || (modes_.state(v) != mission::CompartmentState::kUnvisited &&
+                                            modes_.state(v) != mission::CompartmentState::kUnreachable);
+    if (!visited || !adjacent(v, target)) continue;
+    const double cost = passage_route_cost_m(physical_, v) + (centre(priors_[target]) - centre(priors_[v])).norm();
+    if (cost < new_m) {
+      new_m = cost;
+      from = v;
+    }
+  }
+  if (known && !(new_m + config_.new_manhole_cost_m < known_m)) return take_known();
+  if (!std::isfinite(new_m)) return mission::Event::kNoPath;
+  if (known) {
+    emit("manhole_shortcut",
+         fmt("%s: a new manhole from %s (%.1f m) instead of the known passage from %s (%.1f m)", ids_[target].c_str(),
+             ids_[from].c_str(), new_m, ids_[known_from()].c_str(), known_m),
+         fmt("\"to\":\"%s\",\"from\":\"%s\",\"new_m\":%.2f,\"known_from\":\"%s\",\"known_m\":%.2f",
+             ids_[target].c_str(), ids_[from].c_str(), new_m, ids_[known_from()].c_str(), known_m));
+  }
+  if (from != physical_ && !fly_to_compartment(from)) {
+    if (known && !battery_preempted_) return take_known();
+    return mission::Event::kNoPath;
   }
   const map::Aabb& a = priors_[from];
   const map::Aabb& b = priors_[target];
@@ -984,6 +1033,14 @@ mission::Event MissionRunner::approach_manhole() {
       }
       return arrived_through_open_space(from, target);
     }
+  }
+  if (known && !battery_preempted_) {
+    emit("manhole_shortcut_failed",
+         fmt("%s -> %s: no manhole confirmed; the known passage from %s instead", ids_[from].c_str(),
+             ids_[target].c_str(), ids_[known_from()].c_str()),
+         fmt("\"from\":\"%s\",\"to\":\"%s\",\"known_from\":\"%s\"", ids_[from].c_str(), ids_[target].c_str(),
+             ids_[known_from()].c_str()));
+    return take_known();
   }
   const DetectStats& d = detect_stats_;
   emit("manhole_not_confirmed",

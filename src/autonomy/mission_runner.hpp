@@ -83,6 +83,11 @@ struct MissionConfig {
   /// feed-forward plus the position loop's correction come near the vehicle's 3 m/s², and a sim18 run with 2
   /// touched a web frame (docs/mission.md).
   double gvi_lateral_accel_mps2 = 1.0;
+  /// GuidanceConfig::max_accel_mps2 on GVI flights: the reference's acceleration and braking along the path
+  /// (fed forward). A GVI leg is ≈ 0.7 m between corners, so it never reaches cruise speed and this, not the
+  /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). Measured at 2 (session 7, sim18 at
+  /// 0.1 m): a GVI flight touched a web frame in K10 at 0.74 m/s (docs/mission.md), so it stays off.
+  double gvi_max_accel_mps2 = 0.0;
 
   mission::GlobalGraphConfig global;
   double transit_timeout_s = 120.0;
@@ -96,13 +101,28 @@ struct MissionConfig {
   double view_height_m = 1.2;     ///< above the compartment's prior floor (capped)
   double detect_seconds = 2.0;    ///< hover per viewing point while the detector confirms
   std::uint32_t view_points = 3;  ///< viewing points tried per approach (centre, then ±1 m along the wall)
+  /// m (route metres, as passage costs are counted): what finding and first flying a manhole costs beyond a
+  /// known passage's hop (viewing point, detection, re-confirmation, alignment: ≈ 20 s against a known hop's
+  /// ≈ 14 s in sim18). A known passage into the next compartment is taken only when the known route is not
+  /// longer than a new manhole from a visited neighbour by more than this; else the new one is looked for (and
+  /// the known passage flown if it is not confirmed).
+  double new_manhole_cost_m = 10.0;
   double traverse_timeout_s = 60.0;
+  /// m/s; > 0: speed through a manhole already flown (an earlier sortie's, or the way home), in place of the
+  /// traversal's through_speed_mps (0.3; 0 = that). The first traversal re-detected and centred the opening;
+  /// flown again, its axis is known. Measured on sim18 at 0.1 m (docs/mission.md): closest approach in the modes
+  /// that fly known manholes (approach, traverse, return home) 0.049 m at 0.3 m/s, 0.057 at 0.6, 0.050 at 0.8
+  /// (the detected axis's offset, not the speed, sets it); the mission 4240 → 3904 s at 0.6, 3837 s at 0.8.
+  double known_manhole_speed_mps = 0.6;
 
   std::uint32_t max_battery_swaps = 24;  ///< sorties after the first (0 = one sortie); one that moves no
                                          ///< compartment on ends the mission
   double homing_margin_s = 45.0;         ///< kept in hand when comparing time home with remaining endurance
-  double land_height_m = 0.35;           ///< body centre above the prior floor when landed
-  double max_mission_seconds = 7200.0;   ///< simulated time limit: beyond it the mission returns home
+  /// s per passage on the way home, added to the margin: 8 for a hop not flown as a known passage yet (its time
+  /// is estimated from the compartments' distance), this for one whose flight was measured.
+  double homing_measured_hop_margin_s = 2.0;
+  double land_height_m = 0.35;          ///< body centre above the prior floor when landed
+  double max_mission_seconds = 7200.0;  ///< simulated time limit: beyond it the mission returns home
 };
 
 /// Everything the observer may be told, in order.
@@ -139,6 +159,10 @@ struct Passage {
   mission::OpeningCandidate opening;
   std::vector<mission::TraversalWaypoint> through;  ///< from → to
   bool open = false;  ///< a large opening flown as a transit (no opening, no through path)
+  /// s: the longest flight measured for this hop as a known passage (from wherever the robot was in the
+  /// compartment before it to the end of the through path); 0 = not flown as known yet. The way home is
+  /// estimated from these (not kept in the checkpoint: a resumed mission measures them again).
+  double flown_s = 0.0;
 };
 
 struct MissionOutcome {
@@ -202,6 +226,8 @@ class MissionRunner {
   mission::Event explore();
   mission::Event inspect();
   mission::Event transit();
+  /// The known passage joining compartments a and b (either direction), or passages_.end().
+  std::vector<Passage>::iterator passage_between(std::size_t a, std::size_t b);
   mission::Event approach_manhole();
   mission::Event traverse_manhole();
   mission::Event return_home();

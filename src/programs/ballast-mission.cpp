@@ -6,6 +6,7 @@
 // the robot's own map) runs against the simulator as fast as the machine allows; the report, the maps, the
 // trajectory and a picture land in --out.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -38,11 +39,28 @@ using namespace ballast;
 /// Paces the lockstep run to at most `speed_up` × real time (0 = as fast as possible).
 class PacedRecorder final : public autonomy::MissionObserver {
  public:
-  PacedRecorder(autonomy::MissionRecorder& inner, double speed_up) : inner_(inner), speed_up_(speed_up) {}
+  PacedRecorder(autonomy::MissionRecorder& inner, double speed_up, sim::Simulator& sim)
+      : inner_(inner), speed_up_(speed_up), sim_(sim) {}
+  /// The mode the robot was in when the run's closest approach to the world happened.
+  [[nodiscard]] mission::Mode closest_mode() const { return closest_mode_; }
+  /// The closest approach per mode flown in (the simulator's clearance, taken every tick).
+  [[nodiscard]] std::vector<std::pair<std::string, double>> clearance_by_mode() const {
+    std::vector<std::pair<std::string, double>> out;
+    for (std::size_t m = 0; m < by_mode_.size(); ++m) {
+      if (by_mode_[m] < 1e8) out.emplace_back(mission::to_string(static_cast<mission::Mode>(m)), by_mode_[m]);
+    }
+    return out;
+  }
   void on_event(const autonomy::MissionEvent& e) override { inner_.on_event(e); }
   void on_progress(const autonomy::MissionProgress& p) override { inner_.on_progress(p); }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode mode, std::int32_t compartment) override {
     inner_.on_tick(now, pose, mode, compartment);
+    const auto m = static_cast<std::size_t>(mode);
+    if (m < by_mode_.size()) by_mode_[m] = std::min(by_mode_[m], sim_.take_window_clearance_m());
+    if (sim_.closest_approach().stamp_ns != closest_ns_) {
+      closest_ns_ = sim_.closest_approach().stamp_ns;
+      closest_mode_ = mode;
+    }
     if (speed_up_ <= 0.0) return;
     if (first_ns_ < 0) {
       first_ns_ = now;
@@ -57,6 +75,14 @@ class PacedRecorder final : public autonomy::MissionObserver {
  private:
   autonomy::MissionRecorder& inner_;
   double speed_up_ = 0.0;
+  sim::Simulator& sim_;
+  std::array<double, 16> by_mode_ = [] {
+    std::array<double, 16> a{};
+    a.fill(1e9);
+    return a;
+  }();
+  TimeNs closest_ns_ = -1;
+  mission::Mode closest_mode_ = mission::Mode::kIdle;
   TimeNs first_ns_ = -1;
   std::chrono::steady_clock::time_point wall_start_;
 };
@@ -178,7 +204,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   (*recorder)->set_coverage_probe([&h] { return h.simulator().coverage().true_coverage(); });
-  PacedRecorder paced(**recorder, options.has("realtime") ? 1.0 : *speed_up);
+  PacedRecorder paced(**recorder, options.has("realtime") ? 1.0 : *speed_up, h.simulator());
   autonomy::MissionConfig config;
   config.max_battery_swaps = static_cast<std::uint32_t>(*swaps);
   config.max_mission_seconds = *max_seconds;
@@ -246,6 +272,9 @@ int main(int argc, char** argv) {
   report.sorties = outcome.sorties;
   report.collisions = h.collisions();
   report.min_clearance_m = h.simulator().min_clearance_m();
+  report.closest = h.simulator().closest_approach();
+  report.closest_mode = mission::to_string(paced.closest_mode());
+  report.clearance_by_mode = paced.clearance_by_mode();
   report.mission_time_s = ns_to_seconds(outcome.mission_time_ns);
   report.path_length_m = earlier_path_m + h.simulator().path_length_m();
   map::SurfaceFilter vc;

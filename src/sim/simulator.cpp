@@ -67,7 +67,8 @@ Result<std::unique_ptr<Simulator>> Simulator::create(const Scenario& scenario, c
   box.centre = sim->vehicle_.state().pose.position;
   box.axes = sim->vehicle_.state().pose.orientation.toRotationMatrix();
   box.half_size = 0.5 * scenario.vehicle.box_size_m;
-  sim->min_clearance_m_ = sim->collision_->nearest(box, options.clearance_search_m).distance_m;
+  sim->closest_.distance_m = 1e9;
+  sim->note_clearance(sim->collision_->nearest(box, options.clearance_search_m));
   return sim;
 }
 
@@ -86,6 +87,19 @@ Pose Simulator::pose_at(TimeNs t) const {
   return p;
 }
 
+void Simulator::note_clearance(const CollisionWorld::Query& q) {
+  window_clearance_m_ = std::min(window_clearance_m_, q.distance_m);
+  if (!(q.distance_m < closest_.distance_m)) return;
+  const VehicleState& s = vehicle_.state();
+  closest_.distance_m = q.distance_m;
+  closest_.stamp_ns = now_ns_;
+  closest_.robot_position_m = s.pose.position;
+  closest_.known = q.piece != CollisionWorld::Query::kNone;
+  closest_.point_m = q.point_world;
+  if (closest_.known) closest_.label = geometry_->pieces()[q.piece].label;
+  closest_.speed_mps = s.velocity_enu_mps.norm();
+}
+
 void Simulator::physics_step() {
   const Eigen::Vector3d before = vehicle_.state().pose.position;
   previous_pose_ = vehicle_.state().pose;
@@ -100,7 +114,7 @@ void Simulator::physics_step() {
   box.axes = s.pose.orientation.toRotationMatrix();
   box.half_size = 0.5 * scenario_.vehicle.box_size_m;
   const CollisionWorld::Query q = collision_->nearest(box, options_.clearance_search_m);
-  min_clearance_m_ = std::min(min_clearance_m_, q.distance_m);
+  note_clearance(q);
   const double tolerance = scenario_.vehicle.contact_tolerance_m;
   if (q.distance_m <= tolerance) {
     // The contact: the closest point of the world to the box as it was before this step (free, so

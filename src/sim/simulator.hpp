@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "core/geometry.hpp"
@@ -60,6 +61,19 @@ struct CollisionEvent {
   Eigen::Vector3d contact_point_m = Eigen::Vector3d::Zero();   ///< on the world
   Label label = Label::kPlate;                                 ///< what was hit
   double speed_mps = 0;                                        ///< at impact
+};
+
+/// The closest the robot box came to the world over the run: the physics step it happened in, where the body
+/// was, the nearest point of the world and what it belongs to (`known` false: nothing within the search radius,
+/// `distance_m` is then that radius).
+struct ClosestApproach {
+  double distance_m = 1e9;
+  TimeNs stamp_ns = 0;
+  Eigen::Vector3d robot_position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
+  Label label = Label::kPlate;
+  bool known = false;
+  double speed_mps = 0;
 };
 
 struct SimulatorSinks {
@@ -109,7 +123,11 @@ class Simulator {
   /// Per surface sample, the smallest distance the camera saw it from (+inf = not seen).
   [[nodiscard]] const std::vector<float>& seen_distance_m() const { return coverage_->min_distance_m(); }
   [[nodiscard]] const std::vector<CollisionEvent>& collisions() const { return collisions_; }
-  [[nodiscard]] double min_clearance_m() const { return min_clearance_m_; }
+  [[nodiscard]] double min_clearance_m() const { return closest_.distance_m; }
+  [[nodiscard]] const ClosestApproach& closest_approach() const { return closest_; }
+  /// The smallest clearance since the last take_window_clearance_m() (or the start), and starts a new window:
+  /// an observer that takes it every tick gets the clearance per tick (e.g. the closest approach per mode).
+  double take_window_clearance_m() { return std::exchange(window_clearance_m_, 1e9); }
   [[nodiscard]] double path_length_m() const { return path_length_m_; }
   [[nodiscard]] const BatteryModel& battery() const { return battery_; }
   /// A full battery (between sorties).
@@ -164,7 +182,9 @@ class Simulator {
 
   std::vector<CollisionEvent> collisions_;
   bool in_contact_ = false;
-  double min_clearance_m_ = 1e9;
+  ClosestApproach closest_;
+  double window_clearance_m_ = 1e9;
+  void note_clearance(const CollisionWorld::Query& q);
   double path_length_m_ = 0;
 };
 

@@ -113,6 +113,8 @@ class Harness {
 
   // ── ground truth and statistics (simulation only) ──
   [[nodiscard]] const sim::Simulator& simulator() const { return *sim_; }
+  /// The simulator itself, for observers that take its per-tick windows (Simulator::take_window_clearance_m).
+  [[nodiscard]] sim::Simulator& simulator() { return *sim_; }
   /// For a resumed mission: what an earlier run's camera had seen (ground truth).
   bool restore_seen(const std::vector<float>& seen) { return sim_->restore_seen_distance_m(seen); }
   [[nodiscard]] std::size_t collisions() const;

@@ -173,6 +173,32 @@ TEST(MissionSitl, AGviPlanThatReachesTooFewViewpointsIsTriedAgainFromTheCentre) 
   EXPECT_EQ(g.events.count("gvi_plan_partial"), 0U);
 }
 
+TEST(MissionSitl, ANewManholeBesideTheRobotIsPreferredToAKnownPassageManyHopsAway) {
+  // Four compartments in a 2 × 2 grid, one battery too small for all: the first sortie finds K1 → K3 → K4 → K2
+  // and the battery ends it in K2, whose inspection is left unfinished. From home in K1 the known way into K2
+  // is three manholes round (K1 → K3 → K4 → K2); K1 shares a wall with K2, so the robot looks for that wall's
+  // manhole instead (manhole_shortcut) — and flies home through it too. With the shortcut priced out
+  // (new_manhole_cost_m huge) the same mission takes the long way round, both ways, and takes longer.
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const Flown f = fly(load("four_rooms.yaml"), config);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
+  EXPECT_EQ(f.collisions, 0U);
+  EXPECT_GE(f.outcome.sorties, 2U);
+  EXPECT_GE(f.events.count("manhole_shortcut"), 1U);
+  EXPECT_EQ(f.events.count("manhole_shortcut_failed"), 0U);
+  EXPECT_EQ(f.outcome.manholes_traversed, 4U) << "K1-K3, K3-K4, K4-K2 and the shortcut K1-K2";
+
+  config.new_manhole_cost_m = 1e6;
+  const Flown g = fly(load("four_rooms.yaml"), config);
+  EXPECT_TRUE(g.outcome.completed) << g.outcome.reason;
+  EXPECT_EQ(g.events.count("manhole_shortcut"), 0U);
+  EXPECT_EQ(g.outcome.manholes_traversed, 3U);
+  EXPECT_GT(g.events.count("manhole_flown"), f.events.count("manhole_flown"));
+  EXPECT_LT(f.outcome.mission_time_ns, g.outcome.mission_time_ns);
+}
+
 TEST(MissionSitl, SameSeedSameTrajectory) {
   // 40 s of the walled-off mission (explore, the start of the inspection, home) twice, then with another
   // seed: the digest covers the ground-truth pose of every guidance tick.

@@ -1,5 +1,6 @@
 // build/bin/ballast-mission end to end (issue 8): the real program on the paper's exp3 tank (three
 // compartments, two 0.6 × 1.3 m manholes) and on bad input. Host only (it spawns the program).
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -56,6 +57,18 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   EXPECT_TRUE(r.at("returned_home").get<bool>());
   EXPECT_EQ(r.at("collisions"), 0);
   EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.0);
+  // Where the closest approach happened: a piece of the tank, a flying mode, the body near that point.
+  const nlohmann::json& closest = r.at("closest_approach");
+  EXPECT_NE(closest.at("piece").get<std::string>(), "none");
+  EXPECT_NE(closest.at("mode").get<std::string>(), "idle");
+  EXPECT_GT(closest.at("t_s").get<double>(), 0.0);
+  EXPECT_LE(closest.at("t_s").get<double>(), r.at("mission_time_s").get<double>());
+  double gap2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double d = closest.at("body_m")[k].get<double>() - closest.at("point_m")[k].get<double>();
+    gap2 += d * d;
+  }
+  EXPECT_LT(std::sqrt(gap2), 0.5) << "the nearest point lies beside the body (half its diagonal ≈ 0.3 m)";
   // Issue 8 asks for λ_C ≥ the paper's 92.48 % here and true coverage ≥ 97 %: not met yet (docs/mission.md,
   // "Where it stands"); these bounds guard what is achieved (≈ 91 % true coverage at 0.1 m).
   EXPECT_GT(r.at("lambda_C").get<double>(), 0.3);

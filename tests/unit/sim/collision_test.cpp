@@ -120,6 +120,16 @@ TEST(CollisionWorld, FlyingIntoAWallRegistersOneCollisionPerContact) {
   EXPECT_LE((*sim)->state().pose.position.x(), 4.0 - 0.19 + 1e-9) << "the robot never passes into the wall";
   EXPECT_LT((*sim)->min_clearance_m(), 1e-3);
   EXPECT_EQ((*sim)->collisions().size(), 1U);
+  // The closest approach is the contact: when, where the body was, the wall's point, what it is.
+  const ClosestApproach& closest = (*sim)->closest_approach();
+  EXPECT_EQ(closest.distance_m, (*sim)->min_clearance_m());
+  EXPECT_TRUE(closest.known);
+  EXPECT_EQ(closest.label, Label::kPlate);
+  EXPECT_GE(closest.stamp_ns, e.stamp_ns);
+  EXPECT_LT(closest.stamp_ns, 6 * kNsPerS);
+  EXPECT_GE(closest.point_m.x(), 4.0 - 1e-6);  // in the wall's plate (0.02 m): the box pressed into it
+  EXPECT_LE(closest.point_m.x(), 4.02 + 1e-6);
+  EXPECT_NEAR(closest.robot_position_m.x(), 4.0 - 0.19, 0.02);
 
   Setpoint back;
   back.position_enu_m = {2.0, 1.5, 1.5};
