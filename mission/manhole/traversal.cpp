@@ -173,23 +173,35 @@ void ManholeTraversal::observe(TimeNs now_ns, std::span<const OpeningCandidate> 
   sum_height_ += match->height_m;
 }
 
-AxisError ManholeTraversal::axis_error(const Pose& robot_enu) const {
+AxisError axis_error(const OpeningCandidate& opening, double through_yaw_rad, const Pose& robot_enu,
+                     const TraversalParams& params) {
   AxisError e;
-  const Eigen::Vector3d& n = opening_.normal_enu;
-  const Eigen::Vector3d& u = opening_.width_axis_enu;
+  const Eigen::Vector3d& n = opening.normal_enu;
+  const Eigen::Vector3d& u = opening.width_axis_enu;
   const Eigen::Vector3d v = n.cross(u);
-  const Eigen::Vector3d rel = robot_enu.position - opening_.centre_enu;
+  const Eigen::Vector3d rel = robot_enu.position - opening.centre_enu;
   e.along_m = rel.dot(n);
   e.lateral_m = rel.dot(u);
   e.vertical_m = rel.dot(v);
-  e.yaw_error_rad = wrap_angle_rad(robot_enu.yaw_rad() - yaw_rad_);
+  e.yaw_error_rad = wrap_angle_rad(robot_enu.yaw_rad() - through_yaw_rad);
   // A yawed box is wider across the opening: footprint = width·|cos ψ| + length·|sin ψ|.
   const double psi = std::abs(e.yaw_error_rad);
   const double footprint =
-      params_.robot.width_m * std::abs(std::cos(psi)) + params_.robot.length_m * std::abs(std::sin(psi));
-  e.lateral_budget_m = 0.5 * (opening_.width_m - footprint) - params_.tracking_margin_m;
-  e.vertical_budget_m = 0.5 * (opening_.height_m - params_.robot.height_m) - params_.tracking_margin_m;
+      params.robot.width_m * std::abs(std::cos(psi)) + params.robot.length_m * std::abs(std::sin(psi));
+  e.lateral_budget_m = 0.5 * (opening.width_m - footprint) - params.tracking_margin_m;
+  e.vertical_budget_m = 0.5 * (opening.height_m - params.robot.height_m) - params.tracking_margin_m;
   return e;
+}
+
+bool outside_clearance_budget(const AxisError& e, const TraversalParams& params) {
+  const double half_length = 0.5 * params.robot.length_m;
+  const bool in_check_zone =
+      e.along_m >= -(half_length + params.check_ahead_m) && e.along_m <= half_length + params.clear_behind_m;
+  return in_check_zone && (std::abs(e.lateral_m) > e.lateral_budget_m || std::abs(e.vertical_m) > e.vertical_budget_m);
+}
+
+AxisError ManholeTraversal::axis_error(const Pose& robot_enu) const {
+  return mission::axis_error(opening_, yaw_rad_, robot_enu, params_);
 }
 
 void ManholeTraversal::abort(TraversalAbort reason, const Eigen::Vector3d& from_enu) {
@@ -264,11 +276,7 @@ TraversalPhase ManholeTraversal::update(TimeNs now_ns, const Pose& robot_enu) {
     }
     case TraversalPhase::kThrough: {
       const AxisError& e = last_error_;
-      const double half_length = 0.5 * params_.robot.length_m;
-      const bool in_check_zone =
-          e.along_m >= -(half_length + params_.check_ahead_m) && e.along_m <= half_length + params_.clear_behind_m;
-      if (in_check_zone &&
-          (std::abs(e.lateral_m) > e.lateral_budget_m || std::abs(e.vertical_m) > e.vertical_budget_m)) {
+      if (outside_clearance_budget(e, params_)) {
         abort(TraversalAbort::kTrackingError, robot_enu.position);
       } else if (e.along_m >= params_.exit_distance_m - params_.arrive_tolerance_m) {
         phase_ = TraversalPhase::kDone;

@@ -94,6 +94,16 @@ struct AxisError {
   double vertical_budget_m = 0.0;  ///< allowed |vertical_m|
 };
 
+/// The offset of `robot_enu` from `opening`'s axis, its normal taken as the direction of travel, for a body of
+/// `params.robot` that should head `through_yaw_rad` (ManholeTraversal::axis_error is this with its opening; a
+/// known passage flown backwards passes the opening with its normal reversed).
+AxisError axis_error(const OpeningCandidate& opening, double through_yaw_rad, const Pose& robot_enu,
+                     const TraversalParams& params);
+
+/// The through phase's rule: the robot is in the wall's zone (from check_ahead_m before its front reaches the
+/// wall until its rear is clear_behind_m past it) and off the axis by more than the clearance budget.
+bool outside_clearance_budget(const AxisError& error, const TraversalParams& params);
+
 class ManholeTraversal {
  public:
   /// `params` must validate (asserted in debug builds). Sizes the path buffers.

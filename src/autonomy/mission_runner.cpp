@@ -649,15 +649,51 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   }
   if (first == std::max<std::size_t>(1, w.size() / 2)) return false;
   w.erase(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(first));
+  const std::vector<mission::TraversalWaypoint> slow = w;  // at the first traversal's speed
   if (config_.known_manhole_speed_mps > 0.0) {
     for (auto& p : w) p.speed_mps = config_.known_manhole_speed_mps;
   }
-  const mission::Path align = single_stop(w.front().position_enu, w.front().yaw_rad, 0.3);
-  if (h_.fly(align, seconds_to_ns(10.0)).outcome != sitl::FlightOutcome::kCompleted) return false;
-  const sitl::FlightResult r = h_.fly(to_path(w), seconds_to_ns(config_.traverse_timeout_s));
+  // The first traversal's clearance budget on the known axis (its normal along the direction of travel),
+  // checked on every guidance tick: leaving it stops the flight, the robot backs out along the axis and tries
+  // once more at the first traversal's speed.
+  mission::OpeningCandidate axis = passage.opening;
+  if (reverse) axis.normal_enu = -axis.normal_enu;
+  const double through_yaw = w.back().yaw_rad;
+  mission::TraversalParams budget = config_.traversal;
+  if (config_.known_manhole_tracking_margin_m >= 0.0)
+    budget.tracking_margin_m = config_.known_manhole_tracking_margin_m;
+  mission::AxisError off;
+  const sitl::FlightMonitor monitor = [&](TimeNs, const Pose& pose) {
+    off = mission::axis_error(axis, through_yaw, pose, budget);
+    return !mission::outside_clearance_budget(off, budget);
+  };
+  const char* ids_from = ids_[passage.from].c_str();
+  const char* ids_to = ids_[passage.to].c_str();
+  sitl::FlightResult r;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const mission::Path align = single_stop(w.front().position_enu, w.front().yaw_rad, 0.3);
+    if (h_.fly(align, seconds_to_ns(10.0)).outcome != sitl::FlightOutcome::kCompleted) return false;
+    r = h_.fly(to_path(attempt == 0 ? w : slow), seconds_to_ns(config_.traverse_timeout_s), monitor);
+    if (r.outcome != sitl::FlightOutcome::kAborted) break;
+    emit("known_manhole_aborted",
+         fmt("%s-%s, attempt %d: %.3f m across and %.3f m up off the known axis (budget %.3f / %.3f m); backing out",
+             ids_from, ids_to, attempt + 1, off.lateral_m, off.vertical_m, off.lateral_budget_m, off.vertical_budget_m),
+         fmt("\"from\":\"%s\",\"to\":\"%s\",\"attempt\":%d,\"lateral_m\":%.4f,\"vertical_m\":%.4f", ids_from, ids_to,
+             attempt + 1, off.lateral_m, off.vertical_m));
+    // Straight back along the axis (keeping the offset, away from the rim) to the start's plane, then to it.
+    const Eigen::Vector3d here = h_.pose().position;
+    const double past_start_m = (here - w.front().position_enu).dot(axis.normal_enu);
+    std::vector<mission::TraversalWaypoint> back;
+    back.push_back({here, through_yaw, config_.traversal.back_out_speed_mps});
+    back.push_back(
+        {here - std::max(0.0, past_start_m) * axis.normal_enu, through_yaw, config_.traversal.back_out_speed_mps});
+    back.push_back({w.front().position_enu, through_yaw, config_.traversal.back_out_speed_mps});
+    if (h_.fly(to_path(back), seconds_to_ns(config_.traverse_timeout_s)).outcome != sitl::FlightOutcome::kCompleted) {
+      break;
+    }
+  }
   if (r.outcome != sitl::FlightOutcome::kCompleted) {
-    emit("flight_failed", fmt("known manhole %s-%s: %s", ids_[passage.from].c_str(), ids_[passage.to].c_str(),
-                              sitl::to_string(r.outcome)));
+    emit("flight_failed", fmt("known manhole %s-%s: %s", ids_from, ids_to, sitl::to_string(r.outcome)));
     return false;
   }
   physical_ = reverse ? passage.from : passage.to;

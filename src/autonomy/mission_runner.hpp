@@ -114,6 +114,10 @@ struct MissionConfig {
   /// that fly known manholes (approach, traverse, return home) 0.049 m at 0.3 m/s, 0.057 at 0.6, 0.050 at 0.8
   /// (the detected axis's offset, not the speed, sets it); the mission 4240 → 3904 s at 0.6, 3837 s at 0.8.
   double known_manhole_speed_mps = 0.6;
+  /// m; ≥ 0: the clearance budget's margin on known-manhole flights (else traversal.tracking_margin_m, 0.03).
+  /// Leaving the budget in the wall's zone stops the flight: the robot backs out along the axis
+  /// (known_manhole_aborted) and tries once more at the first traversal's speed.
+  double known_manhole_tracking_margin_m = -1.0;
 
   std::uint32_t max_battery_swaps = 24;  ///< sorties after the first (0 = one sortie); one that moves no
                                          ///< compartment on ends the mission

@@ -199,6 +199,25 @@ TEST(MissionSitl, ANewManholeBesideTheRobotIsPreferredToAKnownPassageManyHopsAwa
   EXPECT_LT(f.outcome.mission_time_ns, g.outcome.mission_time_ns);
 }
 
+TEST(MissionSitl, AKnownManholeFlightThatLeavesTheClearanceBudgetBacksOutAndTriesOnceMore) {
+  // The way home through the manhole found on the way out, with a budget no flight can keep (a margin larger
+  // than the 0.11 m a side the opening leaves): the monitor stops the known-manhole flight as the robot
+  // enters the wall's zone, it backs out along the axis, tries once more at the first traversal's speed,
+  // stops again, backs out, and the way home is reported failed — with no contact, and the robot still on
+  // its side of the wall.
+  MissionConfig config;
+  config.max_battery_swaps = 0;
+  config.known_manhole_tracking_margin_m = 0.2;
+  const Flown f = fly(load("two_rooms.yaml"), config);
+  EXPECT_FALSE(f.outcome.completed);
+  EXPECT_EQ(f.outcome.manholes_traversed, 1U) << "the first traversal keeps its own 0.03 m margin";
+  EXPECT_EQ(f.events.count("known_manhole_aborted"), 2U);
+  EXPECT_EQ(f.events.count("manhole_flown"), 0U);
+  EXPECT_GE(f.events.count("flight_failed"), 1U);
+  EXPECT_FALSE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+}
+
 TEST(MissionSitl, SameSeedSameTrajectory) {
   // 40 s of the walled-off mission (explore, the start of the inspection, home) twice, then with another
   // seed: the digest covers the ground-truth pose of every guidance tick.

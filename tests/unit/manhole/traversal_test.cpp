@@ -260,6 +260,42 @@ TEST(ManholeTraversal, DoesNotAllocateWhileRunningOrAborting) {
   EXPECT_EQ(t.abort_reason(), TraversalAbort::kTrackingError);
 }
 
+TEST(ClearanceBudget, AKnownAxisFlownEitherWayIsCheckedOnlyInTheWallsZone) {
+  // The rule a known passage is flown under (no traversal object: the opening and the heading are given).
+  const TraversalParams p;
+  const OpeningCandidate o = opening();
+  const double yaw = std::atan2(o.normal_enu.y(), o.normal_enu.x());
+  // 0.6 m opening, 0.38 m robot, 0.03 m margin: 0.08 m a side.
+  const AxisError centred = axis_error(o, yaw, on_axis(o, -0.2), p);
+  EXPECT_NEAR(centred.lateral_budget_m, 0.08, 1e-9);
+  EXPECT_FALSE(outside_clearance_budget(centred, p));
+  EXPECT_TRUE(outside_clearance_budget(axis_error(o, yaw, on_axis(o, -0.2, 0.09), p), p)) << "off across";
+  EXPECT_TRUE(outside_clearance_budget(axis_error(o, yaw, on_axis(o, 0.1, 0.0, -0.27), p), p))
+      << "too low: (0.8 - 0.24) / 2 - 0.03 = 0.25 m up or down";
+  EXPECT_FALSE(outside_clearance_budget(axis_error(o, yaw, on_axis(o, -1.5, 0.3), p), p))
+      << "well in front of the wall: not yet in its zone";
+  EXPECT_FALSE(outside_clearance_budget(axis_error(o, yaw, on_axis(o, 0.6, 0.3), p), p)) << "through and clear";
+  // Backwards (the way home): the opening's normal reversed, the heading turned round. A pose 0.2 m on the
+  // far side is 0.2 m in front of the wall in that direction, and 0.09 m across is out of the budget there too.
+  OpeningCandidate back = o;
+  back.normal_enu = -o.normal_enu;
+  const double back_yaw = yaw + std::numbers::pi;
+  const Pose far_side = Pose::from_position_yaw(o.centre_enu + 0.2 * o.normal_enu + 0.09 * o.width_axis_enu, back_yaw);
+  const AxisError e = axis_error(back, back_yaw, far_side, p);
+  EXPECT_NEAR(e.along_m, -0.2, 1e-9);
+  EXPECT_NEAR(std::abs(e.lateral_m), 0.09, 1e-9);
+  EXPECT_NEAR(e.yaw_error_rad, 0.0, 1e-9);
+  EXPECT_TRUE(outside_clearance_budget(e, p));
+  // The traversal object applies the same rule to its own opening.
+  ManholeTraversal t(p);
+  t.begin(o, 0);
+  const AxisError same = t.axis_error(on_axis(o, -0.2, 0.05, 0.02, 3.0));
+  const AxisError free_fn = axis_error(o, yaw, on_axis(o, -0.2, 0.05, 0.02, 3.0), p);
+  EXPECT_EQ(same.lateral_m, free_fn.lateral_m);
+  EXPECT_EQ(same.lateral_budget_m, free_fn.lateral_budget_m);
+  EXPECT_EQ(same.vertical_budget_m, free_fn.vertical_budget_m);
+}
+
 TEST(TraversalParams, BadValuesNameTheField) {
   EXPECT_TRUE(TraversalParams{}.validate().ok());
   TraversalParams p;
