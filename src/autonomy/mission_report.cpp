@@ -126,6 +126,11 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
         ns_to_seconds(c.stamp_ns), r.closest_mode.c_str(), c.known ? sim::label_name(c.label) : "none",
         c.robot_position_m.x(), c.robot_position_m.y(), c.robot_position_m.z(), c.point_m.x(), c.point_m.y(),
         c.point_m.z(), c.speed_mps);
+    out << "  \"time_by_mode_s\": {";
+    for (std::size_t k = 0; k < r.seconds_by_mode.size(); ++k) {
+      out << fmt("%s\"%s\": %.2f", k == 0 ? "" : ", ", r.seconds_by_mode[k].first.c_str(), r.seconds_by_mode[k].second);
+    }
+    out << "},\n";
     out << "  \"min_clearance_by_mode\": {";
     for (std::size_t k = 0; k < r.clearance_by_mode.size(); ++k) {
       out << fmt("%s\"%s\": %.3f", k == 0 ? "" : ", ", r.clearance_by_mode[k].first.c_str(),
@@ -224,6 +229,16 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
                ns_to_seconds(r.closest.stamp_ns), r.closest_mode.c_str(), r.closest.speed_mps);
   } else {
     out << fmt("| min clearance | %.3f m |\n", r.min_clearance_m);
+  }
+  if (!r.seconds_by_mode.empty()) {
+    double total = 0.0;
+    for (const auto& [mode, seconds] : r.seconds_by_mode) total += seconds;
+    out << "| time by mode |";
+    for (std::size_t k = 0; k < r.seconds_by_mode.size(); ++k) {
+      out << fmt("%s %s %.0f s (%.0f %%)", k == 0 ? "" : ",", r.seconds_by_mode[k].first.c_str(),
+                 r.seconds_by_mode[k].second, total > 0.0 ? 100.0 * r.seconds_by_mode[k].second / total : 0.0);
+    }
+    out << " |\n";
   }
   if (!r.clearance_by_mode.empty()) {
     out << "| min clearance by mode |";

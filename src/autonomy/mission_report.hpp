@@ -47,6 +47,8 @@ struct MissionReport {
   std::string closest_mode;
   /// The closest approach in each mode the robot flew in (mode name, m), in the modes' order.
   std::vector<std::pair<std::string, double>> clearance_by_mode;
+  /// Simulated seconds in each mode (this run), in the modes' order: where the mission's time goes.
+  std::vector<std::pair<std::string, double>> seconds_by_mode;
   double mission_time_s = 0.0;
   double path_length_m = 0.0;
   /// V_E,tot, S (mapped), S_C,tot, λ_C, ϱ from the robot's map, over V_C within the camera's reach: the

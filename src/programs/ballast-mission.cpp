@@ -43,6 +43,16 @@ class PacedRecorder final : public autonomy::MissionObserver {
       : inner_(inner), speed_up_(speed_up), sim_(sim) {}
   /// The mode the robot was in when the run's closest approach to the world happened.
   [[nodiscard]] mission::Mode closest_mode() const { return closest_mode_; }
+  /// Simulated seconds spent in each mode (between guidance ticks, charged to the mode of the earlier tick).
+  [[nodiscard]] std::vector<std::pair<std::string, double>> seconds_by_mode() const {
+    std::vector<std::pair<std::string, double>> out;
+    for (std::size_t m = 0; m < seconds_by_mode_.size(); ++m) {
+      if (seconds_by_mode_[m] > 0.0) {
+        out.emplace_back(mission::to_string(static_cast<mission::Mode>(m)), seconds_by_mode_[m]);
+      }
+    }
+    return out;
+  }
   /// The closest approach per mode flown in (the simulator's clearance, taken every tick).
   [[nodiscard]] std::vector<std::pair<std::string, double>> clearance_by_mode() const {
     std::vector<std::pair<std::string, double>> out;
@@ -56,7 +66,12 @@ class PacedRecorder final : public autonomy::MissionObserver {
   void on_tick(TimeNs now, const Pose& pose, mission::Mode mode, std::int32_t compartment) override {
     inner_.on_tick(now, pose, mode, compartment);
     const auto m = static_cast<std::size_t>(mode);
-    if (m < by_mode_.size()) by_mode_[m] = std::min(by_mode_[m], sim_.take_window_clearance_m());
+    if (m < by_mode_.size()) {
+      by_mode_[m] = std::min(by_mode_[m], sim_.take_window_clearance_m());
+      if (last_tick_ns_ >= 0 && now > last_tick_ns_) seconds_by_mode_[last_mode_] += ns_to_seconds(now - last_tick_ns_);
+      last_tick_ns_ = now;
+      last_mode_ = m;
+    }
     if (sim_.closest_approach().stamp_ns != closest_ns_) {
       closest_ns_ = sim_.closest_approach().stamp_ns;
       closest_mode_ = mode;
@@ -81,6 +96,9 @@ class PacedRecorder final : public autonomy::MissionObserver {
     a.fill(1e9);
     return a;
   }();
+  std::array<double, 16> seconds_by_mode_{};
+  TimeNs last_tick_ns_ = -1;
+  std::size_t last_mode_ = 0;
   TimeNs closest_ns_ = -1;
   mission::Mode closest_mode_ = mission::Mode::kIdle;
   TimeNs first_ns_ = -1;
@@ -275,6 +293,7 @@ int main(int argc, char** argv) {
   report.closest = h.simulator().closest_approach();
   report.closest_mode = mission::to_string(paced.closest_mode());
   report.clearance_by_mode = paced.clearance_by_mode();
+  report.seconds_by_mode = paced.seconds_by_mode();
   report.mission_time_s = ns_to_seconds(outcome.mission_time_ns);
   report.path_length_m = earlier_path_m + h.simulator().path_length_m();
   map::SurfaceFilter vc;

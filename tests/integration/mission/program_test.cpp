@@ -69,6 +69,16 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
     gap2 += d * d;
   }
   EXPECT_LT(std::sqrt(gap2), 0.5) << "the nearest point lies beside the body (half its diagonal ≈ 0.3 m)";
+  // Where the time went: the modes' seconds add up to the run's clock (the mission time plus the landing).
+  double mode_seconds = 0.0;
+  for (const auto& [mode, seconds] : r.at("time_by_mode_s").items()) {
+    EXPECT_GE(seconds.get<double>(), 0.0) << mode;
+    mode_seconds += seconds.get<double>();
+  }
+  EXPECT_GT(r.at("time_by_mode_s").at("inspect").get<double>(), 0.0);
+  EXPECT_GT(r.at("time_by_mode_s").at("manhole_traverse").get<double>(), 0.0);
+  EXPECT_NEAR(mode_seconds, r.at("mission_time_s").get<double>(), 0.05 * r.at("mission_time_s").get<double>());
+  EXPECT_GT(r.at("min_clearance_by_mode").at("inspect").get<double>(), 0.0);
   // Issue 8 asks for λ_C ≥ the paper's 92.48 % here and true coverage ≥ 97 %: not met yet (docs/mission.md,
   // "Where it stands"); these bounds guard what is achieved (≈ 91 % true coverage at 0.1 m).
   EXPECT_GT(r.at("lambda_C").get<double>(), 0.3);
