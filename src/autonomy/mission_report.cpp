@@ -126,17 +126,16 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
         ns_to_seconds(c.stamp_ns), r.closest_mode.c_str(), c.known ? sim::label_name(c.label) : "none",
         c.robot_position_m.x(), c.robot_position_m.y(), c.robot_position_m.z(), c.point_m.x(), c.point_m.y(),
         c.point_m.z(), c.speed_mps);
-    out << "  \"time_by_mode_s\": {";
-    for (std::size_t k = 0; k < r.seconds_by_mode.size(); ++k) {
-      out << fmt("%s\"%s\": %.2f", k == 0 ? "" : ", ", r.seconds_by_mode[k].first.c_str(), r.seconds_by_mode[k].second);
-    }
-    out << "},\n";
-    out << "  \"min_clearance_by_mode\": {";
-    for (std::size_t k = 0; k < r.clearance_by_mode.size(); ++k) {
-      out << fmt("%s\"%s\": %.3f", k == 0 ? "" : ", ", r.clearance_by_mode[k].first.c_str(),
-                 r.clearance_by_mode[k].second);
-    }
-    out << "},\n";
+    const auto object = [&out](const char* key, const std::vector<std::pair<std::string, double>>& values,
+                               const char* number) {
+      out << "  \"" << key << "\": {";
+      for (std::size_t k = 0; k < values.size(); ++k) {
+        out << (k == 0 ? "" : ", ") << '"' << values[k].first << "\": " << fmt(number, values[k].second);
+      }
+      out << "},\n";
+    };
+    object("time_by_mode_s", r.seconds_by_mode, "%.2f");
+    object("min_clearance_by_mode", r.clearance_by_mode, "%.3f");
   }
   out << fmt("  \"mission_time_s\": %.2f,\n  \"path_length_m\": %.2f,\n", r.mission_time_s, r.path_length_m);
   out << fmt("  \"V_E_tot_m3\": %.2f,\n  \"S_mapped_m2\": %.2f,\n  \"S_C_tot_m2\": %.2f,\n  \"lambda_C\": %.5f,\n",

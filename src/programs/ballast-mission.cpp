@@ -36,6 +36,16 @@ namespace {
 
 using namespace ballast;
 
+/// (mode name, value) for every mode whose value `keep` accepts, in the modes' order.
+template <typename Keep>
+std::vector<std::pair<std::string, double>> per_mode(const std::array<double, 16>& values, Keep keep) {
+  std::vector<std::pair<std::string, double>> out;
+  for (std::size_t m = 0; m < values.size(); ++m) {
+    if (keep(values[m])) out.emplace_back(mission::to_string(static_cast<mission::Mode>(m)), values[m]);
+  }
+  return out;
+}
+
 /// Paces the lockstep run to at most `speed_up` × real time (0 = as fast as possible).
 class PacedRecorder final : public autonomy::MissionObserver {
  public:
@@ -45,21 +55,11 @@ class PacedRecorder final : public autonomy::MissionObserver {
   [[nodiscard]] mission::Mode closest_mode() const { return closest_mode_; }
   /// Simulated seconds spent in each mode (between guidance ticks, charged to the mode of the earlier tick).
   [[nodiscard]] std::vector<std::pair<std::string, double>> seconds_by_mode() const {
-    std::vector<std::pair<std::string, double>> out;
-    for (std::size_t m = 0; m < seconds_by_mode_.size(); ++m) {
-      if (seconds_by_mode_[m] > 0.0) {
-        out.emplace_back(mission::to_string(static_cast<mission::Mode>(m)), seconds_by_mode_[m]);
-      }
-    }
-    return out;
+    return per_mode(seconds_by_mode_, [](double s) { return s > 0.0; });
   }
   /// The closest approach per mode flown in (the simulator's clearance, taken every tick).
   [[nodiscard]] std::vector<std::pair<std::string, double>> clearance_by_mode() const {
-    std::vector<std::pair<std::string, double>> out;
-    for (std::size_t m = 0; m < by_mode_.size(); ++m) {
-      if (by_mode_[m] < 1e8) out.emplace_back(mission::to_string(static_cast<mission::Mode>(m)), by_mode_[m]);
-    }
-    return out;
+    return per_mode(by_mode_, [](double m) { return m < 1e8; });
   }
   void on_event(const autonomy::MissionEvent& e) override { inner_.on_event(e); }
   void on_progress(const autonomy::MissionProgress& p) override { inner_.on_progress(p); }

@@ -170,12 +170,29 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   const int margin_left = 60;
   const int margin_top = 100;
   const int gap = 90;  // between the plan and the elevation
-  const int legend_width = 460;
+  // Wide enough for the longest legend line (the mission's overlay adds its own).
+  int legend_width = 460;
+  const auto widen = [&legend_width](const std::string& text, int indent_px) {
+    legend_width = std::max(legend_width, indent_px + Canvas::text_width(text, 2) + 20);
+  };
+  widen("openings (width x height, sill above floor):", 0);
+  if (options.overlay != nullptr) {
+    for (const auto& e : options.overlay->legend) widen(e.text, 38);
+  }
   const int map_w = static_cast<int>(std::ceil(world.size().x() * ppm));
   const int map_h = static_cast<int>(std::ceil(world.size().y() * ppm));
   const int elev_h = static_cast<int>(std::ceil(world.size().z() * ppm));
   const int elev_top = margin_top + map_h + gap;
-  const int width = margin_left + map_w + 50 + legend_width;
+  int width = margin_left + map_w + 50 + legend_width;
+  // ... and for the title lines (a small tank's plan is narrower than a mission's title).
+  const std::string default_subtitle =
+      "plan from above, cut at mid-height (ceiling and upper structure removed); delta_max " +
+      fixed(scenario.mission.delta_max_m, 2) + " m, seed " + std::to_string(scenario.seed);
+  const std::string& subtitle =
+      options.overlay != nullptr && !options.overlay->subtitle.empty() ? options.overlay->subtitle : default_subtitle;
+  width = std::max(width, margin_left + Canvas::text_width(subtitle, 2) + 20);
+  if (options.overlay != nullptr)
+    width = std::max(width, margin_left + Canvas::text_width(options.overlay->title, 4) + 20);
   const int legend_extra = options.overlay != nullptr ? 120 + 28 * static_cast<int>(options.overlay->legend.size()) : 0;
   const int height = std::max(elev_top + elev_h + 120, margin_top + 700 + legend_extra);
   if (static_cast<double>(width) * height > 1.0e8) return Error{file.string() + ": the picture would be too large"};
@@ -381,12 +398,7 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   if (large > 0) title += ", " + std::to_string(large) + " large openings";
   if (overlay != nullptr && !overlay->title.empty()) title = overlay->title;
   canvas.text(margin_left, 18, title, 4, kBlack);
-  canvas.text(margin_left, 58,
-              overlay != nullptr && !overlay->subtitle.empty()
-                  ? overlay->subtitle
-                  : "plan from above, cut at mid-height (ceiling and upper structure removed); delta_max " +
-                        fixed(scenario.mission.delta_max_m, 2) + " m, seed " + std::to_string(scenario.seed),
-              2, kBlack);
+  canvas.text(margin_left, 58, subtitle, 2, kBlack);
 
   // ---- legend ----
   int lx = margin_left + map_w + 50;
