@@ -1,5 +1,6 @@
 #include "autonomy/checkpoint.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -96,6 +97,7 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
     q["width_m"] = o.width_m;
     q["height_m"] = o.height_m;
     q["open"] = p.open;
+    q["flown_s"] = p.flown_s;
     q["through"] = nlohmann::json::array();
     for (const auto& w : p.through) {
       q["through"].push_back({w.position_enu.x(), w.position_enu.y(), w.position_enu.z(), w.yaw_rad, w.speed_mps});
@@ -184,6 +186,12 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       p.opening.width_m = q.at("width_m").get<double>();
       p.opening.height_m = q.at("height_m").get<double>();
       p.open = q.value("open", false);
+      // Older checkpoints have none: measured again. (Not json::value(): GCC 12 then warns of a null
+      // dereference inside nlohmann's inlined string check.)
+      p.flown_s = q.contains("flown_s") ? q.at("flown_s").get<double>() : 0.0;
+      if (!std::isfinite(p.flown_s) || p.flown_s < 0.0) {
+        return Error{state_file.string() + ": passages: flown_s must be a finite number of seconds >= 0"};
+      }
       for (const auto& w : q.at("through")) {
         p.through.push_back({v3(w), w.at(3).get<double>(), w.at(4).get<double>()});
       }

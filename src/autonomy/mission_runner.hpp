@@ -165,7 +165,7 @@ struct Passage {
   bool open = false;  ///< a large opening flown as a transit (no opening, no through path)
   /// s: the longest flight measured for this hop as a known passage (from wherever the robot was in the
   /// compartment before it to the end of the through path); 0 = not flown as known yet. The way home is
-  /// estimated from these (not kept in the checkpoint: a resumed mission measures them again).
+  /// estimated from these (kept in the checkpoint).
   double flown_s = 0.0;
 };
 

@@ -1,0 +1,119 @@
+// The mission checkpoint (docs/mission.md "Resume"): what a resumed mission reads back is what was written —
+// the compartments' states, the known manholes with their through paths and measured flight times, the map —
+// and a damaged state file is refused with the file and the field named.
+#include "autonomy/checkpoint.hpp"
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include "mission/map/map_config.hpp"
+#include "support/paths.hpp"
+
+namespace ballast::autonomy {
+namespace {
+
+map::MapConfig small_map() {
+  map::MapConfig c;
+  c.bounds_world = {{0.0, 0.0, 0.0}, {1.99, 1.99, 1.99}};
+  c.margin_m = 0.0;
+  c.resolution_m = 0.1;
+  c.max_range_m = 5.0;
+  return c;
+}
+
+Checkpoint example() {
+  Checkpoint c;
+  c.scenario = "four_rooms.yaml";
+  c.seed = 11;
+  c.resolution_m = 0.1;
+  c.sortie = 2;
+  c.mission_time_s = 482.0;
+  c.path_length_m = 230.5;
+  c.digest = 0x1234abcdULL;
+  c.states = {mission::CompartmentState::kInspected, mission::CompartmentState::kExplored,
+              mission::CompartmentState::kInspected, mission::CompartmentState::kUnvisited};
+  c.manholes_traversed = 3;
+  c.step_clears = 1;
+  c.compartment_seconds = {102.1, 40.0, 96.6, 0.0};
+  Passage p;
+  p.from = 0;
+  p.to = 2;
+  p.opening.centre_enu = {1.6, 2.8, 0.9};
+  p.opening.normal_enu = {0.0, 1.0, 0.0};
+  p.opening.width_axis_enu = {-1.0, 0.0, 0.0};
+  p.opening.width_m = 0.59;
+  p.opening.height_m = 0.81;
+  p.through = {{{1.6, 1.05, 0.9}, 1.5708, 0.3}, {{1.6, 4.55, 0.9}, 1.5708, 0.3}};
+  p.flown_s = 8.7;  // measured as a known passage: the way home is estimated from it
+  c.passages.push_back(p);
+  Passage open;
+  open.from = 2;
+  open.to = 3;
+  open.open = true;
+  c.passages.push_back(open);
+  return c;
+}
+
+TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
+  const test::TempDir dir("ballast-checkpoint");
+  auto m = map::VoxelMap::create(small_map());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  const std::vector<float> seen = {0.5f, 1.2f, 3.0f};
+  const Checkpoint c = example();
+  ASSERT_TRUE(write_checkpoint(dir.path(), c, *m, seen).ok());
+
+  auto back_map = map::VoxelMap::create(small_map());
+  std::vector<float> back_seen;
+  auto r = read_checkpoint(dir.path(), &*back_map, &back_seen);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->scenario, c.scenario);
+  EXPECT_EQ(r->seed, c.seed);
+  EXPECT_EQ(r->sortie, c.sortie);
+  EXPECT_DOUBLE_EQ(r->mission_time_s, c.mission_time_s);
+  EXPECT_EQ(r->digest, c.digest);
+  EXPECT_EQ(r->states, c.states);
+  EXPECT_EQ(r->manholes_traversed, c.manholes_traversed);
+  EXPECT_EQ(r->compartment_seconds, c.compartment_seconds);
+  EXPECT_EQ(back_seen, seen);
+  ASSERT_EQ(r->passages.size(), 2U);
+  const Passage& p = r->passages[0];
+  EXPECT_EQ(p.from, 0U);
+  EXPECT_EQ(p.to, 2U);
+  EXPECT_FALSE(p.open);
+  EXPECT_DOUBLE_EQ(p.flown_s, 8.7);
+  EXPECT_DOUBLE_EQ(p.opening.width_m, 0.59);
+  EXPECT_LT((p.opening.centre_enu - c.passages[0].opening.centre_enu).norm(), 1e-12);
+  ASSERT_EQ(p.through.size(), 2U);
+  EXPECT_LT((p.through[1].position_enu - c.passages[0].through[1].position_enu).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(p.through[1].speed_mps, 0.3);
+  EXPECT_TRUE(r->passages[1].open);
+  EXPECT_DOUBLE_EQ(r->passages[1].flown_s, 0.0);
+}
+
+TEST(MissionCheckpoint, ANegativeFlightTimeIsRefusedNamingTheFileAndField) {
+  const test::TempDir dir("ballast-checkpoint-bad");
+  auto m = map::VoxelMap::create(small_map());
+  ASSERT_TRUE(m.ok());
+  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {}).ok());
+  const std::filesystem::path state = dir.path() / "checkpoint" / "state.json";
+  nlohmann::json j;
+  {
+    std::ifstream in(state);
+    in >> j;
+  }
+  ASSERT_DOUBLE_EQ(j.at("passages").at(0).at("flown_s").get<double>(), 8.7);
+  j["passages"][0]["flown_s"] = -1.0;
+  std::ofstream(state) << j.dump(1);
+  auto r = read_checkpoint(dir.path(), nullptr, nullptr);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("state.json"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("flown_s"), std::string::npos) << r.error().message;
+}
+
+}  // namespace
+}  // namespace ballast::autonomy
