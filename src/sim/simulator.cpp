@@ -67,7 +67,6 @@ Result<std::unique_ptr<Simulator>> Simulator::create(const Scenario& scenario, c
   box.centre = sim->vehicle_.state().pose.position;
   box.axes = sim->vehicle_.state().pose.orientation.toRotationMatrix();
   box.half_size = 0.5 * scenario.vehicle.box_size_m;
-  sim->closest_.distance_m = 1e9;
   sim->note_clearance(sim->collision_->nearest(box, options.clearance_search_m));
   return sim;
 }

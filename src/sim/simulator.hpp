@@ -144,7 +144,8 @@ class Simulator {
  private:
   Simulator(const Scenario& scenario, const SimulatorOptions& options);
   void physics_step();
-  [[nodiscard]] Pose pose_at(TimeNs t) const;  // interpolated within the last physics step
+  void note_clearance(const CollisionWorld::Query& q);  // the closest approach and the per-tick window
+  [[nodiscard]] Pose pose_at(TimeNs t) const;           // interpolated within the last physics step
   void emit_due_events();
 
   Scenario scenario_;
@@ -184,7 +185,6 @@ class Simulator {
   bool in_contact_ = false;
   ClosestApproach closest_;
   double window_clearance_m_ = 1e9;
-  void note_clearance(const CollisionWorld::Query& q);
   double path_length_m_ = 0;
 };
 
