@@ -1,5 +1,6 @@
 #include "autonomy/mission_log.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstring>
@@ -26,10 +27,66 @@ std::string TrajectoryDigest::hex() const {
   return buffer;
 }
 
+namespace {
+
+bool mode_from_name(const char* name, mission::Mode& mode) {
+  for (auto m = static_cast<std::uint8_t>(mission::Mode::kIdle); m <= static_cast<std::uint8_t>(mission::Mode::kDone);
+       ++m) {
+    if (std::strcmp(mission::to_string(static_cast<mission::Mode>(m)), name) == 0) {
+      mode = static_cast<mission::Mode>(m);
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+void MissionRecorder::read_earlier_log(const std::filesystem::path& dir) {
+  double last_s = 0.0;
+  std::ifstream path(dir / "path.csv");
+  std::string line;
+  bool header = true;
+  while (std::getline(path, line)) {
+    if (header) {
+      header = false;
+      continue;
+    }
+    TrackPoint p;
+    double t_s = 0.0;
+    double yaw = 0.0;
+    char mode[32] = {};
+    int compartment = -1;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%31[^,],%d", &t_s, &p.position.x(), &p.position.y(),
+                    &p.position.z(), &yaw, mode, &compartment) != 7 ||
+        !std::isfinite(t_s) || !p.position.allFinite() || !mode_from_name(mode, p.mode)) {
+      ++skipped_rows_;
+      continue;
+    }
+    p.t_ns = seconds_to_ns(t_s);
+    p.yaw_rad = yaw;
+    p.compartment = compartment;
+    track_.push_back(p);
+    last_s = std::max(last_s, t_s);
+  }
+  std::ifstream events(dir / "events.jsonl");
+  while (std::getline(events, line)) {
+    double t_s = 0.0;
+    if (std::sscanf(line.c_str(), "{\"t_s\":%lf", &t_s) == 1 && std::isfinite(t_s)) {
+      last_s = std::max(last_s, t_s);
+    } else {
+      ++skipped_rows_;
+    }
+  }
+  clock_offset_ns_ = seconds_to_ns(std::ceil(last_s) + 1.0);
+}
+
 Result<std::unique_ptr<MissionRecorder>> MissionRecorder::open(const std::filesystem::path& dir,
                                                                const Pose& body_to_camera, bool append,
                                                                std::FILE* progress, bool progress_is_terminal) {
   std::unique_ptr<MissionRecorder> r(new MissionRecorder());
+  r->track_.reserve(1 << 16);
+  if (append) r->read_earlier_log(dir);
   const auto mode = append ? std::ios::app : std::ios::trunc;
   r->events_out_.open(dir / "events.jsonl", std::ios::out | mode);
   r->path_out_.open(dir / "path.csv", std::ios::out | mode);
@@ -44,7 +101,6 @@ Result<std::unique_ptr<MissionRecorder>> MissionRecorder::open(const std::filesy
   r->body_to_camera_ = body_to_camera;
   r->progress_ = progress;
   r->terminal_ = progress_is_terminal;
-  r->track_.reserve(1 << 16);
   return r;
 }
 
@@ -63,18 +119,19 @@ void MissionRecorder::on_event(const MissionEvent& event) {
     detail.push_back(c);
   }
   char head[96];
-  std::snprintf(head, sizeof head, "{\"t_s\":%.3f,\"kind\":\"", ns_to_seconds(event.stamp_ns));
+  const TimeNs t_ns = event.stamp_ns + clock_offset_ns_;
+  std::snprintf(head, sizeof head, "{\"t_s\":%.3f,\"kind\":\"", ns_to_seconds(t_ns));
   events_out_ << head << event.kind << "\",\"detail\":\"" << detail << '"';
   if (!event.json.empty()) events_out_ << ',' << event.json;
   events_out_ << "}\n";
   events_out_.flush();
   if (progress_ != nullptr && !terminal_ && event.kind != "transition" && event.kind != "gvi_plan") {
-    std::fprintf(progress_, "[%8.1f s] %s: %s\n", ns_to_seconds(event.stamp_ns), event.kind.c_str(),
-                 event.detail.c_str());
+    std::fprintf(progress_, "[%8.1f s] %s: %s\n", ns_to_seconds(t_ns), event.kind.c_str(), event.detail.c_str());
   }
 }
 
-void MissionRecorder::on_tick(TimeNs now_ns, const Pose& true_pose, mission::Mode mode, std::int32_t compartment) {
+void MissionRecorder::on_tick(TimeNs sim_ns, const Pose& true_pose, mission::Mode mode, std::int32_t compartment) {
+  const TimeNs now_ns = sim_ns + clock_offset_ns_;  // the mission's clock across resumed runs
   digest_.add(now_ns, true_pose);
   if (now_ns < next_sample_ns_) return;
   next_sample_ns_ = now_ns + 100 * kNsPerMs;
@@ -101,14 +158,15 @@ void MissionRecorder::on_progress(const MissionProgress& p) {
   if (!terminal_ && p.sim_ns < next_plain_ns_) return;
   next_plain_ns_ = p.sim_ns + 30 * kNsPerS;
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
-  const double sim_s = ns_to_seconds(p.sim_ns);
+  const double sim_s = ns_to_seconds(p.sim_ns);  // this run's: the speed-up is this run's
   const double coverage = coverage_probe_ ? coverage_probe_() : std::nan("");
   char line[256];
   std::snprintf(line, sizeof line,
                 "sim %7.1f s | compartment %zu/%zu inspected, in #%d | %-17s | coverage %5.1f %% | battery %3.0f %% "
                 "| sortie %u | %.1fx real time",
-                sim_s, p.compartments_inspected, p.compartments_total, p.compartment + 1, mission::to_string(p.mode),
-                100.0 * coverage, 100.0 * p.battery_fraction, p.sortie, wall_s > 0 ? sim_s / wall_s : 0.0);
+                ns_to_seconds(p.sim_ns + clock_offset_ns_), p.compartments_inspected, p.compartments_total,
+                p.compartment + 1, mission::to_string(p.mode), 100.0 * coverage, 100.0 * p.battery_fraction, p.sortie,
+                wall_s > 0 ? sim_s / wall_s : 0.0);
   if (terminal_) {
     std::fprintf(progress_, "\r%s\033[K", line);
     line_open_ = true;

@@ -45,7 +45,10 @@ struct TrackPoint {
 
 class MissionRecorder final : public MissionObserver {
  public:
-  /// Opens DIR/events.jsonl, DIR/path.csv, DIR/cameras.csv (truncating, or appending when `append`).
+  /// Opens DIR/events.jsonl, DIR/path.csv, DIR/cameras.csv (truncating, or appending when `append`). Appending
+  /// (a resumed mission) reads the earlier runs' path.csv back into track() and puts this run's clock after the
+  /// log's last time, rounded up to a whole second plus one: the log stays in time order, and the earlier runs'
+  /// rows stay as they were (a row that cannot be read is skipped and counted, skipped_rows()).
   static Result<std::unique_ptr<MissionRecorder>> open(const std::filesystem::path& dir, const Pose& body_to_camera,
                                                        bool append, std::FILE* progress, bool progress_is_terminal);
   ~MissionRecorder() override;
@@ -62,9 +65,13 @@ class MissionRecorder final : public MissionObserver {
   [[nodiscard]] const TrajectoryDigest& digest() const { return digest_; }
   [[nodiscard]] const std::vector<TrackPoint>& track() const { return track_; }  ///< the 10 Hz samples
   [[nodiscard]] std::uint64_t events() const { return events_; }
+  /// Added to the simulator's clock in everything logged: 0, or the end of the earlier runs' log when appending.
+  [[nodiscard]] TimeNs clock_offset_ns() const { return clock_offset_ns_; }
+  [[nodiscard]] std::uint64_t skipped_rows() const { return skipped_rows_; }
 
  private:
   MissionRecorder() = default;
+  void read_earlier_log(const std::filesystem::path& dir);
   std::ofstream events_out_, path_out_, cameras_out_;
   Pose body_to_camera_;
   TrajectoryDigest digest_;
@@ -72,6 +79,8 @@ class MissionRecorder final : public MissionObserver {
   TimeNs next_sample_ns_ = 0;
   TimeNs next_flush_ns_ = 0;
   std::uint64_t events_ = 0;
+  TimeNs clock_offset_ns_ = 0;
+  std::uint64_t skipped_rows_ = 0;
   std::FILE* progress_ = nullptr;
   bool terminal_ = false;
   TimeNs next_plain_ns_ = 0;

@@ -1271,6 +1271,8 @@ MissionOutcome MissionRunner::run() {
   // The compartments' progress when the current sortie began: a sortie that moved none of them on (explored,
   // inspected or given up) would be flown again the same way, so no new sortie follows it.
   std::size_t progress_at_sortie_start = progress_score();
+  // A resumed run starts landed, before its first sortie: there is no sortie of this run to judge yet.
+  bool sortie_flown = !restored_;
   const std::uint32_t allowed = config_.max_battery_swaps + (restored_ ? 1U : 0U);
   while (!modes_.finished() || (modes_.work_left() && swaps < allowed && !time_limit_hit_ && h_.collisions() == 0)) {
     if (ns_to_seconds(h_.now_ns()) > 1.5 * config_.max_mission_seconds + 600.0) {
@@ -1279,7 +1281,7 @@ MissionOutcome MissionRunner::run() {
     }
     if (modes_.finished()) {
       // Landed at home with work left: a fresh battery and a new sortie, unless this one achieved nothing.
-      if (progress_score() == progress_at_sortie_start) {
+      if (sortie_flown && progress_score() == progress_at_sortie_start) {
         end_reason_ = fmt("stopped: sortie %u moved no compartment on, another would fly the same way", sortie_);
         break;
       }
@@ -1293,6 +1295,7 @@ MissionOutcome MissionRunner::run() {
       physical_ = *compartment_containing(home_);
       record_transition(modes_.begin_sortie(h_.now_ns(), next_query()));
       progress_at_sortie_start = progress_score();  // after begin_sortie's reset of the half-done compartments
+      sortie_flown = true;
       continue;
     }
     mission::Event e = mission::Event::kStart;

@@ -125,7 +125,8 @@ int main(int argc, char** argv) {
       .value("speed-up", "X", "run at most X times faster than real time (0 = as fast as possible)", "0")
       .flag("realtime", "run at real time (the same as --speed-up 1)")
       .value("res", "M", "map voxel edge, m", "0.05")
-      .value("threads", "N", "threads the mapping task splits each scan over (same map for any N)", "2")
+      .value("threads", "N",
+             "threads the mapping task splits each scan over, and GVI its gains (same result for any N)", "2")
       .value("battery-swaps", "N",
              "sorties after the first when the battery reaches its reserve (one that achieves nothing ends it)", "24")
       .value("max-seconds", "S", "simulated time after which the robot returns home", "7200")
@@ -221,6 +222,16 @@ int main(int argc, char** argv) {
     options.error(recorder.error().message);
     return 2;
   }
+  if ((*recorder)->skipped_rows() > 0) {
+    std::fprintf(stderr,
+                 "ballast-mission: %s: %llu row(s) of the earlier log (path.csv, events.jsonl) unreadable, skipped\n",
+                 out_dir.string().c_str(), static_cast<unsigned long long>((*recorder)->skipped_rows()));
+  }
+  if (resume && !quiet) {
+    std::fprintf(stderr,
+                 "ballast-mission: resuming after sortie %u at %.1f s of flight; this run's log starts at %.0f s\n",
+                 resume->sortie, resume->mission_time_s, ns_to_seconds((*recorder)->clock_offset_ns()));
+  }
   (*recorder)->set_coverage_probe([&h] { return h.simulator().coverage().true_coverage(); });
   PacedRecorder paced(**recorder, options.has("realtime") ? 1.0 : *speed_up, h.simulator());
   autonomy::MissionConfig config;
@@ -291,6 +302,7 @@ int main(int argc, char** argv) {
   report.collisions = h.collisions();
   report.min_clearance_m = h.simulator().min_clearance_m();
   report.closest = h.simulator().closest_approach();
+  report.closest.stamp_ns += (*recorder)->clock_offset_ns();  // on the log's clock (a resumed run's starts later)
   report.closest_mode = mission::to_string(paced.closest_mode());
   report.clearance_by_mode = paced.clearance_by_mode();
   report.seconds_by_mode = paced.seconds_by_mode();
@@ -345,7 +357,9 @@ int main(int argc, char** argv) {
                             1e-3 * static_cast<double>(s.exec_max_ns), s.runs, s.overruns});
   }
   report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  report.speed_up = fly_wall_s > 0.0 ? report.mission_time_s / fly_wall_s : 0.0;
+  // This run's flight over this run's wall time (a resumed run flew only the part after its checkpoint).
+  const double flown_here_s = report.mission_time_s - (resume ? resume->mission_time_s : 0.0);
+  report.speed_up = fly_wall_s > 0.0 ? flown_here_s / fly_wall_s : 0.0;
 
   bool files_ok = true;
   write_or_warn(

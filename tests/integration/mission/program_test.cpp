@@ -105,6 +105,103 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   EXPECT_NE(slurp(out / "report.md").find("Exp 3"), std::string::npos);  // the paper's row beside ours
 }
 
+nlohmann::json events_of(const std::filesystem::path& out) {
+  nlohmann::json all = nlohmann::json::array();
+  std::ifstream events(out / "events.jsonl");
+  std::string line;
+  while (std::getline(events, line)) all.push_back(nlohmann::json::parse(line));
+  return all;
+}
+
+std::size_t count_kind(const nlohmann::json& events, const std::string& kind) {
+  std::size_t n = 0;
+  for (const nlohmann::json& e : events) n += e.at("kind") == kind ? 1U : 0U;
+  return n;
+}
+
+TEST(MissionProgram, AMissionEndedByItsBatteryIsResumedFromItsCheckpointToTheEnd) {
+  // Our two-compartment tank with half the RMF-Owl's pack: one sortie cannot do it all. The first run may not
+  // swap the battery (--battery-swaps 0), so it lands at home with work left and says so; `--resume DIR` then
+  // flies a new sortie on a fresh pack from the checkpoint and finishes the mission — the same mission: its
+  // clock, path, log and digest continue the first run's. Resumed twice from copies of the same checkpoint, it
+  // flies the same trajectory.
+  const test::TempDir dir("ballast-mission-resume");
+  const std::filesystem::path scenario = dir.path() / "two_rooms_small_pack.yaml";
+  {
+    std::ofstream f(scenario);
+    f << slurp(test::source_dir() / "tests" / "integration" / "mission" / "scenarios" / "two_rooms.yaml")
+      << "battery: {capacity_mah: 2500}\n";
+  }
+  const std::filesystem::path out = dir.path() / "run";
+  const ProgramRun first =
+      run_mission("--scenario " + scenario.string() + " --out " + out.string() + " --res 0.1 --battery-swaps 0 --quiet",
+                  dir.path());
+  std::printf("%s", first.out.c_str());
+  EXPECT_NE(first.exit_code, 0) << "the mission is not complete after one sortie";
+  const nlohmann::json r1 = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_FALSE(r1.at("completed").get<bool>());
+  EXPECT_NE(r1.at("reason").get<std::string>().find("battery"), std::string::npos) << r1.at("reason");
+  EXPECT_LT(r1.at("compartments_inspected").get<int>(), 2);
+  EXPECT_TRUE(r1.at("returned_home").get<bool>());
+  EXPECT_EQ(r1.at("sorties"), 1);
+  ASSERT_TRUE(std::filesystem::exists(out / "checkpoint" / "state.json"));
+  const std::size_t first_events = events_of(out).size();
+  ASSERT_GT(first_events, 5U);
+
+  const std::filesystem::path copy = dir.path() / "copy";
+  std::filesystem::copy(out, copy, std::filesystem::copy_options::recursive);
+  const ProgramRun resumed = run_mission("--resume " + out.string() + " --battery-swaps 6 --quiet", dir.path());
+  std::printf("%s", resumed.out.c_str());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
+  const nlohmann::json r2 = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_TRUE(r2.at("completed").get<bool>()) << r2.at("reason");
+  EXPECT_EQ(r2.at("scenario"), "two_rooms");
+  EXPECT_EQ(r2.at("seed"), r1.at("seed"));
+  EXPECT_EQ(r2.at("compartments_inspected"), 2);
+  EXPECT_TRUE(r2.at("returned_home").get<bool>());
+  EXPECT_EQ(r2.at("collisions"), 0);
+  EXPECT_GE(r2.at("sorties").get<int>(), 2);
+  EXPECT_GE(r2.at("manholes_traversed").get<int>(), r1.at("manholes_traversed").get<int>());
+  EXPECT_EQ(r2.at("manholes_traversed"), 1) << "the manhole found in the first run is a known passage now";
+  // One mission: the clock, the path and the log go on from the first run's.
+  EXPECT_GT(r2.at("mission_time_s").get<double>(), r1.at("mission_time_s").get<double>());
+  EXPECT_GT(r2.at("path_length_m").get<double>(), r1.at("path_length_m").get<double>());
+  EXPECT_GT(r2.at("true_coverage").get<double>(), r1.at("true_coverage").get<double>());
+  EXPECT_NE(r2.at("trajectory_digest"), r1.at("trajectory_digest"));
+  const nlohmann::json events = events_of(out);
+  ASSERT_GT(events.size(), first_events);
+  EXPECT_EQ(count_kind(events, "resume"), 1U);
+  EXPECT_EQ(events[first_events].at("kind"), "resume") << "the resumed run's log follows the first run's";
+  for (std::size_t i = 1; i < events.size(); ++i) {
+    EXPECT_GE(events[i].at("t_s").get<double>() + 1e-6, events[i - 1].at("t_s").get<double>()) << "event " << i;
+  }
+  EXPECT_GE(count_kind(events, "inspected"), 2U);
+  // path.csv: one header, then the first run's rows and the resumed run's after them, in time order.
+  std::ifstream path(out / "path.csv");
+  std::string row;
+  std::getline(path, row);
+  EXPECT_EQ(row.rfind("t_s,", 0), 0U) << row;
+  double last_t = -1.0;
+  std::size_t rows = 0;
+  std::size_t after_first = 0;
+  while (std::getline(path, row)) {
+    const double t = std::stod(row.substr(0, row.find(',')));
+    EXPECT_GT(t, last_t) << "row " << rows << ": " << row;
+    last_t = t;
+    ++rows;
+    after_first += t > r1.at("mission_time_s").get<double>() + 1.0 ? 1U : 0U;
+  }
+  EXPECT_GT(after_first, 100U) << "the resumed run's 10 Hz rows follow the first run's";
+  EXPECT_GT(rows, after_first + 100U);
+
+  // The same checkpoint resumed again: the same flight, bit for bit.
+  const ProgramRun again = run_mission("--resume " + copy.string() + " --battery-swaps 6 --quiet", dir.path());
+  ASSERT_EQ(again.exit_code, 0) << again.err << again.out;
+  const nlohmann::json r3 = nlohmann::json::parse(slurp(copy / "report.json"));
+  EXPECT_EQ(r3.at("trajectory_digest"), r2.at("trajectory_digest"));
+  EXPECT_EQ(r3.at("mission_time_s"), r2.at("mission_time_s"));
+}
+
 TEST(MissionProgram, ABadScenarioFileIsRefusedWithItsLineAndExitCode2) {
   const test::TempDir dir("ballast-mission-bad");
   {
