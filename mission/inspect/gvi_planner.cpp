@@ -8,6 +8,7 @@
 #include <numbers>
 #include <string>
 
+#include "mission/inspect/tour_flight.hpp"
 #include "mission/tsp/solver.hpp"
 
 namespace ballast::mission {
@@ -115,6 +116,11 @@ Status validate(const GviConfig& c) {
   if (!(c.corner_overshoot_m >= 0.0) || !std::isfinite(c.corner_overshoot_m)) {
     return bad("corner_overshoot_m", ">= 0", c.corner_overshoot_m);
   }
+  if (c.refine_order_passes < 0) return bad("refine_order_passes", ">= 0", c.refine_order_passes);
+  if (c.refine_order_neighbours < 1) return bad("refine_order_neighbours", ">= 1", c.refine_order_neighbours);
+  if (c.refine_order_passes > 0) {
+    if (Status g = validate(c.order_guidance); !g.ok()) return Status(Error{"gvi.order_" + g.error().message});
+  }
   if (!(c.viewpoint_dwell_s >= 0.0) || !std::isfinite(c.viewpoint_dwell_s)) {
     return bad("viewpoint_dwell_s", ">= 0", c.viewpoint_dwell_s);
   }
@@ -140,6 +146,7 @@ GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
   // check) a sim18 K1 flight took 158.1 s for 174.3 s at 89.31 % for 88.29 %, but in exp2 the vehicle ran 0.3 m
   // off a rounded diagonal leg and passed 0.012 m from a wall longitudinal (docs/planning.md).
   c.yaw_rate_radps = 0.7;
+  c.refine_order_passes = 20;
   c.stop_at_viewpoints = false;
   c.viewpoint_dwell_s = 0.0;
   return c;
@@ -407,15 +414,58 @@ ExtensionStats extend_graph(const map::VoxelMap& map, const map::Aabb& box, cons
 // ---- line 4 ---------------------------------------------------------------------------------------------
 
 GainScratch::GainScratch(std::size_t voxel_count, std::size_t camera_rays, std::size_t max_box_voxels)
-    : visible_(voxel_count, camera_rays), element_of_local_(max_box_voxels, -1) {
+    : visible_(voxel_count, camera_rays),
+      element_of_local_(max_box_voxels, -1),
+      voxel_count_(voxel_count),
+      camera_rays_(camera_rays) {
   touched_.reserve(max_box_voxels / 8);
   members_.reserve(camera_rays);
 }
 
+namespace {
+
+// One viewpoint's VisualGain into `visible` (cleared by the query).
+void gain_of(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
+             const Viewpoint& viewpoint, const GviConfig& config, map::VoxelSet& visible) {
+  const Pose camera = camera_pose(viewpoint, config);
+  const double within_m = config.delta_max_m - config.gain_distance_margin_m;
+  if (config.gains_by_face) {
+    map::visual_gain_faces(map, rays, camera, within_m, vc, visible);
+  } else {
+    map::visual_gain(map, rays, camera, within_m, vc, visible);
+  }
+}
+
+struct ParallelGains {
+  const map::VoxelMap* map;
+  const map::CameraRays* rays;
+  const map::SurfaceFilter* vc;
+  std::span<const Viewpoint> viewpoints;
+  std::span<const std::uint8_t> active;
+  const GviConfig* config;
+  std::vector<map::VoxelSet>* sets;  // one per task
+  std::vector<std::vector<map::VoxelIndex>>* hits;
+  std::size_t tasks;
+
+  static void run(void* context, std::size_t task) {
+    const auto& job = *static_cast<const ParallelGains*>(context);
+    map::VoxelSet& visible = (*job.sets)[task];
+    for (std::size_t i = task; i < job.viewpoints.size(); i += job.tasks) {
+      std::vector<map::VoxelIndex>& out = (*job.hits)[i];
+      out.clear();
+      if (i >= job.active.size() || job.active[i] == 0) continue;
+      gain_of(*job.map, *job.rays, *job.vc, job.viewpoints[i], *job.config, visible);
+      out.assign(visible.indices().begin(), visible.indices().end());
+    }
+  }
+};
+
+}  // namespace
+
 void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
                           const map::Aabb& box, std::span<const Viewpoint> viewpoints,
                           std::span<const std::uint8_t> active, const GviConfig& config, GainScratch& scratch,
-                          CoverSets& out, std::vector<map::VoxelIndex>* element_voxels) {
+                          CoverSets& out, std::vector<map::VoxelIndex>* element_voxels, map::TaskRunner* runner) {
   out.clear();
   if (element_voxels != nullptr) element_voxels->clear();
   for (const std::uint32_t local : scratch.touched_) scratch.element_of_local_[local] = -1;
@@ -427,17 +477,30 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
   assert(ibox.voxel_count() * per_voxel <= scratch.element_of_local_.size());
   const map::Index3 d = ibox.dims();
   std::uint32_t next_element = 0;
+  // The rays in parallel (each viewpoint's hits kept), the numbering below in viewpoint order either way.
+  const std::size_t tasks = runner != nullptr ? std::min(runner->concurrency(), viewpoints.size()) : 1;
+  const bool parallel = tasks > 1 && !ibox.empty();
+  if (parallel) {
+    while (scratch.worker_visible_.size() + 1 < tasks) {
+      scratch.worker_visible_.emplace_back(scratch.voxel_count_, scratch.camera_rays_);
+    }
+    std::vector<map::VoxelSet> sets;
+    sets.reserve(tasks);
+    sets.push_back(std::move(scratch.visible_));
+    for (std::size_t t = 1; t < tasks; ++t) sets.push_back(std::move(scratch.worker_visible_[t - 1]));
+    if (scratch.hits_.size() < viewpoints.size()) scratch.hits_.resize(viewpoints.size());
+    ParallelGains job{&map, &rays, &vc, viewpoints, active, &config, &sets, &scratch.hits_, tasks};
+    runner->run(tasks, &ParallelGains::run, &job);
+    scratch.visible_ = std::move(sets[0]);
+    for (std::size_t t = 1; t < tasks; ++t) scratch.worker_visible_[t - 1] = std::move(sets[t]);
+  }
   for (std::size_t i = 0; i < viewpoints.size(); ++i) {
     scratch.members_.clear();
     if (i < active.size() && active[i] != 0 && !ibox.empty()) {
-      const Pose camera = camera_pose(viewpoints[i], config);
-      const double within_m = config.delta_max_m - config.gain_distance_margin_m;
-      if (config.gains_by_face) {
-        map::visual_gain_faces(map, rays, camera, within_m, vc, scratch.visible_);
-      } else {
-        map::visual_gain(map, rays, camera, within_m, vc, scratch.visible_);
-      }
-      for (const map::VoxelIndex e : scratch.visible_.indices()) {
+      if (!parallel) gain_of(map, rays, vc, viewpoints[i], config, scratch.visible_);
+      const std::span<const map::VoxelIndex> hits =
+          parallel ? std::span<const map::VoxelIndex>(scratch.hits_[i]) : scratch.visible_.indices();
+      for (const map::VoxelIndex e : hits) {
         const map::VoxelIndex v = e / per_voxel;  // an element: a voxel, or a voxel's face
         const map::Index3 c = grid.unlinear(v);
         if (!ibox.contains(c)) continue;  // another compartment's surface, seen through an opening
@@ -516,8 +579,28 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
   const auto tour = tsp::solve_open_path(out.tsp_costs, 0, budget, config.seed);
   out.order = tour.order;
   out.tsp_cost = tour.cost;
-  out.cost_m = tsp::open_path_cost(out.costs_m, out.order);
   out.tsp_iterations = tour.iterations;
+  if (config.refine_order_passes > 0 && config.yaw_rate_radps > 0.0 && !config.stop_at_viewpoints) {
+    // The order by the flight guidance will make of it: corner speeds, braking, the legs' yaw caps.
+    std::vector<Eigen::Vector3d> positions(k);
+    std::vector<double> yaws(k, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t i = 0; i < k; ++i) {
+      positions[i] = graph.position(out.selected[i]);
+      if (out.node_viewpoints[i] >= 0) yaws[i] = viewpoints[static_cast<std::size_t>(out.node_viewpoints[i])].yaw_rad;
+    }
+    TourFlightModel model;
+    model.guidance = config.order_guidance;
+    model.yaw_rate_radps = config.yaw_rate_radps;
+    model.min_fly_through_mps = kMinFlyThroughSpeedMps;
+    const TourNodes nodes{positions, yaws, &out.costs_m};
+    const TourRefineStats refined =
+        refine_tour(model, nodes, out.order, config.refine_order_passes, config.refine_order_neighbours);
+    out.tsp_flight_model_s = refined.before_s;
+    out.flight_model_s = refined.after_s;
+    out.refine_moves = refined.moves;
+    out.tsp_cost = tsp::open_path_cost(out.tsp_costs, out.order);
+  }
+  out.cost_m = tsp::open_path_cost(out.costs_m, out.order);
   return out;
 }
 
@@ -752,7 +835,7 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   }
 
   compute_visual_gains(map, rays, vc, gain_box(prior, config_), viewpoints_, reachable_, config_, gain_scratch_, gains_,
-                       &element_voxels_);
+                       &element_voxels_, runner_);
   lap(GviStage::kGains);
   const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
   lap(GviStage::kCover);

@@ -32,12 +32,14 @@
 #include "core/result.hpp"
 #include "core/time.hpp"
 #include "mission/guidance/path.hpp"
+#include "mission/guidance/path_follower.hpp"
 #include "mission/inspect/inspection_graph.hpp"
 #include "mission/inspect/set_cover.hpp"
 #include "mission/map/esdf.hpp"
 #include "mission/map/grid.hpp"
 #include "mission/map/queries.hpp"
 #include "mission/map/sensor_models.hpp"
+#include "mission/map/task_runner.hpp"
 #include "mission/map/voxel_map.hpp"
 #include "mission/tsp/cost_matrix.hpp"
 
@@ -106,6 +108,13 @@ struct GviConfig {
   double order_accel_mps2 = 0.0;
   std::int64_t tsp_iterations = 2000;  ///< ≥ 0: perturbation rounds (binding: reproducible order)
   TimeNs tsp_time_ns = 5 * kNsPerS;    ///< > 0: safety limit on the solver's wall time
+  /// ≥ 0, with yaw_rate_radps > 0 and viewpoints flown through: sweeps of refine_tour after the TSP, which
+  /// reorders the viewpoints by the time `order_guidance` takes to fly the tour (corner speeds by the angle at
+  /// each viewpoint, acceleration and braking; mission/inspect/tour_flight.hpp). 0 = the TSP's order as is.
+  std::int32_t refine_order_passes = 0;
+  std::int32_t refine_order_neighbours = 10;  ///< > 0: each node's nearest others tried by the refinement's moves
+  /// The guidance that will fly the path (its speed, accelerations and corner arcs), for the refinement's model.
+  GuidanceConfig order_guidance;
   // ── line 13: path ──
   bool shortcut = true;  ///< straighten each leg between viewpoints where the swept box stays free
   /// true: every viewpoint is a stop (reach position and yaw, dwell) — the paper. false: viewpoints are flown
@@ -208,21 +217,31 @@ class GainScratch {
  private:
   friend void compute_visual_gains(const map::VoxelMap&, const map::CameraRays&, const map::SurfaceFilter&,
                                    const map::Aabb&, std::span<const Viewpoint>, std::span<const std::uint8_t>,
-                                   const GviConfig&, GainScratch&, CoverSets&, std::vector<map::VoxelIndex>*);
+                                   const GviConfig&, GainScratch&, CoverSets&, std::vector<map::VoxelIndex>*,
+                                   map::TaskRunner*);
   map::VoxelSet visible_;
   std::vector<std::int32_t> element_of_local_;  // box-local voxel → element id, -1 = none yet
   std::vector<std::uint32_t> touched_;          // box-local voxels given an id (to reset)
   std::vector<std::uint32_t> members_;
+  // With a TaskRunner: one set per concurrent task beyond the first, and each viewpoint's hits until they are
+  // numbered in viewpoint order (so the sets do not depend on how the work was split).
+  std::vector<map::VoxelSet> worker_visible_;
+  std::vector<std::vector<map::VoxelIndex>> hits_;
+  std::size_t voxel_count_ = 0;
+  std::size_t camera_rays_ = 0;
 };
 
 /// Line 4. Set i of `out` = the V_C voxels inside `box` (gain_box()) that viewpoint i's camera (body pose ∘
 /// body_to_camera) sees unseen-within-δ_max (map::visual_gain), as dense element ids; viewpoints with active[i] == 0
 /// get an empty set. `element_voxels` (optional) receives element id → map voxel. Fails only through the preconditions:
-/// the scratch fits the map, the box fits the scratch (asserted in debug builds).
+/// the scratch fits the map, the box fits the scratch (asserted in debug builds). With a `runner` of concurrency
+/// > 1 the viewpoints' rays are cast in that many tasks (interleaved viewpoints); the result is the same, element
+/// for element, as without.
 void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
                           const map::Aabb& box, std::span<const Viewpoint> viewpoints,
                           std::span<const std::uint8_t> active, const GviConfig& config, GainScratch& scratch,
-                          CoverSets& out, std::vector<map::VoxelIndex>* element_voxels = nullptr);
+                          CoverSets& out, std::vector<map::VoxelIndex>* element_voxels = nullptr,
+                          map::TaskRunner* runner = nullptr);
 
 struct VisitOrder {
   std::vector<VertexId> selected;             ///< the TSP's nodes: [0] the robot, then the chosen viewpoints' vertices
@@ -234,6 +253,11 @@ struct VisitOrder {
   double cost_m = 0.0;           ///< open-path length of `order` over costs_m
   double tsp_cost = 0.0;         ///< open-path cost of `order` over tsp_costs
   std::int64_t tsp_iterations = 0;
+  /// With refine_order_passes > 0: the modelled flight (tour_flight_time_s, s) of the TSP's order and of `order`
+  /// after the refinement, and the refinement's improving moves. 0 without.
+  double tsp_flight_model_s = 0.0;
+  double flight_model_s = 0.0;
+  std::int32_t refine_moves = 0;
 };
 
 /// The flying time (s) line 12 counts for a leg of distance_m: distance_m / nominal_speed_mps, or with
@@ -321,6 +345,9 @@ class GviPlanner {
   /// A clock (ns) to time the stages with (GviStats::stage_ns); empty = no timing. The plan itself never
   /// depends on it.
   void set_clock(std::function<TimeNs()> now_ns) { now_ns_ = std::move(now_ns); }
+  /// Workers for line 4 (the gains: most of a plan's time); nullptr = the calling thread only. The plan is the
+  /// same either way. The runner must outlive the planner's plan() calls.
+  void set_task_runner(map::TaskRunner* runner) { runner_ = runner; }
   // The last plan's intermediate products (tests, telemetry, the benchmark).
   [[nodiscard]] const std::vector<Viewpoint>& viewpoints() const { return viewpoints_; }
   [[nodiscard]] const std::vector<std::uint8_t>& reachable() const { return reachable_; }
@@ -344,6 +371,7 @@ class GviPlanner {
   std::vector<map::VoxelIndex> element_voxels_;
   std::vector<ShortestPaths> trees_;
   std::function<TimeNs()> now_ns_;
+  map::TaskRunner* runner_ = nullptr;
 };
 
 }  // namespace ballast::mission

@@ -151,6 +151,12 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   if (!config.gvi_as_given) {
     r->config_.gvi = mission::with_mission_settings(r->config_.gvi, harness.map().grid().resolution_m());
   }
+  // The order refinement models the guidance GVI flights are flown with (inspect(): the corner arcs).
+  r->config_.gvi.order_guidance = harness.guidance();
+  r->config_.gvi.order_guidance.corner_blend_m = config.gvi_corner_blend_m;
+  r->config_.gvi.order_guidance.corner_blend_tolerance_m = config.gvi_corner_blend_tolerance_m;
+  r->config_.gvi.order_guidance.max_lateral_accel_mps2 = config.gvi_lateral_accel_mps2;
+  if (config.gvi_max_accel_mps2 > 0.0) r->config_.gvi.order_guidance.max_accel_mps2 = config.gvi_max_accel_mps2;
   if (Status s = mission::validate(r->config_.gvi); !s.ok()) return Error{"mission: " + s.error().message};
   map::CameraModel gain_camera = harness.camera_rays().model();
   gain_camera.pixel_step_px = config.gvi_gain_pixel_step;
@@ -834,6 +840,7 @@ mission::Event MissionRunner::inspect() {
     emit("inspection_failed", ids_[c] + ": " + planner.error().message);
     return mission::Event::kInspectionFailed;
   }
+  planner->set_task_runner(h_.task_runner());  // the mapping workers are idle while the planner runs
   map::SurfaceFilter vc;
   if (!h_.scenario().mission.inspect_floor) {
     vc.exclude_z_band(prior.min_m.z() - 10.0, prior.min_m.z() + 1.5 * h_.map().grid().resolution_m());

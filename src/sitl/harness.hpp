@@ -108,6 +108,9 @@ class Harness {
   [[nodiscard]] const Pose& body_to_lidar() const;
   [[nodiscard]] const Pose& body_to_camera() const;
   [[nodiscard]] const map::RobotBox& robot_box() const { return robot_box_; }
+  /// The workers of `mapping_threads` (nullptr with one thread), for the other data-parallel work of the stack
+  /// between mapping steps (the GVI planner's gains).
+  [[nodiscard]] map::TaskRunner* task_runner() const { return map_runner_.get(); }
   [[nodiscard]] const sim::Scenario& scenario() const;
   [[nodiscard]] sim::Blueprint blueprint() const;
 

@@ -8,7 +8,10 @@
 //              open-path TSP order's tour_m (both without shortcutting; path_m is the flown path, with
 //              shortcuts). ms is the median of --repeat plans; stage times are of the median run.
 //
-//   build/bin/ballast-bench gvi [--scenario NAME] [--compartment ID] [--resolution M] [--repeat N]
+//   `mission_threads` is the mission configuration again with its gains on --threads workers (rt::WorkerPool,
+//   default 2): the same plan (checked: same_plan), its time against the one-thread `mission` row.
+//
+//   build/bin/ballast-bench gvi [--scenario NAME] [--compartment ID] [--resolution M] [--repeat N] [--threads N]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,7 +26,9 @@
 
 #include "bench/bench_registry.hpp"
 #include "mission/inspect/gvi_planner.hpp"
+#include "mission/map/task_runner.hpp"
 #include "mission/map/voxel_map.hpp"
+#include "rt/worker_pool.hpp"
 #include "sim/ground_truth.hpp"
 #include "sim/lidar.hpp"
 #include "sim/scenario.hpp"
@@ -69,6 +74,17 @@ struct Options {
   std::string compartment = "K1";
   double resolution_m = 0.05;
   int repeat = 5;
+  int threads = 2;
+};
+
+class PoolRunner final : public map::TaskRunner {
+ public:
+  explicit PoolRunner(std::size_t threads) : pool_(threads) {}
+  [[nodiscard]] std::size_t concurrency() const override { return pool_.concurrency(); }
+  void run(std::size_t count, TaskFn fn, void* context) override { pool_.run(count, fn, context); }
+
+ private:
+  rt::WorkerPool pool_;
 };
 
 int fail(const std::string& message) {
@@ -89,9 +105,11 @@ int run_gvi_bench(const std::vector<std::string>& args) {
       o.resolution_m = std::stod(args[++i]);
     } else if (a == "--repeat" && has_value) {
       o.repeat = std::max(1, std::stoi(args[++i]));
+    } else if (a == "--threads" && has_value) {
+      o.threads = std::clamp(std::stoi(args[++i]), 1, 16);
     } else {
       return fail("unknown or incomplete argument '" + a +
-                  "' (use --scenario NAME --compartment ID --resolution M --repeat N)");
+                  "' (use --scenario NAME --compartment ID --resolution M --repeat N --threads N)");
     }
   }
 
@@ -180,13 +198,18 @@ int run_gvi_bench(const std::vector<std::string>& args) {
   coarse.pixel_step_px = 12;  // the mission's gain rays (with_mission_settings)
   auto coarse_rays = map::CameraRays::create(coarse);
   if (!coarse_rays.ok()) return fail(coarse_rays.error().message);
-  for (const auto& [config_name, planner_config] :
-       {std::pair<const char*, mission::GviConfig>{"paper", config}, {"mission", mission_config}}) {
+  PoolRunner pool(static_cast<std::size_t>(o.threads));
+  mission::GviPlan one_thread_plan;
+  for (const auto& [config_name, planner_config] : {std::pair<const char*, mission::GviConfig>{"paper", config},
+                                                    {"mission", mission_config},
+                                                    {"mission_threads", mission_config}}) {
+    const bool threaded = std::string(config_name) == "mission_threads";
     const map::CameraRays& plan_rays = std::string(config_name) == "paper" ? *rays : *coarse_rays;
     auto planner = mission::GviPlanner::create(voxel_map.grid(), prior.size_m(), plan_rays.directions_camera().size(),
                                                planner_config);
     if (!planner.ok()) return fail(planner.error().message);
     planner->set_clock(steady_now_ns);
+    if (threaded) planner->set_task_runner(&pool);
     std::vector<std::pair<double, mission::GviPlan>> runs;
     for (int r = 0; r < o.repeat; ++r) {
       const auto t0 = Clock::now();
@@ -197,6 +220,10 @@ int run_gvi_bench(const std::vector<std::string>& args) {
     }
     std::sort(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     const auto& [ms, plan] = runs[runs.size() / 2];
+    if (std::string(config_name) == "mission") one_thread_plan = plan;
+    const bool same_plan = plan.visit_viewpoints == one_thread_plan.visit_viewpoints &&
+                           plan.stats.covered_voxels == one_thread_plan.stats.covered_voxels &&
+                           plan.stats.path_m == one_thread_plan.stats.path_m;
     const double nn_m = nearest_neighbour_cost(plan.order.costs_m);
     std::string stages;
     for (std::size_t s = 0; s < plan.stats.stage_ns.size(); ++s) {
@@ -212,7 +239,9 @@ int run_gvi_bench(const std::vector<std::string>& args) {
               << ",\"covered_voxels\":" << plan.stats.covered_voxels << ",\"selected\":" << plan.stats.selected
               << ",\"path_m\":" << num(plan.stats.path_m, 2) << ",\"tour_m\":" << num(plan.order.cost_m, 2)
               << ",\"nn_path_m\":" << num(nn_m, 2) << ",\"nn_over_tour\":" << num(nn_m / plan.order.cost_m, 3)
-              << ",\"ms\":" << num(ms, 1) << ",\"stages_ms\":{" << stages << "}}\n";
+              << ",\"ms\":" << num(ms, 1) << ",\"threads\":" << (threaded ? o.threads : 1)
+              << (threaded ? std::string(",\"same_plan\":") + (same_plan ? "true" : "false") : std::string())
+              << ",\"stages_ms\":{" << stages << "}}\n";
   }
   return 0;
 }

@@ -98,6 +98,13 @@ const Variant kVariants[] = {
      [](mission::GviConfig& c) { rounded(c, 0.2, 2, 0.0, 0.5); }},
     {"round_0.1_yaw_0.6", "mission with corners rounded 0.1 m back, 2 passes, legs capped for 0.6 rad/s",
      [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.0, 0.6); }},
+    {"refined", "mission with the TSP's order refined by the modelled flight (refine_order_passes 20)",
+     [](mission::GviConfig& c) { c.refine_order_passes = 20; }},
+    {"refined_2opt_k20", "refined with 20 neighbours per node",
+     [](mission::GviConfig& c) {
+       c.refine_order_passes = 20;
+       c.refine_order_neighbours = 20;
+     }},
     {"round_0.2x3", "mission with corners rounded 0.2 m back, 3 passes",
      [](mission::GviConfig& c) { rounded(c, 0.2, 3, 0.0, 0.7); }},
 };
@@ -197,6 +204,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     guidance.corner_blend_tolerance_m = blend_tolerance;
     if (Status g = harness.set_guidance(guidance); !g.ok()) return fail(g.error().message);
     mission::GviConfig config = test::gvi::mission_config(harness);
+    config.order_guidance = guidance;  // what flies the path (for the variants that refine the order by it)
     v.apply(config);
     const test::gvi::Inspection r = test::gvi::inspect(harness, *index, config, passes);
     test::gvi::print(harness, compartment, r);
@@ -213,17 +221,18 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       selected += pass.stats.selected;
       stops += pass.stops;
       max_track_m = std::max(max_track_m, pass.flight.max_tracking_error_m);
-      char line[640];
+      char line[768];
       std::snprintf(line, sizeof line,
                     "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
                     "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
                     "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
-                    "\"turn_rad\":%.1f,\"max_track_m\":%.3f,\"closest_m\":%.3f,\"corner_sharpness\":%.1f,"
+                    "\"turn_rad\":%.1f,\"model_s\":%.1f,\"tsp_model_s\":%.1f,\"max_track_m\":%.3f,\"closest_m\":%.3f,"
+                    "\"corner_sharpness\":%.1f,"
                     "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
                     flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
-                    max_track_m, harness.simulator().min_clearance_m(), corner_sharpness, max_accel, lateral_accel,
-                    corner_blend, blend_tolerance);
+                    pass.flight_model_s, pass.tsp_flight_model_s, max_track_m, harness.simulator().min_clearance_m(),
+                    corner_sharpness, max_accel, lateral_accel, corner_blend, blend_tolerance);
       std::cout << line << "\n" << std::flush;
     }
   }

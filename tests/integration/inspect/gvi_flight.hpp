@@ -158,8 +158,10 @@ struct Pass {
   mission::GviStats stats;
   std::size_t waypoints = 0;
   std::size_t stops = 0;
-  double tsp_cost = 0.0;        ///< the ordering's objective (s with a yaw rate, m without)
-  double turn_total_rad = 0.0;  ///< Σ |Δyaw| between consecutive viewpoint visits
+  double tsp_cost = 0.0;            ///< the ordering's objective (s with a yaw rate, m without)
+  double tsp_flight_model_s = 0.0;  ///< with refine_order_passes: the TSP order's modelled flight (s)
+  double flight_model_s = 0.0;      ///< ... and the flown order's
+  double turn_total_rad = 0.0;      ///< Σ |Δyaw| between consecutive viewpoint visits
   double max_waypoint_z_m = -std::numeric_limits<double>::infinity();
   /// Every segment of the path passed the swept-box check on the map when planned. The first may pass with
   /// the bare box (no margin) when the robot starts within its margin of a surface: build_graph's rule.
@@ -231,6 +233,8 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
     }
     p.waypoints = plan->path.size();
     p.tsp_cost = plan->order.tsp_cost;
+    p.tsp_flight_model_s = plan->order.tsp_flight_model_s;
+    p.flight_model_s = plan->order.flight_model_s;
     for (std::size_t v = 1; v < plan->visit_waypoints.size(); ++v) {
       p.turn_total_rad += std::abs(ballast::wrap_angle_rad(plan->path[plan->visit_waypoints[v]].yaw_rad -
                                                            plan->path[plan->visit_waypoints[v - 1]].yaw_rad));

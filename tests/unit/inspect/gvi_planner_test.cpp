@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <set>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -549,6 +550,52 @@ TEST(GviPlan, SameSeedSamePlanBitForBit) {
     EXPECT_EQ(a.plan.path[i].yaw_rad, b.plan.path[i].yaw_rad);
   }
   EXPECT_EQ(a.plan.visit_viewpoints, b.plan.visit_viewpoints);
+}
+
+// A TaskRunner on plain threads, started per run (the mission's is the rt worker pool).
+class ThreadRunner final : public map::TaskRunner {
+ public:
+  explicit ThreadRunner(std::size_t threads) : threads_(threads) {}
+  [[nodiscard]] std::size_t concurrency() const override { return threads_; }
+  void run(std::size_t count, TaskFn fn, void* context) override {
+    ++runs;
+    std::vector<std::thread> workers;
+    for (std::size_t i = 0; i < count; ++i) workers.emplace_back([=] { fn(context, i); });
+    for (std::thread& t : workers) t.join();
+  }
+  int runs = 0;
+
+ private:
+  std::size_t threads_;
+};
+
+TEST(GviPlan, GainsOnSeveralWorkersAreTheOneThreadGainsElementForElement) {
+  GviConfig c = test::room_gvi_config();
+  c.yaws_per_point = 4;  // several headings per point: more sets, more for the split to get wrong
+  const RoomPlan one = plan_room(c);
+  map::VoxelMap m = make_map(room_config(kRes));
+  test::map_scene::BoxWorld w = room_world();
+  w.obstacles.push_back({{1.8, 1.8, 0.0}, {2.2, 2.2, 3.0}});  // plan_room's pillar
+  paint_world(m, w);
+  const map::CameraRays rays = test::coarse_camera();
+  for (const std::size_t threads : {2U, 3U}) {
+    auto planner = GviPlanner::create(m.grid(), kRoom.size_m(), rays.directions_camera().size(), c);
+    ASSERT_TRUE(planner.ok());
+    ThreadRunner runner(threads);
+    planner->set_task_runner(&runner);
+    auto plan = planner->plan(m, rays, test::all_but_floor(), kRoom, {1.0, 1.0, 1.2});
+    ASSERT_TRUE(plan.ok()) << plan.error().message;
+    EXPECT_EQ(runner.runs, 1) << "line 4 went to the workers";
+    const CoverSets& a = one.planner.gain_sets();
+    const CoverSets& b = planner->gain_sets();
+    ASSERT_EQ(a.set_count(), b.set_count());
+    EXPECT_EQ(a.element_count, b.element_count);
+    EXPECT_EQ(a.offsets, b.offsets);
+    EXPECT_EQ(a.elements, b.elements);
+    EXPECT_EQ(one.planner.gain_voxels(), planner->gain_voxels());
+    EXPECT_EQ(one.plan.visit_viewpoints, plan->visit_viewpoints);
+    EXPECT_EQ(one.plan.stats.covered_voxels, plan->stats.covered_voxels);
+  }
 }
 
 TEST(GviPlan, TspOrderIsShorterThanTheGreedySelectionOrder) {
