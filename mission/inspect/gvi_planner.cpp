@@ -121,6 +121,10 @@ Status validate(const GviConfig& c) {
   if (c.refine_order_passes > 0) {
     if (Status g = validate(c.order_guidance); !g.ok()) return Status(Error{"gvi.order_" + g.error().message});
   }
+  if (c.path_sample_min_hits < 1) return bad("path_sample_min_hits", ">= 1", c.path_sample_min_hits);
+  if (!(c.path_sample_spacing_m > 0.0) || !std::isfinite(c.path_sample_spacing_m)) {
+    return bad("path_sample_spacing_m", "> 0", c.path_sample_spacing_m);
+  }
   if (!(c.viewpoint_dwell_s >= 0.0) || !std::isfinite(c.viewpoint_dwell_s)) {
     return bad("viewpoint_dwell_s", ">= 0", c.viewpoint_dwell_s);
   }
@@ -800,6 +804,138 @@ Result<GviPlanner> GviPlanner::create(const map::GridGeometry& grid, const Eigen
   return planner;
 }
 
+std::vector<std::size_t> GviPlanner::prune_by_path(const map::VoxelMap& map, const map::CameraRays& rays,
+                                                   const map::SurfaceFilter& vc, const map::Aabb& prior,
+                                                   const VisitOrder& order, std::span<const std::int32_t> greedy_order,
+                                                   GviStats& stats) {
+  const std::size_t m = order.order.size();
+  std::vector<std::size_t> visit(m);  // position in the tour → node
+  for (std::size_t p = 0; p < m; ++p) visit[p] = static_cast<std::size_t>(order.order[p]);
+  std::vector<std::size_t> keep;
+  // The path as it would be flown, to sample the legs on.
+  std::vector<std::size_t> visit_waypoints;
+  const Path path = compute_gvi_path(map, graph_, viewpoints_, order, trees_, config_, &visit_waypoints);
+  if (visit_waypoints.size() + 1 != m) {
+    keep.assign(visit.begin(), visit.end());
+    return keep;
+  }
+  // Element lookup: the gains' box-local index → element id, as compute_visual_gains left it.
+  const map::GridGeometry& grid = map.grid();
+  const map::IndexBox ibox = grid.index_box_of(gain_box(prior, config_));
+  const map::Index3 d = ibox.dims();
+  const std::uint32_t per_voxel = config_.gains_by_face ? map::VoxelMap::kFaces : 1U;
+  const auto element_of = [&](map::VoxelIndex e) -> std::int32_t {
+    const map::Index3 c = grid.unlinear(e / per_voxel);
+    if (!ibox.contains(c)) return -1;
+    const auto local =
+        static_cast<std::uint32_t>((c.x - ibox.min.x) + d.x * ((c.y - ibox.min.y) + d.y * (c.z - ibox.min.z))) *
+            per_voxel +
+        e % per_voxel;
+    return gain_scratch_.element_of_local_[local];
+  };
+  // Each leg's elements (leg p arrives at tour position p; the first, from the robot's unknown heading, is not
+  // sampled), the heading turning evenly from the previous viewpoint's to the next one's.
+  const std::size_t elements = gains_.element_count;
+  std::vector<std::vector<std::uint32_t>> leg_elements(m);
+  std::vector<std::uint32_t> mark(elements, 0);
+  std::vector<std::uint32_t> hits(elements, 0);
+  std::uint32_t stamp = 0;
+  const auto min_hits = static_cast<std::uint32_t>(config_.path_sample_min_hits);
+  for (std::size_t p = 2; p < m; ++p) {
+    const std::size_t from_w = visit_waypoints[p - 2];
+    const std::size_t to_w = visit_waypoints[p - 1];
+    double leg_m = 0.0;
+    for (std::size_t w = from_w + 1; w <= to_w; ++w)
+      leg_m += (path[w].position_enu_m - path[w - 1].position_enu_m).norm();
+    if (leg_m < 1.5 * config_.path_sample_spacing_m) continue;
+    const double yaw_from = viewpoints_[static_cast<std::size_t>(order.node_viewpoints[visit[p - 1]])].yaw_rad;
+    const double yaw_to = viewpoints_[static_cast<std::size_t>(order.node_viewpoints[visit[p]])].yaw_rad;
+    ++stamp;
+    std::vector<std::uint32_t>& out = leg_elements[p];
+    double along = 0.0;  // arc length at the start of segment w
+    double next_s = config_.path_sample_spacing_m;
+    for (std::size_t w = from_w + 1; w <= to_w; ++w) {
+      const Eigen::Vector3d a = path[w - 1].position_enu_m;
+      const Eigen::Vector3d b = path[w].position_enu_m;
+      const double seg = (b - a).norm();
+      while (next_s < along + seg && next_s < leg_m - 0.5 * config_.path_sample_spacing_m) {
+        Viewpoint sample;
+        sample.position_enu_m = a + (b - a) * ((next_s - along) / seg);
+        sample.yaw_rad = wrap_angle_rad(yaw_from + wrap_angle_rad(yaw_to - yaw_from) * (next_s / leg_m));
+        gain_of(map, rays, vc, sample, config_, gain_scratch_.visible_);
+        ++stats.path_samples;
+        for (const map::VoxelIndex e : gain_scratch_.visible_.indices()) {
+          const std::int32_t element = element_of(e);
+          if (element < 0) continue;
+          const auto el = static_cast<std::size_t>(element);
+          if (mark[el] != stamp) {
+            mark[el] = stamp;
+            hits[el] = 0;
+          }
+          if (++hits[el] == min_hits) out.push_back(static_cast<std::uint32_t>(element));
+        }
+        next_s += config_.path_sample_spacing_m;
+      }
+      along += seg;
+    }
+    std::sort(out.begin(), out.end());
+  }
+  // How many viewpoints and legs see each element.
+  std::vector<std::uint32_t> seen_by(elements, 0);
+  std::vector<std::size_t> position_of_viewpoint(viewpoints_.size(), 0);
+  for (std::size_t p = 1; p < m; ++p) {
+    const auto vp = static_cast<std::size_t>(order.node_viewpoints[visit[p]]);
+    position_of_viewpoint[vp] = p;
+    for (const std::uint32_t e : gains_.set(vp)) ++seen_by[e];
+    for (const std::uint32_t e : leg_elements[p]) ++seen_by[e];
+  }
+  // The tour as a linked list; arriving_leg[p] = the leg arriving at position p (m = the empty leg).
+  std::vector<std::size_t> prev(m);
+  std::vector<std::size_t> next(m);
+  std::vector<std::size_t> arriving_leg(m + 1);
+  for (std::size_t p = 0; p < m; ++p) {
+    prev[p] = p == 0 ? 0 : p - 1;
+    next[p] = p + 1;  // m = none
+    arriving_leg[p] = p;
+  }
+  leg_elements.emplace_back();  // index m: the empty leg
+  const auto has = [&](std::size_t leg, std::uint32_t e) {
+    const std::vector<std::uint32_t>& v = leg_elements[leg];
+    return std::binary_search(v.begin(), v.end(), e);
+  };
+  std::vector<std::uint8_t> dropped(m, 0);
+  std::size_t left = m - 1;
+  for (auto it = greedy_order.rbegin(); it != greedy_order.rend() && left > 1; ++it) {
+    const std::size_t p = position_of_viewpoint[static_cast<std::size_t>(*it)];
+    if (p == 0) continue;
+    const std::size_t in_leg = arriving_leg[p];
+    const std::size_t out_leg = next[p] < m ? arriving_leg[next[p]] : m;
+    std::uint32_t own = 0;
+    for (const std::uint32_t e : gains_.set(static_cast<std::size_t>(*it))) {
+      const std::uint32_t others = seen_by[e] - 1U - (has(in_leg, e) ? 1U : 0U) - (has(out_leg, e) ? 1U : 0U);
+      if (others == 0) ++own;
+    }
+    if (own >= std::max<std::uint32_t>(1, config_.min_gain_voxels)) continue;
+    for (const std::uint32_t e : gains_.set(static_cast<std::size_t>(*it))) --seen_by[e];
+    for (const std::uint32_t e : leg_elements[in_leg]) --seen_by[e];
+    if (out_leg != m) {
+      for (const std::uint32_t e : leg_elements[out_leg]) --seen_by[e];
+    }
+    dropped[p] = 1;
+    --left;
+    ++stats.pruned_by_path;
+    if (next[p] < m) {
+      arriving_leg[next[p]] = m;  // the leg that now joins the neighbours: counted as seeing nothing
+      prev[next[p]] = prev[p];
+    }
+    next[prev[p]] = next[p];
+  }
+  for (std::size_t p = 0; p < m; ++p) {
+    if (dropped[p] == 0) keep.push_back(visit[p]);
+  }
+  return keep;
+}
+
 Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays& rays, const map::SurfaceFilter& vc,
                                  const map::Aabb& prior, const Eigen::Vector3d& robot_position_enu_m) {
   if (!(map.grid() == grid_)) return Error{"gvi: the map's lattice differs from the one the planner was made for"};
@@ -857,6 +993,20 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   }
   auto order = order_vertices(graph_, viewpoints_, selected, node_viewpoints, config_, trees_);
   if (!order.ok()) return order.error();
+  if (config_.prune_seen_from_path && order->order.size() > 2) {
+    const std::vector<std::size_t> keep = prune_by_path(map, rays, vc, prior, order.value(), cover.selected, stats);
+    if (keep.size() + 1 < order->selected.size()) {
+      std::vector<VertexId> kept_vertices;
+      std::vector<std::int32_t> kept_viewpoints;
+      for (const std::size_t node : keep) {
+        kept_vertices.push_back(order->selected[node]);
+        kept_viewpoints.push_back(order->node_viewpoints[node]);
+      }
+      order = order_vertices(graph_, viewpoints_, kept_vertices, kept_viewpoints, config_, trees_);
+      if (!order.ok()) return order.error();
+      stats.selected = static_cast<std::uint32_t>(kept_vertices.size() - 1);
+    }
+  }
   plan.order = std::move(order).value();
   lap(GviStage::kOrder);
   plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_, &plan.visit_waypoints);

@@ -133,6 +133,17 @@ struct GviConfig {
   /// ≥ 0: a corner is rounded only where `robot` is free this far beyond it, straight on and along the turn's
   /// bisector: the vehicle overshoots a corner it takes at speed (0.17 m measured in exp2); 0 = no check.
   double corner_overshoot_m = 0.2;
+  // ── after line 12: what the flight between viewpoints sees ──
+  /// true: the camera frames taken on the legs between viewpoints count too. The planned path is sampled every
+  /// `path_sample_spacing_m` (the heading turning evenly from one viewpoint's to the next's along each leg, as
+  /// the legs' yaw caps make it), and, weakest first (the greedy's last picks), a viewpoint is dropped when fewer
+  /// than Γ_v,min of its elements are left that no other viewpoint and no leg but its own two sees; the new leg
+  /// that joins its neighbours is counted as seeing nothing. The rest are ordered again (line 12).
+  bool prune_seen_from_path = false;
+  double path_sample_spacing_m = 0.25;  ///< > 0: spacing of the camera poses sampled along the legs
+  /// ≥ 1: a leg sees an element when this many of its samples do (the vehicle flies near the planned path, not on
+  /// it, and its heading lags: an element seen from one sample only is a weak promise).
+  std::int32_t path_sample_min_hits = 1;
 };
 
 /// The settings the mission flies GVI with (docs/planning.md, GVI "Parameters"; measured with
@@ -222,6 +233,7 @@ class GainScratch {
   map::VoxelSet visible_;
   std::vector<std::int32_t> element_of_local_;  // box-local voxel → element id, -1 = none yet
   std::vector<std::uint32_t> touched_;          // box-local voxels given an id (to reset)
+  friend class GviPlanner;
   std::vector<std::uint32_t> members_;
   // With a TaskRunner: one set per concurrent task beyond the first, and each viewpoint's hits until they are
   // numbered in viewpoint order (so the sets do not depend on how the work was split).
@@ -313,6 +325,8 @@ struct GviStats {
   std::uint32_t covered_voxels = 0;    ///< ... that the selection sees
   std::uint32_t selected = 0;          ///< viewpoints chosen (the robot's vertex not counted)
   std::uint64_t gain_evaluations = 0;  ///< lazy-greedy re-pricings
+  std::uint32_t pruned_by_path = 0;    ///< selected viewpoints dropped by prune_seen_from_path (not in `selected`)
+  std::uint32_t path_samples = 0;      ///< camera poses sampled along the legs for it
   double path_m = 0.0;                 ///< length of the returned path
   /// Time per stage by the clock given to GviPlanner::set_clock (all 0 without one).
   std::array<TimeNs, static_cast<std::size_t>(GviStage::kCount)> stage_ns{};
@@ -358,6 +372,10 @@ class GviPlanner {
 
  private:
   GviPlanner() = default;
+  /// prune_seen_from_path: the selected nodes of `order` (robot first) that stay, in their visiting order.
+  std::vector<std::size_t> prune_by_path(const map::VoxelMap& map, const map::CameraRays& rays,
+                                         const map::SurfaceFilter& vc, const map::Aabb& prior, const VisitOrder& order,
+                                         std::span<const std::int32_t> greedy_order, GviStats& stats);
 
   GviConfig config_;
   map::GridGeometry grid_;

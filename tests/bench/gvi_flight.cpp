@@ -105,6 +105,25 @@ const Variant kVariants[] = {
        c.refine_order_passes = 20;
        c.refine_order_neighbours = 20;
      }},
+    {"prune_path", "mission with viewpoints dropped that the legs between the others already see",
+     [](mission::GviConfig& c) { c.prune_seen_from_path = true; }},
+    {"prune_path_0.15", "prune_path sampling the legs every 0.15 m",
+     [](mission::GviConfig& c) {
+       c.prune_seen_from_path = true;
+       c.path_sample_spacing_m = 0.15;
+     }},
+    {"prune_path_0.15_x2", "prune_path sampling every 0.15 m, an element seen from two samples",
+     [](mission::GviConfig& c) {
+       c.prune_seen_from_path = true;
+       c.path_sample_spacing_m = 0.15;
+       c.path_sample_min_hits = 2;
+     }},
+    {"prune_path_0.1_x3", "prune_path sampling every 0.1 m, an element seen from three samples",
+     [](mission::GviConfig& c) {
+       c.prune_seen_from_path = true;
+       c.path_sample_spacing_m = 0.1;
+       c.path_sample_min_hits = 3;
+     }},
     {"round_0.2x3", "mission with corners rounded 0.2 m back, 3 passes",
      [](mission::GviConfig& c) { rounded(c, 0.2, 3, 0.0, 0.7); }},
 };

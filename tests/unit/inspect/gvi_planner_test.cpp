@@ -598,6 +598,38 @@ TEST(GviPlan, GainsOnSeveralWorkersAreTheOneThreadGainsElementForElement) {
   }
 }
 
+TEST(GviPlan, ViewpointsTheLegsAlreadySeeAreDroppedAndTheRestStillVisited) {
+  GviConfig c = test::room_gvi_config();
+  c.stop_at_viewpoints = false;
+  c.yaw_rate_radps = 0.7;
+  c.yaws_per_point = 4;
+  const RoomPlan full = plan_room(c);
+  c.prune_seen_from_path = true;
+  const RoomPlan pruned = plan_room(c);
+  const GviStats& s = pruned.plan.stats;
+  EXPECT_EQ(full.plan.stats.pruned_by_path, 0U);
+  EXPECT_GT(s.path_samples, 0U);
+  EXPECT_GT(s.pruned_by_path, 0U) << "the room's tour flies past viewpoints it does not need";
+  EXPECT_EQ(s.selected + s.pruned_by_path, full.plan.stats.selected);
+  EXPECT_EQ(pruned.plan.visit_viewpoints.size(), s.selected);
+  EXPECT_GE(s.selected, full.plan.stats.selected / 2) << "most viewpoints are still needed";
+  // Every viewpoint still flown was in the full selection, each once.
+  const std::set<std::int32_t> chosen(full.plan.visit_viewpoints.begin(), full.plan.visit_viewpoints.end());
+  const std::set<std::int32_t> kept(pruned.plan.visit_viewpoints.begin(), pruned.plan.visit_viewpoints.end());
+  EXPECT_EQ(kept.size(), pruned.plan.visit_viewpoints.size());
+  for (const std::int32_t vp : kept) EXPECT_EQ(chosen.count(vp), 1U) << vp;
+  // The path still visits each kept viewpoint at its waypoint.
+  ASSERT_EQ(pruned.plan.visit_waypoints.size(), pruned.plan.visit_viewpoints.size());
+  for (std::size_t k = 0; k < pruned.plan.visit_viewpoints.size(); ++k) {
+    const Viewpoint& vp = pruned.planner.viewpoints()[static_cast<std::size_t>(pruned.plan.visit_viewpoints[k])];
+    EXPECT_EQ(pruned.plan.path[pruned.plan.visit_waypoints[k]].position_enu_m, vp.position_enu_m);
+  }
+  EXPECT_LT(path_length_m(pruned.plan.path), path_length_m(full.plan.path));
+  // Deterministic, like the rest of the plan.
+  const RoomPlan again = plan_room(c);
+  EXPECT_EQ(again.plan.visit_viewpoints, pruned.plan.visit_viewpoints);
+}
+
 TEST(GviPlan, TspOrderIsShorterThanTheGreedySelectionOrder) {
   const RoomPlan r = plan_room(test::room_gvi_config());
   const GviPlan& p = r.plan;
