@@ -29,11 +29,13 @@ std::string slurp(const std::filesystem::path& path) {
   return text.str();
 }
 
+// One worker thread (--threads 1): ctest runs two tests at a time on a 2-core machine, and the timing tests
+// beside a mission must not be starved (the mission's result does not depend on the count).
 ProgramRun run_mission(const std::string& arguments, const std::filesystem::path& scratch) {
   const auto program = test::binary_dir() / "bin" / "ballast-mission";
   EXPECT_TRUE(std::filesystem::exists(program)) << program << " is missing: build the ballast-mission target";
-  const std::string command =
-      program.string() + " " + arguments + " >" + (scratch / "stdout").string() + " 2>" + (scratch / "stderr").string();
+  const std::string command = program.string() + " " + arguments + " --threads 1 >" + (scratch / "stdout").string() +
+                              " 2>" + (scratch / "stderr").string();
   const int status = std::system(command.c_str());
   ProgramRun run;
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
