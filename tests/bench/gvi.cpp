@@ -26,13 +26,12 @@
 
 #include "bench/bench_registry.hpp"
 #include "mission/inspect/gvi_planner.hpp"
-#include "mission/map/task_runner.hpp"
 #include "mission/map/voxel_map.hpp"
-#include "rt/worker_pool.hpp"
 #include "sim/ground_truth.hpp"
 #include "sim/lidar.hpp"
 #include "sim/scenario.hpp"
 #include "sim/simulator.hpp"
+#include "unit/map/thread_pool_runner.hpp"
 
 namespace ballast::bench {
 namespace {
@@ -75,16 +74,6 @@ struct Options {
   double resolution_m = 0.05;
   int repeat = 5;
   int threads = 2;
-};
-
-class PoolRunner final : public map::TaskRunner {
- public:
-  explicit PoolRunner(std::size_t threads) : pool_(threads) {}
-  [[nodiscard]] std::size_t concurrency() const override { return pool_.concurrency(); }
-  void run(std::size_t count, TaskFn fn, void* context) override { pool_.run(count, fn, context); }
-
- private:
-  rt::WorkerPool pool_;
 };
 
 int fail(const std::string& message) {
@@ -198,7 +187,7 @@ int run_gvi_bench(const std::vector<std::string>& args) {
   coarse.pixel_step_px = 12;  // the mission's gain rays (with_mission_settings)
   auto coarse_rays = map::CameraRays::create(coarse);
   if (!coarse_rays.ok()) return fail(coarse_rays.error().message);
-  PoolRunner pool(static_cast<std::size_t>(o.threads));
+  test::ThreadPoolRunner pool(static_cast<std::size_t>(o.threads));
   mission::GviPlan one_thread_plan;
   for (const auto& [config_name, planner_config] : {std::pair<const char*, mission::GviConfig>{"paper", config},
                                                     {"mission", mission_config},
