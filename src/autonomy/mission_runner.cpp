@@ -727,13 +727,14 @@ bool MissionRunner::fly_to_compartment(std::size_t compartment) {
   return true;
 }
 
-bool MissionRunner::battery_low() {
-  if (battery_preempted_) return true;
+MissionRunner::Homing MissionRunner::homing_estimate() {
   const sim::BatteryModel& battery = h_.simulator().battery();
-  const double usable = (battery.remaining_fraction() - battery.spec().reserve_fraction) * battery.hover_endurance_s();
+  Homing out;
+  out.remaining_fraction = battery.remaining_fraction();
+  out.usable_s = (battery.remaining_fraction() - battery.spec().reserve_fraction) * battery.hover_endurance_s();
   // Time home: the passages back, each as long as its measured flight as a known passage (else estimated
   // from the compartments' distance, flown slowly), then the straight distance home at the nominal speed.
-  const double speed = h_.scenario().mission.nominal_speed_mps;
+  out.speed_mps = h_.scenario().mission.nominal_speed_mps;
   const std::optional<std::size_t> home = compartment_containing(home_);
   double distance_m = 0.0;  // estimated hops and the last leg, in route metres (× 1.3 for the turns)
   double measured_s = 0.0;  // measured hops
@@ -755,14 +756,21 @@ bool MissionRunner::battery_low() {
     }
   }
   distance_m += (h_.pose().position - home_).norm() * (passages == 0 ? 1.0 : 0.0) + 2.0;
-  const mission::HomingDecision d = mission::homing_check(distance_m * 1.3 + measured_s * speed, speed, usable,
-                                                          config_.homing_margin_s + hop_margin_s);
+  out.route_m = distance_m * 1.3 + measured_s * out.speed_mps;
+  out.margin_s = config_.homing_margin_s + hop_margin_s;
+  return out;
+}
+
+bool MissionRunner::battery_low() {
+  if (battery_preempted_) return true;
+  const Homing e = homing_estimate();
+  const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s, e.margin_s);
   if (d.return_now) {
     battery_preempted_ = true;
     emit("battery_reserve",
-         fmt("battery %.0f %%: %.0f s usable, %.0f s needed to fly home", 100.0 * battery.remaining_fraction(), usable,
+         fmt("battery %.0f %%: %.0f s usable, %.0f s needed to fly home", 100.0 * e.remaining_fraction, e.usable_s,
              d.time_home_s),
-         fmt("\"remaining_fraction\":%.4f,\"usable_s\":%.1f,\"time_home_s\":%.1f", battery.remaining_fraction(), usable,
+         fmt("\"remaining_fraction\":%.4f,\"usable_s\":%.1f,\"time_home_s\":%.1f", e.remaining_fraction, e.usable_s,
              d.time_home_s));
   }
   const double elapsed_s = ns_to_seconds(h_.now_ns());
@@ -772,6 +780,25 @@ bool MissionRunner::battery_low() {
     emit("time_limit", fmt("the mission's time limit of %.0f s is reached", config_.max_mission_seconds));
   }
   return battery_preempted_;
+}
+
+bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan) {
+  if (!(config_.gvi_defer_model_factor > 0.0) || inspected_this_sortie_ == 0 || !(plan.order.flight_model_s > 0.0)) {
+    return false;  // off, or this sortie has nothing else to show for itself: fly what it can
+  }
+  const double flight_s = config_.gvi_defer_model_factor * plan.order.flight_model_s;
+  const Homing e = homing_estimate();
+  // After the whole flight the robot is still in this compartment: the way home from here.
+  const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
+  if (!d.return_now) return false;
+  battery_preempted_ = true;
+  emit("gvi_deferred",
+       fmt("%s: its GVI flight (≈ %.0f s) and the way home (%.0f s) do not fit the %.0f s usable: inspected whole "
+           "on the next sortie",
+           ids_[c].c_str(), flight_s, d.time_home_s, e.usable_s),
+       fmt("\"compartment\":\"%s\",\"flight_s\":%.1f,\"time_home_s\":%.1f,\"usable_s\":%.1f", ids_[c].c_str(), flight_s,
+           d.time_home_s, e.usable_s));
+  return true;
 }
 
 // ── modes ───────────────────────────────────────────────────────────────────────────────────────────────
@@ -908,6 +935,7 @@ mission::Event MissionRunner::inspect() {
              ids_[c].c_str(), pass + 1, s.viewpoints, s.extension.viewpoints_unreachable, s.selected, s.path_m,
              s.covered_voxels, s.coverable_voxels));
     if (plan->path.size() < 2 || (pass > 0 && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
+    if (pass == 0 && defer_inspection(c, plan.value())) return mission::Event::kBatteryReserve;
     any = true;
     // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
     const mission::GuidanceConfig sharp = h_.guidance();
@@ -928,6 +956,7 @@ mission::Event MissionRunner::inspect() {
   compartment_seconds_[c] += ns_to_seconds(h_.now_ns() - start_ns);
   emit("inspected", fmt("%s in %.1f s", ids_[c].c_str(), ns_to_seconds(h_.now_ns() - start_ns)),
        fmt("\"compartment\":\"%s\",\"seconds\":%.2f", ids_[c].c_str(), ns_to_seconds(h_.now_ns() - start_ns)));
+  ++inspected_this_sortie_;
   return mission::Event::kInspected;
 }
 
@@ -1294,6 +1323,7 @@ MissionOutcome MissionRunner::run() {
       }
       ++swaps;
       ++sortie_;
+      inspected_this_sortie_ = 0;
       h_.swap_battery();
       battery_preempted_ = false;
       emit("sortie", fmt("battery swapped, sortie %u", sortie_), fmt("\"sortie\":%u", sortie_));

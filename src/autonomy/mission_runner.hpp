@@ -88,6 +88,13 @@ struct MissionConfig {
   /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). Measured at 2 (session 7, sim18 at
   /// 0.1 m): a GVI flight touched a web frame in K10 at 0.74 m/s (docs/mission.md), so it stays off.
   double gvi_max_accel_mps2 = 0.0;
+  /// > 0: a compartment's GVI flight is not started when its modelled flight (GviPlan's order.flight_model_s;
+  /// the simulated flight is ≈ 1.28× it, sim18 K1) × this and then the way home do not fit the battery, and this
+  /// sortie has inspected a compartment already: the robot flies home (event gvi_deferred) and the next sortie
+  /// inspects the compartment whole, instead of a partial flight now and a residual plan later that together
+  /// fly longer than one whole plan. 0 = off (the battery cuts the flight when it must). Measured (session 8):
+  /// sim18 3925.1 → 3679.8 s at 0.05 m, 3888.5 → 3707.5 s at 0.1 m (7 flights deferred), coverage ±0.1 point.
+  double gvi_defer_model_factor = 1.3;
 
   mission::GlobalGraphConfig global;
   double transit_timeout_s = 120.0;
@@ -264,7 +271,18 @@ class MissionRunner {
   /// beside it in flight), every planner refuses to start there; fly slowly, yaw held, to the nearest point
   /// within step_clear_max_m where the turning box (else the bare box) is free. False when there is none.
   bool step_clear(const char* after);
+  struct Homing {
+    double remaining_fraction = 0.0;
+    double usable_s = 0.0;  ///< battery above the reserve, in hover seconds
+    double route_m = 0.0;   ///< the way home in metres at speed_mps (measured hops as their time × speed)
+    double speed_mps = 1.0;
+    double margin_s = 0.0;
+  };
+  [[nodiscard]] Homing homing_estimate();  // not const: passage_between hands out a mutable iterator
   bool battery_low();
+  /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
+  /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_model_factor).
+  bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
   void emit(const std::string& kind, const std::string& detail, const std::string& json = {});
   void progress();
   void record_transition(const mission::Transition& t);
@@ -295,6 +313,7 @@ class MissionRunner {
   Eigen::Vector3d home_ = Eigen::Vector3d::Zero();
   std::uint64_t ve_iteration_ = 0;
   std::uint32_t sortie_ = 1;
+  std::uint32_t inspected_this_sortie_ = 0;
   std::uint32_t traversal_aborts_ = 0;
   std::uint32_t step_clears_ = 0;
   TimeNs flight_ns_ = 0;  ///< simulated time of previous sorties

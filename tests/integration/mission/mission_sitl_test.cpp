@@ -81,6 +81,7 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndH
   s.battery.capacity_mah = 2500;
   MissionConfig config;
   config.max_battery_swaps = 6;
+  config.gvi_defer_model_factor = 0.0;  // the battery cuts the flight it is in (the next test defers it instead)
   const Flown f = fly(s, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 2U);
@@ -100,6 +101,35 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndH
   EXPECT_NEAR(o.width_m, 0.6, 0.08);
   EXPECT_EQ(f.events.count("manhole_confirmed"), 1U);
   EXPECT_GE(f.true_coverage, 0.8);
+}
+
+TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
+  // The small pack of the test above: the first sortie inspects A, goes through the manhole and explores B, and
+  // B's GVI flight would not leave the way home. With gvi_defer_model_factor the robot does not start it: it flies
+  // home (gvi_deferred, no battery_reserve cut), and the second sortie inspects B in one flight.
+  sim::Scenario s = load("two_rooms.yaml");
+  s.battery.capacity_mah = 2500;
+  MissionConfig config;
+  config.max_battery_swaps = 6;
+  config.gvi_defer_model_factor = 1.3;
+  const Flown f = fly(s, config);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+  EXPECT_GE(f.outcome.sorties, 2U);
+  ASSERT_EQ(f.events.count("gvi_deferred"), 1U);
+  const auto& k = f.events.kinds;
+  const auto deferred = std::find(k.begin(), k.end(), "gvi_deferred");
+  // The deferring sortie ends at home; the next inspects the compartment without the battery cutting it.
+  const auto sortie = std::find(deferred, k.end(), "sortie");
+  ASSERT_NE(sortie, k.end());
+  const auto plan = std::find(sortie, k.end(), "gvi_plan");
+  const auto inspected = std::find(plan, k.end(), "inspected");
+  ASSERT_NE(inspected, k.end());
+  EXPECT_EQ(std::count(plan, inspected, "battery_reserve"), 0);
+  EXPECT_EQ(std::count(k.begin(), k.end(), "inspected"), 2);
+  EXPECT_EQ(std::count(deferred, sortie, "inspected"), 0) << "nothing inspected between the deferral and home";
 }
 
 TEST(MissionSitl, TwoCompartmentsThroughALargeOpeningAreATransitBothWays) {
