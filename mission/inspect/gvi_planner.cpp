@@ -447,13 +447,14 @@ struct ParallelGains {
   std::span<const Viewpoint> viewpoints;
   std::span<const std::uint8_t> active;
   const GviConfig* config;
-  std::vector<map::VoxelSet>* sets;  // one per task
+  map::VoxelSet* first;                // task 0's set: the scratch's own
+  std::vector<map::VoxelSet>* others;  // task t's: others[t - 1]
   std::vector<std::vector<map::VoxelIndex>>* hits;
   std::size_t tasks;
 
   static void run(void* context, std::size_t task) {
     const auto& job = *static_cast<const ParallelGains*>(context);
-    map::VoxelSet& visible = (*job.sets)[task];
+    map::VoxelSet& visible = task == 0 ? *job.first : (*job.others)[task - 1];
     for (std::size_t i = task; i < job.viewpoints.size(); i += job.tasks) {
       std::vector<map::VoxelIndex>& out = (*job.hits)[i];
       out.clear();
@@ -488,15 +489,11 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
     while (scratch.worker_visible_.size() + 1 < tasks) {
       scratch.worker_visible_.emplace_back(scratch.voxel_count_, scratch.camera_rays_);
     }
-    std::vector<map::VoxelSet> sets;
-    sets.reserve(tasks);
-    sets.push_back(std::move(scratch.visible_));
-    for (std::size_t t = 1; t < tasks; ++t) sets.push_back(std::move(scratch.worker_visible_[t - 1]));
     if (scratch.hits_.size() < viewpoints.size()) scratch.hits_.resize(viewpoints.size());
-    ParallelGains job{&map, &rays, &vc, viewpoints, active, &config, &sets, &scratch.hits_, tasks};
+    ParallelGains job{
+        &map,           &rays, &vc, viewpoints, active, &config, &scratch.visible_, &scratch.worker_visible_,
+        &scratch.hits_, tasks};
     runner->run(tasks, &ParallelGains::run, &job);
-    scratch.visible_ = std::move(sets[0]);
-    for (std::size_t t = 1; t < tasks; ++t) scratch.worker_visible_[t - 1] = std::move(sets[t]);
   }
   for (std::size_t i = 0; i < viewpoints.size(); ++i) {
     scratch.members_.clear();

@@ -154,8 +154,6 @@ class LocalModel {
     return leg_time_s(model_, leg, vs, ve);
   }
 
-  [[nodiscard]] const PairTable& pairs() const { return pairs_; }
-
  private:
   const TourFlightModel& model_;
   const PairTable& pairs_;

@@ -16,6 +16,16 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// The guidance GVI flights are flown with: `base` with the corner arcs (and the acceleration, when set) of the
+// mission's GVI settings. The planner's order refinement models the same.
+mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const MissionConfig& c) {
+  base.corner_blend_m = c.gvi_corner_blend_m;
+  base.corner_blend_tolerance_m = c.gvi_corner_blend_tolerance_m;
+  base.max_lateral_accel_mps2 = c.gvi_lateral_accel_mps2;
+  if (c.gvi_max_accel_mps2 > 0.0) base.max_accel_mps2 = c.gvi_max_accel_mps2;
+  return base;
+}
+
 std::string fmt(const char* format, auto... args) {
   char buffer[512];
   std::snprintf(buffer, sizeof buffer, format, args...);
@@ -151,12 +161,7 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   if (!config.gvi_as_given) {
     r->config_.gvi = mission::with_mission_settings(r->config_.gvi, harness.map().grid().resolution_m());
   }
-  // The order refinement models the guidance GVI flights are flown with (inspect(): the corner arcs).
-  r->config_.gvi.order_guidance = harness.guidance();
-  r->config_.gvi.order_guidance.corner_blend_m = config.gvi_corner_blend_m;
-  r->config_.gvi.order_guidance.corner_blend_tolerance_m = config.gvi_corner_blend_tolerance_m;
-  r->config_.gvi.order_guidance.max_lateral_accel_mps2 = config.gvi_lateral_accel_mps2;
-  if (config.gvi_max_accel_mps2 > 0.0) r->config_.gvi.order_guidance.max_accel_mps2 = config.gvi_max_accel_mps2;
+  r->config_.gvi.order_guidance = gvi_guidance(harness.guidance(), config);  // what inspect() flies with
   if (Status s = mission::validate(r->config_.gvi); !s.ok()) return Error{"mission: " + s.error().message};
   map::CameraModel gain_camera = harness.camera_rays().model();
   gain_camera.pixel_step_px = config.gvi_gain_pixel_step;
@@ -939,11 +944,7 @@ mission::Event MissionRunner::inspect() {
     any = true;
     // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
     const mission::GuidanceConfig sharp = h_.guidance();
-    mission::GuidanceConfig arcs = sharp;
-    arcs.corner_blend_m = config_.gvi_corner_blend_m;
-    arcs.corner_blend_tolerance_m = config_.gvi_corner_blend_tolerance_m;
-    arcs.max_lateral_accel_mps2 = config_.gvi_lateral_accel_mps2;
-    if (config_.gvi_max_accel_mps2 > 0.0) arcs.max_accel_mps2 = config_.gvi_max_accel_mps2;
+    const mission::GuidanceConfig arcs = gvi_guidance(sharp, config_);
     if (Status g = h_.set_guidance(arcs); !g.ok())
       emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
     const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path");

@@ -100,7 +100,7 @@ const Variant kVariants[] = {
      [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.0, 0.6); }},
     {"refined", "mission with the TSP's order refined by the modelled flight (refine_order_passes 20)",
      [](mission::GviConfig& c) { c.refine_order_passes = 20; }},
-    {"refined_2opt_k20", "refined with 20 neighbours per node",
+    {"refined_k20", "refined with 20 neighbours per node",
      [](mission::GviConfig& c) {
        c.refine_order_passes = 20;
        c.refine_order_neighbours = 20;
