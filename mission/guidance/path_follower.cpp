@@ -32,6 +32,7 @@ Status validate(const GuidanceConfig& c) {
   if (!positive(c.corner_blend_tolerance_m)) return Error{"guidance.corner_blend_tolerance_m must be > 0"};
   if (!positive(c.max_yaw_rate_radps)) return Error{"guidance.max_yaw_rate_radps must be > 0"};
   if (!positive(c.max_lead_m)) return Error{"guidance.max_lead_m must be > 0"};
+  if (!std::isfinite(c.max_lag_m) || c.max_lag_m < 0.0) return Error{"guidance.max_lag_m must be >= 0"};
   if (!positive(c.arrival_tolerance_m)) return Error{"guidance.arrival_tolerance_m must be > 0"};
   if (!positive(c.yaw_tolerance_rad)) return Error{"guidance.yaw_tolerance_rad must be > 0"};
   if (c.max_waypoints < 2) return Error{"guidance.max_waypoints must be >= 2"};
@@ -107,11 +108,14 @@ double PathFollower::speed_limit_at(std::size_t i) const {
   const Eigen::Vector3d out = path_[i + 1].position_enu_m - w.position_enu_m;
   if (blend_m_[i] > 0.0) {
     // Flown on the arc: the reference's velocity turns smoothly and its centripetal acceleration is fed forward,
-    // so the polyline's cos^k rule does not apply — only (k·v)² / R ≤ a, k the arc's speed scale (the reference
-    // moves k·v along it).
+    // so the polyline's cos^k rule does not apply — only v² / R ≤ a. Every limit is the reference's speed in
+    // space, on the arc as on the segments (the path parameter runs 1/k faster on the arc, k the arc's length per
+    // unit of it): braked to v before the arc, the reference keeps v on it, with no jump in the velocity fed
+    // forward. (Braking to v/k and moving k·v on the arc left a step down at the arc's start — 82 % of the speed
+    // for a 166° turn — that the vehicle overshot.)
     const double turn_rad = std::acos(std::clamp(in.normalized().dot(out.normalized()), -1.0, 1.0));
-    return std::min(limit, std::sqrt(config_.max_lateral_accel_mps2 * arc_radius_m(blend_m_[i], turn_rad)) /
-                               arc_speed_scale(turn_rad));
+    const double in_space = std::sqrt(config_.max_lateral_accel_mps2 * arc_radius_m(blend_m_[i], turn_rad));
+    return std::min(limit, config_.arc_speed_in_space ? in_space : in_space / arc_speed_scale(turn_rad));
   }
   if (in.norm() > 1e-6 && out.norm() > 1e-6) {
     const double cos_turn_signed = std::clamp(in.normalized().dot(out.normalized()), -1.0, 1.0);
@@ -242,6 +246,7 @@ PathFollower::Reference PathFollower::reference_at(double s_m) const {
   r.tangent = std::sin(phi) * normal + std::cos(phi) * t_in;
   r.curvature = inward / radius;
   r.speed_scale = arc_speed_scale(turn_rad);
+  r.corner = corner;
   return r;
 }
 
@@ -261,12 +266,17 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
     sp.yaw_rad = yaw_rad_;
     sp.yaw_rate_radps = yaw_rate();
     tracking_error_m_ = (vehicle_pose_enu.position - sp.position_enu_m).norm();
+    cross_track_error_m_ = 0.0;
     return sp;
   }
 
   const std::size_t next = segment_ + 1;
   const Waypoint& target = path_[next];
-  tracking_error_m_ = (vehicle_pose_enu.position - reference_at(s_m_).position).norm();
+  const Reference here = reference_at(s_m_);
+  const Eigen::Vector3d offset = here.position - vehicle_pose_enu.position;  // from the vehicle to its reference
+  const double lag_m = offset.dot(here.tangent);
+  tracking_error_m_ = offset.norm();
+  cross_track_error_m_ = (offset - lag_m * here.tangent).norm();
 
   if (at_stop_) {
     // At a stop (or the end): hold, turn to the yaw, dwell, then go on.
@@ -295,8 +305,12 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
   // Advance the reference: accelerate towards the limit, brake for the next limit, wait for the vehicle.
   // A corner's arc is flown at the corner's limit: braking ends where the next arc begins.
   const double s_next = s_at_[next];
-  const double brake_limit = std::sqrt(v_limit_[next] * v_limit_[next] +
-                                       2.0 * config_.max_accel_mps2 * std::max(0.0, s_next - blend_m_[next] - s_m_));
+  // Into an arc: braked on the distance left at the end of this step (at the last speed), so that the step which
+  // reaches the arc does not carry more than the arc's speed into it. (Not into a stop: there it would creep.)
+  const double brake_from_m = s_m_ + (config_.arc_speed_in_space && blend_m_[next] > 0.0 ? v_mps_ * dt_s : 0.0);
+  const double brake_limit =
+      std::sqrt(v_limit_[next] * v_limit_[next] +
+                2.0 * config_.max_accel_mps2 * std::max(0.0, s_next - blend_m_[next] - brake_from_m));
   double segment_limit = config_.nominal_speed_mps;
   if (target.max_speed_mps > 0.0) segment_limit = std::min(segment_limit, target.max_speed_mps);
   if (blend_m_[segment_] > 0.0 && s_m_ < s_at_[segment_] + blend_m_[segment_]) {
@@ -307,10 +321,21 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
   const double accel_mps2 =
       dt_s > 0.0 ? std::clamp((v - v_mps_) / dt_s, -config_.max_accel_mps2, config_.max_accel_mps2) : 0.0;
   v_mps_ = v;
-  s_m_ = std::min(s_m_ + v * dt_s, s_next);
+  // v is the speed in space; on an arc the path parameter moves 1/k as fast (arc_speed_in_space; else v is the
+  // path parameter's rate and the reference moves k·v in space on an arc).
+  const double space_per_s = config_.arc_speed_in_space ? here.speed_scale : 1.0;
+  double advance_m = v * dt_s / space_per_s;
+  if (config_.max_lag_m > 0.0) {  // path following: no further than max_lag_m ahead of the vehicle
+    advance_m = std::clamp((config_.max_lag_m - lag_m) / here.speed_scale, 0.0, advance_m);
+  }
+  s_m_ = std::min(s_m_ + advance_m, s_next);
 
   const Reference ref = reference_at(s_m_);
   const Eigen::Vector3d& tangent = ref.tangent;
+  if (config_.arc_speed_in_space && ref.corner > 0 && v > v_limit_[ref.corner]) {
+    v = v_limit_[ref.corner];  // the step that entered an arc braked on the distance at its start
+    v_mps_ = v;
+  }
 
   // Yaw: along the horizontal direction of travel, or towards the waypoint's fixed yaw.
   double yaw_goal = yaw_rad_;
@@ -330,12 +355,13 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
     }
   }
 
-  // On an arc the reference moves k·v along it; its acceleration adds the centripetal (k·v)²/R. (`ref` is taken
-  // before the step onto the next segment: at the corner point both give the same arc point.)
-  const double arc_speed = ref.speed_scale * v;
+  // On an arc the acceleration adds the centripetal v²/R. (`ref` is taken before the step onto the next segment:
+  // at the corner point both give the same arc point.)
+  const double k = config_.arc_speed_in_space ? 1.0 : ref.speed_scale;
+  const double speed = k * v;
   sp.position_enu_m = ref.position;
-  sp.velocity_enu_mps = ref.tangent * arc_speed;
-  sp.acceleration_enu_mps2 = ref.tangent * (ref.speed_scale * accel_mps2) + ref.curvature * (arc_speed * arc_speed);
+  sp.velocity_enu_mps = ref.tangent * speed;
+  sp.acceleration_enu_mps2 = ref.tangent * (k * accel_mps2) + ref.curvature * (speed * speed);
   sp.yaw_rad = yaw_rad_;
   sp.yaw_rate_radps = yaw_rate();
   return sp;

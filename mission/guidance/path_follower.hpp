@@ -36,15 +36,28 @@ struct GuidanceConfig {
   /// tangent to both, and the setpoint carries the arc's centripetal acceleration as feed-forward — a rounded path
   /// of short chords is then one smooth curve instead of many small kinks the position loop must absorb. b is also
   /// at most half of either segment (arcs never overlap) and small enough that the arc stays within
-  /// `corner_blend_tolerance_m` of the corner point. An arc is flown at v ≤ √(a·R)/k (a = max_lateral_accel_mps2,
-  /// R = b / tan(θ/2), k = θ / (2 tan(θ/2)) the arc's length per unit of the polyline it replaces) instead of the
-  /// polyline's cos^k rule; a stop, a near-reversal (> 170°) and a corner whose arc would be flown below 0.1 m/s
-  /// stay sharp. Needs max_lateral_accel_mps2 > 0.
+  /// `corner_blend_tolerance_m` of the corner point. An arc is flown at v ≤ √(a·R) in space (a =
+  /// max_lateral_accel_mps2, R = b / tan(θ/2)), braked to before it, instead of the polyline's cos^k rule; a stop,
+  /// a near-reversal (> 170°) and a corner whose arc would be flown below 0.1 m/s stay sharp. Needs
+  /// max_lateral_accel_mps2 > 0.
   double corner_blend_m = 0.0;
   /// > 0: how far inside a corner its arc may pass (m): the distance from the corner point to the arc's middle.
   double corner_blend_tolerance_m = 0.02;
-  double max_yaw_rate_radps = 0.8;    ///< > 0: yaw setpoint rate limit
-  double max_lead_m = 0.6;            ///< > 0: the reference stops when this far ahead of the vehicle
+  double max_yaw_rate_radps = 0.8;  ///< > 0: yaw setpoint rate limit
+  double max_lead_m = 0.6;          ///< > 0: the reference stops when this far ahead of the vehicle
+  /// >= 0: path following instead of trajectory tracking along the path (0 = off). The reference point moves on
+  /// no further than this ahead of the vehicle *along the path* (the vehicle's offset from it projected on the
+  /// path's direction), while the speed profile and the velocity fed forward run on as before. A vehicle that
+  /// trails its reference on a curve is pulled along the chord to it and cuts inside the curve — by ≈ L²/2R for
+  /// a lag L on an arc of radius R (0.2 m behind on a 0.3 m arc: 0.07 m) — so holding the lag short keeps the
+  /// vehicle on the path's curves; the position loop then corrects mostly across the path.
+  double max_lag_m = 0.0;
+  /// true: an arc's speed limit √(a·R) and the reference's speed on it are speeds in space (the path parameter
+  /// runs 1/k faster on the arc, k = θ / 2 tan(θ/2) its length per unit of the polyline it replaces), the reference
+  /// brakes to it before the arc, and the speed fed forward is continuous. false: session 8's arcs — the limit
+  /// √(a·R)/k on the path parameter and k·v in space on the arc, a step down by k where the arc begins and up
+  /// where it ends (k = 0.79 for a right angle, 0.18 for 166°), which the vehicle overshoots.
+  bool arc_speed_in_space = true;
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
   double yaw_tolerance_rad = 0.08;    ///< > 0: a stop's yaw counts as reached within this
   std::size_t max_waypoints = 8192;   ///< > 0: capacity of the path storage (set_path refuses longer paths)
@@ -84,6 +97,9 @@ class PathFollower {
   [[nodiscard]] std::size_t target_index() const { return segment_ + 1 < count_ ? segment_ + 1 : count_ - 1; }
   /// Distance from the vehicle to the reference point at the last update (m).
   [[nodiscard]] double tracking_error_m() const { return tracking_error_m_; }
+  /// The part of that distance across the path's direction at the reference (m): how far the vehicle is beside
+  /// its path, lag excluded (0 on a one-point path).
+  [[nodiscard]] double cross_track_error_m() const { return cross_track_error_m_; }
   /// Arc length of the reference along the path (m) and the path's total length.
   [[nodiscard]] double progress_m() const { return s_m_; }
   [[nodiscard]] double length_m() const { return count_ > 0 ? s_at_[count_ - 1] : 0.0; }
@@ -98,7 +114,8 @@ class PathFollower {
     Eigen::Vector3d position = Eigen::Vector3d::Zero();
     Eigen::Vector3d tangent = Eigen::Vector3d::Zero();    ///< unit direction of travel (zero on a null segment)
     Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  ///< d tangent / d(arc length): towards the centre, 1/R
-    double speed_scale = 1.0;                             ///< arc length per unit of path parameter s
+    double speed_scale = 1.0;  ///< k: arc length per unit of path parameter s (θ / 2 tan(θ/2) on an arc, else 1)
+    std::size_t corner = 0;    ///< the waypoint whose arc the reference is on (0: on a segment)
   };
   /// The reference at path parameter s on the current segment: the polyline, or a corner's arc within b of it.
   [[nodiscard]] Reference reference_at(double s_m) const;
@@ -118,6 +135,7 @@ class PathFollower {
   bool at_stop_ = false;
   bool finished_ = true;
   double tracking_error_m_ = 0.0;
+  double cross_track_error_m_ = 0.0;
 };
 
 }  // namespace ballast::mission

@@ -59,7 +59,8 @@ double corner_speed_mps(const TourFlightModel& model, const Eigen::Vector3d& t_i
     const double b_m =
         std::min({g.corner_blend_m, 0.5 * l_in, 0.5 * l_out, g.corner_blend_tolerance_m / std::tan(0.25 * turn)});
     const double tan_half = std::tan(0.5 * turn);
-    const double arc = std::sqrt(g.max_lateral_accel_mps2 * b_m / tan_half) / (0.5 * turn / tan_half);
+    const double in_space = std::sqrt(g.max_lateral_accel_mps2 * b_m / tan_half);  // √(a·R)
+    const double arc = g.arc_speed_in_space ? in_space : in_space / (0.5 * turn / tan_half);
     const double v = std::min(limit, arc);
     if (b_m > 0.0 && v >= kMinArcSpeedMps) return v;
   }

@@ -23,6 +23,8 @@ mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const Mission
   base.corner_blend_tolerance_m = c.gvi_corner_blend_tolerance_m;
   base.max_lateral_accel_mps2 = c.gvi_lateral_accel_mps2;
   if (c.gvi_max_accel_mps2 > 0.0) base.max_accel_mps2 = c.gvi_max_accel_mps2;
+  base.max_lag_m = c.gvi_max_lag_m;
+  base.arc_speed_in_space = c.gvi_arc_speed_in_space;
   return base;
 }
 
@@ -528,8 +530,19 @@ bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, cons
   global_->add_position(h_.map(), h_.pose().position);
   if (r.outcome == sitl::FlightOutcome::kCompleted) return true;
   if (r.outcome == sitl::FlightOutcome::kAborted) return false;
+  // The route flown goes into the event (its first 64 waypoints), so that a failed flight can be replayed against
+  // the structure: what was planned, beside what the vehicle flew (path.csv).
+  std::string route_json = "[";
+  const std::size_t logged = std::min<std::size_t>(route.size(), 64);
+  for (std::size_t i = 0; i < logged; ++i) {
+    const Eigen::Vector3d& p = route[i].position_enu_m;
+    route_json += fmt("%s[%.3f,%.3f,%.3f]", i == 0 ? "" : ",", p.x(), p.y(), p.z());
+  }
+  route_json += "]";
   emit("flight_failed", fmt("%s: %s after %.1f s", what, sitl::to_string(r.outcome), ns_to_seconds(r.duration_ns)),
-       fmt("\"what\":\"%s\",\"outcome\":\"%s\"", what, sitl::to_string(r.outcome)));
+       fmt("\"what\":\"%s\",\"outcome\":\"%s\",\"waypoints\":%zu,\"route\":", what, sitl::to_string(r.outcome),
+           route.size()) +
+           route_json);
   return false;
 }
 

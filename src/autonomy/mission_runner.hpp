@@ -88,6 +88,16 @@ struct MissionConfig {
   /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). Measured at 2 (session 7, sim18 at
   /// 0.1 m): a GVI flight touched a web frame in K10 at 0.74 m/s (docs/mission.md), so it stays off.
   double gvi_max_accel_mps2 = 0.0;
+  /// GuidanceConfig::max_lag_m on GVI flights: the reference moves on no further than this ahead of the vehicle
+  /// along the path, so a vehicle trailing it does not cut inside the tour's corner arcs. 0 = off (measured: it
+  /// takes the lag out of guidance's tracking error but not the vehicle's distance from its path).
+  double gvi_max_lag_m = 0.0;
+  /// GuidanceConfig::arc_speed_in_space on GVI flights. false keeps session 8's arcs (the speed fed forward steps
+  /// down by k where an arc begins): with true, the GVI flights run half as far beside their paths and exp2's
+  /// closest approach went from 0.007 to 0.050 m, but sim18 then touched a ceiling longitudinal in a VE flight
+  /// (K15, a sharp corner overshot by 0.13 m at 0.61 m/s — VE's own guidance, unchanged): adopted once VE's
+  /// corners are safe (docs/planning.md, "Arc speed in space").
+  bool gvi_arc_speed_in_space = false;
   /// > 0: a compartment's GVI flight is not started when its modelled flight (GviPlan's order.flight_model_s;
   /// the simulated flight is ≈ 1.28× it, sim18 K1) × this and then the way home do not fit the battery, and this
   /// sortie has inspected a compartment already: the robot flies home (event gvi_deferred) and the next sortie

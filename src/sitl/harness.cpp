@@ -83,6 +83,9 @@ struct Harness::Tasks {
   // Guidance.
   bool path_active = false;
   double max_tracking_error_m = 0.0;
+  double max_cross_track_m = 0.0;
+  double sum_cross_track_m = 0.0;
+  std::uint64_t cross_track_samples = 0;
 
   void push_odometry(const sim::OdometrySample& o) {
     history[history_head] = {o.stamp_ns, o.pose};
@@ -154,7 +157,13 @@ struct Harness::Tasks {
   // guidance task (50 Hz)
   void run_guidance(TimeNs now) {
     const mission::GuidanceSetpoint g = owner->follower_->update(now, owner->odometry_pose_);
-    if (path_active) max_tracking_error_m = std::max(max_tracking_error_m, owner->follower_->tracking_error_m());
+    if (path_active) {
+      max_tracking_error_m = std::max(max_tracking_error_m, owner->follower_->tracking_error_m());
+      const double cross_m = owner->follower_->cross_track_error_m();
+      max_cross_track_m = std::max(max_cross_track_m, cross_m);
+      sum_cross_track_m += cross_m;
+      ++cross_track_samples;
+    }
     sim::Setpoint sp;
     sp.mode = sim::Setpoint::Mode::kPosition;
     sp.position_enu_m = g.position_enu_m;
@@ -319,12 +328,19 @@ FlightResult Harness::fly(std::span<const mission::Waypoint> path, TimeNs timeou
   }
   tasks_->path_active = true;
   tasks_->max_tracking_error_m = 0.0;
+  tasks_->max_cross_track_m = 0.0;
+  tasks_->sum_cross_track_m = 0.0;
+  tasks_->cross_track_samples = 0;
   result.outcome = FlightOutcome::kTimeout;
   run_ticks_until(start + timeout_ns, true, &result, &monitor);
   if (result.outcome == FlightOutcome::kTimeout && follower_->finished()) result.outcome = FlightOutcome::kCompleted;
   tasks_->path_active = false;
   result.duration_ns = sim_->now_ns() - start;
   result.max_tracking_error_m = tasks_->max_tracking_error_m;
+  result.max_cross_track_m = tasks_->max_cross_track_m;
+  if (tasks_->cross_track_samples > 0) {
+    result.mean_cross_track_m = tasks_->sum_cross_track_m / static_cast<double>(tasks_->cross_track_samples);
+  }
   if (result.outcome != FlightOutcome::kCompleted) {
     follower_->hold(odometry_pose_.position, odometry_pose_.yaw_rad());  // stop where it is
   }

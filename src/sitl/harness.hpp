@@ -61,7 +61,9 @@ const char* to_string(FlightOutcome outcome);
 struct FlightResult {
   FlightOutcome outcome = FlightOutcome::kCompleted;
   TimeNs duration_ns = 0;
-  double max_tracking_error_m = 0.0;
+  double max_tracking_error_m = 0.0;  ///< guidance's largest distance to its reference (lag included)
+  double max_cross_track_m = 0.0;     ///< the largest distance beside the path (PathFollower::cross_track_error_m)
+  double mean_cross_track_m = 0.0;    ///< its mean over the flight's guidance ticks
 };
 
 /// Called on every guidance tick of a flight with the tick time and the estimated body pose; returning false

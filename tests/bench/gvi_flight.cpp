@@ -10,7 +10,7 @@
 //   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
 //                                      [--columns 512] [--passes 2] [--corner-sharpness 4] [--max-accel 1]
 //                                      [--lateral-accel 1] [--corner-blend 0] [--blend-tolerance 0.02]
-//                                      [--variant NAME]...
+//                                      [--max-lag 0] [--arc-speed space|parameter] [--variant NAME]...
 #include "integration/inspect/gvi_flight.hpp"
 
 #include <algorithm>
@@ -144,6 +144,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double max_accel = mission::GuidanceConfig{}.max_accel_mps2;
   double corner_blend = mission::GuidanceConfig{}.corner_blend_m;
   double blend_tolerance = mission::GuidanceConfig{}.corner_blend_tolerance_m;
+  double max_lag = mission::GuidanceConfig{}.max_lag_m;
+  bool arc_in_space = mission::GuidanceConfig{}.arc_speed_in_space;
   std::vector<std::string> wanted;
   // A value that is not a finite number is refused by name (std::stod would throw out of the bench).
   std::string bad_value;
@@ -179,12 +181,21 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       corner_blend = number(a, args[++i]);
     } else if (a == "--blend-tolerance" && has_value) {
       blend_tolerance = number(a, args[++i]);
+    } else if (a == "--arc-speed" && has_value) {
+      const std::string& mode = args[++i];
+      if (mode != "space" && mode != "parameter" && bad_value.empty()) {
+        bad_value = "--arc-speed '" + mode + "' is neither space nor parameter";
+      }
+      arc_in_space = mode == "space";
+    } else if (a == "--max-lag" && has_value) {
+      max_lag = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
       return fail("unknown or incomplete argument '" + a +
                   "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K "
-                  "--max-accel A --lateral-accel A --corner-blend M --blend-tolerance M --variant NAME)");
+                  "--max-accel A --lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --arc-speed "
+                  "space|parameter --variant NAME)");
     }
   }
   if (!bad_value.empty()) return fail(bad_value);
@@ -221,6 +232,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     guidance.max_accel_mps2 = max_accel;
     guidance.corner_blend_m = corner_blend;
     guidance.corner_blend_tolerance_m = blend_tolerance;
+    guidance.max_lag_m = max_lag;
+    guidance.arc_speed_in_space = arc_in_space;
     if (Status g = harness.set_guidance(guidance); !g.ok()) return fail(g.error().message);
     mission::GviConfig config = test::gvi::mission_config(harness);
     config.order_guidance = guidance;  // what flies the path (for the variants that refine the order by it)
@@ -232,6 +245,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     std::uint32_t selected = 0;
     std::size_t stops = 0;
     double max_track_m = 0.0;
+    double max_cross_m = 0.0;
     for (std::size_t p = 0; p < r.passes.size(); ++p) {
       const test::gvi::Pass& pass = r.passes[p];
       if (!pass.planned) return fail(v.name + std::string(": ") + pass.error);
@@ -240,18 +254,22 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       selected += pass.stats.selected;
       stops += pass.stops;
       max_track_m = std::max(max_track_m, pass.flight.max_tracking_error_m);
-      char line[768];
+      max_cross_m = std::max(max_cross_m, pass.flight.max_cross_track_m);
+      char line[1024];
       std::snprintf(line, sizeof line,
                     "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
                     "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
                     "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
-                    "\"turn_rad\":%.1f,\"model_s\":%.1f,\"tsp_model_s\":%.1f,\"max_track_m\":%.3f,\"closest_m\":%.3f,"
+                    "\"turn_rad\":%.1f,\"model_s\":%.1f,\"tsp_model_s\":%.1f,\"max_track_m\":%.3f,\"max_cross_m\":%.3f,"
+                    "\"mean_cross_m\":%.3f,\"closest_m\":%.3f,"
                     "\"corner_sharpness\":%.1f,"
-                    "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f}",
+                    "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f,\"max_"
+                    "lag\":%.2f,\"arc_speed\":\"%s\"}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
                     flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
-                    pass.flight_model_s, pass.tsp_flight_model_s, max_track_m, harness.simulator().min_clearance_m(),
-                    corner_sharpness, max_accel, lateral_accel, corner_blend, blend_tolerance);
+                    pass.flight_model_s, pass.tsp_flight_model_s, max_track_m, max_cross_m,
+                    pass.flight.mean_cross_track_m, harness.simulator().min_clearance_m(), corner_sharpness, max_accel,
+                    lateral_accel, corner_blend, blend_tolerance, max_lag, arc_in_space ? "space" : "parameter");
       std::cout << line << "\n" << std::flush;
     }
   }

@@ -115,13 +115,16 @@ inline mission::GviConfig mission_config(const sitl::Harness& h) {
 }
 
 /// Guidance as the mission flies GVI paths (autonomy::MissionConfig's gvi_corner_blend_m,
-/// gvi_corner_blend_tolerance_m, gvi_lateral_accel_mps2), for the flights that follow: call after the survey.
+/// gvi_corner_blend_tolerance_m, gvi_lateral_accel_mps2, gvi_max_lag_m, gvi_arc_speed_in_space), for the flights
+/// that follow: call after the survey.
 inline void use_mission_gvi_guidance(sitl::Harness& h) {
   const autonomy::MissionConfig m;
   mission::GuidanceConfig g = h.guidance();
   g.corner_blend_m = m.gvi_corner_blend_m;
   g.corner_blend_tolerance_m = m.gvi_corner_blend_tolerance_m;
   g.max_lateral_accel_mps2 = m.gvi_lateral_accel_mps2;
+  g.max_lag_m = m.gvi_max_lag_m;
+  g.arc_speed_in_space = m.gvi_arc_speed_in_space;
   const Status s = h.set_guidance(g);
   if (!s.ok()) std::fprintf(stderr, "[ gvi ] mission guidance refused: %s\n", s.error().message.c_str());
 }

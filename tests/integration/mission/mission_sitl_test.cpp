@@ -3,6 +3,7 @@
 // (tests/integration/mission/scenarios), not the paper's, so nothing here is tuned to the built-in four.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,7 @@ class Collect final : public MissionObserver {
  public:
   void on_event(const MissionEvent& e) override {
     kinds.push_back(e.kind);
+    if (e.kind == "flight_failed") failed_flights.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode, std::int32_t) override { digest.add(now, pose); }
@@ -37,6 +39,7 @@ class Collect final : public MissionObserver {
     return static_cast<std::size_t>(std::count(kinds.begin(), kinds.end(), kind));
   }
   std::vector<std::string> kinds;
+  std::vector<std::string> failed_flights;  ///< the JSON fields of each flight_failed event
   TrajectoryDigest digest;
 };
 
@@ -72,6 +75,33 @@ Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOpti
               f.outcome.compartments_total, f.outcome.manholes_traversed, f.outcome.returned_home ? 1 : 0,
               ns_to_seconds(f.outcome.mission_time_ns), f.true_coverage, f.digest.c_str());
   return f;
+}
+
+TEST(MissionSitl, AFailedFlightLogsTheRouteItFlew) {
+  // VE paths given 0.5 s each time out: every one is a failed flight, and its event carries the route (what was
+  // planned, for a replay against the structure). The mission's clock runs out after 20 s and it goes home.
+  sim::Scenario s = load("two_rooms.yaml");
+  MissionConfig config;
+  config.ve_flight_timeout_s = 0.5;
+  config.ve_max_iterations = 3;
+  config.max_mission_seconds = 20.0;
+  const Flown f = fly(s, config);
+  EXPECT_EQ(f.collisions, 0U);
+  ASSERT_FALSE(f.events.failed_flights.empty());
+  const std::string& json = f.events.failed_flights.front();
+  EXPECT_NE(json.find("\"what\":\"VE path\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"outcome\":\"timeout\""), std::string::npos) << json;
+  const std::size_t route = json.find("\"route\":[[");
+  ASSERT_NE(route, std::string::npos) << json;
+  // As many [x,y,z] triples as the event says waypoints (fewer than 64 here), each three numbers.
+  const std::size_t count_at = json.find("\"waypoints\":");
+  ASSERT_NE(count_at, std::string::npos) << json;
+  const int waypoints = std::atoi(json.c_str() + count_at + 12);
+  ASSERT_GT(waypoints, 0);
+  ASSERT_LE(waypoints, 64);
+  const std::string body = json.substr(route + 9);
+  EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), '[')), waypoints) << json;
+  EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), ',')), 3 * waypoints - 1) << json;
 }
 
 TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndHome) {

@@ -143,6 +143,93 @@ TEST(PathFollower, TheReferenceWaitsForASlowVehicle) {
   EXPECT_FALSE(f.finished());
 }
 
+TEST(PathFollower, WithALagLimitTheReferenceStaysThatCloseAheadOfAStuckVehicle) {
+  GuidanceConfig config;
+  config.max_lag_m = 0.1;
+  PathFollower f(config);
+  Pose stuck;
+  stuck.position = {0, 0, 1};
+  const Path path{at(10, 0)};
+  ASSERT_TRUE(f.set_path(path, stuck).ok());
+  GuidanceSetpoint sp;
+  for (TimeNs t = 0; t < 5 * kNsPerS; t += 20 * kNsPerMs) sp = f.update(t, stuck);
+  EXPECT_NEAR(f.progress_m(), 0.1, 1e-9);  // the reference went on to the limit and held there
+  EXPECT_NEAR(sp.position_enu_m.x(), 0.1, 1e-9);
+  // The speed profile runs on: the velocity fed forward is the cruise speed, which pulls the vehicle along.
+  EXPECT_NEAR(sp.velocity_enu_mps.x(), config.nominal_speed_mps, 1e-9);
+  EXPECT_NEAR(f.tracking_error_m(), 0.1, 1e-9);
+  EXPECT_NEAR(f.cross_track_error_m(), 0.0, 1e-9);
+  EXPECT_FALSE(f.finished());
+}
+
+// A vehicle that trails a moving reference, as a multirotor with drag does before its velocity integrator has
+// caught up: it flies at 80 % of what its position loop (P 1/s, velocity fed forward) asks, answering in 0.1 s.
+struct SluggishVehicle {
+  Pose pose;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  void step(const GuidanceSetpoint& sp, double dt_s) {
+    const Eigen::Vector3d command = 0.8 * (sp.velocity_enu_mps + 1.0 * (sp.position_enu_m - pose.position));
+    velocity += (dt_s / 0.1) * (command - velocity);
+    pose.position += dt_s * velocity;
+    const double yaw = pose.yaw_rad() + std::clamp(wrap_angle_rad(sp.yaw_rad - pose.yaw_rad()), -0.1, 0.1);
+    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+  }
+};
+
+struct LagTrace {
+  bool finished = false;
+  double closest_to_corner_m = 1e9;  // the vehicle's nearest pass of the corner point (the arc: the tolerance)
+  double max_cross_track_m = 0.0;
+  double max_tracking_m = 0.0;
+  TimeNs duration_ns = 0;
+};
+
+LagTrace fly_sluggish(const GuidanceConfig& config, const Path& path, const Eigen::Vector3d& corner) {
+  PathFollower f(config);
+  SluggishVehicle v;
+  v.pose.position = {0, 0, 1};
+  LagTrace out;
+  if (!f.set_path(path, v.pose).ok()) return out;
+  for (TimeNs t = 0; t <= 30 * kNsPerS; t += 20 * kNsPerMs) {
+    const GuidanceSetpoint sp = f.update(t, v.pose);
+    out.max_cross_track_m = std::max(out.max_cross_track_m, f.cross_track_error_m());
+    out.max_tracking_m = std::max(out.max_tracking_m, f.tracking_error_m());
+    out.closest_to_corner_m = std::min(out.closest_to_corner_m, (v.pose.position - corner).norm());
+    v.step(sp, 0.02);
+    if (f.finished()) {
+      out.finished = true;
+      out.duration_ns = t;
+      break;
+    }
+  }
+  return out;
+}
+
+TEST(PathFollower, ALagLimitKeepsATrailingVehicleOnACornersArc) {
+  // A right angle blended at 0.04 m: a vehicle on the arc passes 0.04 m inside the corner point. Trailing the
+  // reference, the sluggish vehicle is pulled along the chord to it and cuts farther inside; with the reference
+  // held 0.05 m ahead of it along the path it stays near the arc and near its path all the way.
+  const Eigen::Vector3d corner(2, 0, 1);
+  const Path path{at(2, 0), at(2, 2)};
+  GuidanceConfig tracking;
+  tracking.corner_blend_m = 0.3;
+  tracking.corner_blend_tolerance_m = 0.04;
+  GuidanceConfig following = tracking;
+  following.max_lag_m = 0.05;
+  const LagTrace a = fly_sluggish(tracking, path, corner);
+  const LagTrace b = fly_sluggish(following, path, corner);
+  ASSERT_TRUE(a.finished);
+  ASSERT_TRUE(b.finished);
+  // Measured: trailing by up to 0.188 m it passes 0.110 m from the corner point (0.07 m inside the arc) and
+  // 0.089 m beside its path; held, 0.049 m and 0.018 m, in 0.7 s more.
+  EXPECT_GT(a.max_tracking_m, 0.15);       // it trails
+  EXPECT_GT(a.closest_to_corner_m, 0.08);  // and cuts the corner well inside the arc
+  EXPECT_LT(b.max_tracking_m, 0.06);       // the lag held at its limit (plus the cross-track part)
+  EXPECT_LT(b.closest_to_corner_m, 0.06);  // on the arc within 2 cm
+  EXPECT_LT(b.max_cross_track_m, 0.5 * a.max_cross_track_m);
+  EXPECT_LT(b.duration_ns, a.duration_ns + 1500 * kNsPerMs);  // not much slower for it
+}
+
 TEST(PathFollower, RefusesAPathLongerThanItsStorageOrNotFinite) {
   GuidanceConfig config;
   config.max_waypoints = 4;
@@ -188,6 +275,7 @@ struct CornerTrace {
   double speed_at_closest_mps = -1.0;
   double max_normal_accel_mps2 = 0.0;
   double max_step_m = 0.0;
+  double max_speed_change_mps = 0.0;  ///< the largest change of the speed fed forward between two setpoints near it
   double max_speed_mps = 0.0;
   TimeNs duration_ns = 0;
   bool finished = false;
@@ -200,10 +288,15 @@ CornerTrace trace_corner(const GuidanceConfig& config, const Path& path, const E
   CornerTrace out;
   if (!f.set_path(path, pose).ok()) return out;
   Eigen::Vector3d last = pose.position;
+  double last_speed = 0.0;
   constexpr TimeNs kStep = 20 * kNsPerMs;
   for (TimeNs t = 0; t <= 60 * kNsPerS; t += kStep) {
     const GuidanceSetpoint sp = f.update(t, pose);
     const double speed = sp.velocity_enu_mps.norm();
+    if ((sp.position_enu_m - corner).norm() < 0.5) {  // about the corner (a stop's last tick is not the arc's)
+      out.max_speed_change_mps = std::max(out.max_speed_change_mps, std::abs(speed - last_speed));
+    }
+    last_speed = speed;
     if ((sp.position_enu_m - corner).norm() < out.closest_m) {
       out.closest_m = (sp.position_enu_m - corner).norm();
       out.speed_at_closest_mps = speed;
@@ -229,9 +322,9 @@ CornerTrace trace_corner(const GuidanceConfig& config, const Path& path, const E
 
 TEST(PathFollower, ABlendedCornerIsFlownOnAnArcWithinItsToleranceWithTheCentripetalAccelerationFedForward) {
   // A right angle between 2 m legs. Sharp (the cos⁴ rule), the reference stops on the corner point. Blended with
-  // a 0.04 m tolerance the arc's half-width is b = 0.04 / tan(22.5°) = 0.0966 m, its radius R = b / tan 45° = b,
-  // its speed scale k = (π/2) / (2 tan 45°) = 0.785: the reference passes 0.04 m inside the corner at
-  // v = √(1 · R) / k = 0.396 m/s along the path (0.311 m/s on the arc, 1 m/s² across it), without a jump.
+  // a 0.04 m tolerance the arc's half-width is b = 0.04 / tan(22.5°) = 0.0966 m, its radius R = b / tan 45° = b:
+  // the reference brakes to v = √(1 · R) = 0.311 m/s before the arc and keeps it on the arc (1 m/s² across it),
+  // passing 0.04 m inside the corner, with no jump in position or velocity.
   const Eigen::Vector3d corner(2, 0, 1);
   const Path path{at(2, 0), at(2, 2)};
   GuidanceConfig sharp;
@@ -249,11 +342,12 @@ TEST(PathFollower, ABlendedCornerIsFlownOnAnArcWithinItsToleranceWithTheCentripe
   EXPECT_NEAR(b.closest_m, 0.04, 2e-3);
   EXPECT_NEAR(b.speed_at_closest_mps, 0.311, 0.01);
   EXPECT_GT(b.max_normal_accel_mps2, 0.9);
-  // At most the limit, but for the one tick that enters the arc (it braked on the distance at the tick's start).
-  EXPECT_LT(b.max_normal_accel_mps2, 1.05);
+  EXPECT_LT(b.max_normal_accel_mps2, 1.0 + 1e-6);
   EXPECT_LT(b.max_step_m, b.max_speed_mps * 0.02 + 1e-6);  // continuous: no setpoint jumps onto or off the arc
-  // The corner costs ≈ 0.35 s over constant speed instead of ≈ 1 s (v/a, braking to rest and accelerating).
-  EXPECT_LT(b.duration_ns, a.duration_ns - 200 * kNsPerMs);
+  // …and no step in the speed fed forward either: at most the along-path acceleration over one 20 ms tick.
+  EXPECT_LT(b.max_speed_change_mps, blended.max_accel_mps2 * 0.02 + 1e-6);
+  // Braking to 0.311 m/s instead of to rest (v/a: ≈ 1 s over constant speed) makes the corner ≈ 0.15 s quicker.
+  EXPECT_LT(b.duration_ns, a.duration_ns - 100 * kNsPerMs);
 
   // A tighter tolerance gives a smaller arc, a slower corner; a stop is never blended.
   blended.corner_blend_tolerance_m = 0.01;
@@ -340,6 +434,11 @@ TEST(GuidanceConfig, ValidationNamesTheBadField) {
   const Status s = validate(c);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("nominal_speed_mps"), std::string::npos);
+  GuidanceConfig lag;
+  lag.max_lag_m = -0.1;
+  const Status l = validate(lag);
+  ASSERT_FALSE(l.ok());
+  EXPECT_NE(l.error().message.find("max_lag_m"), std::string::npos);
   EXPECT_TRUE(validate(GuidanceConfig{}).ok());
 }
 
