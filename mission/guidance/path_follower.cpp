@@ -333,7 +333,7 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
   const Reference ref = reference_at(s_m_);
   const Eigen::Vector3d& tangent = ref.tangent;
   if (config_.arc_speed_in_space && ref.corner > 0 && v > v_limit_[ref.corner]) {
-    v = v_limit_[ref.corner];  // the step that entered an arc braked on the distance at its start
+    v = v_limit_[ref.corner];  // the step that entered an arc braked on where it estimated to end, not where it did
     v_mps_ = v;
   }
 
