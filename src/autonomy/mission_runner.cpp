@@ -16,18 +16,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The guidance GVI flights are flown with: `base` with the corner arcs (and the acceleration, when set) of the
-// mission's GVI settings. The planner's order refinement models the same.
-mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const MissionConfig& c) {
-  base.corner_blend_m = c.gvi_corner_blend_m;
-  base.corner_blend_tolerance_m = c.gvi_corner_blend_tolerance_m;
-  base.max_lateral_accel_mps2 = c.gvi_lateral_accel_mps2;
-  if (c.gvi_max_accel_mps2 > 0.0) base.max_accel_mps2 = c.gvi_max_accel_mps2;
-  base.max_lag_m = c.gvi_max_lag_m;
-  base.arc_speed_in_space = c.gvi_arc_speed_in_space;
-  return base;
-}
-
 std::string fmt(const char* format, auto... args) {
   char buffer[512];
   std::snprintf(buffer, sizeof buffer, format, args...);
@@ -87,6 +75,24 @@ mission::Path single_stop(const Eigen::Vector3d& position, double yaw_rad, doubl
 }
 
 }  // namespace
+
+mission::GuidanceConfig flight_guidance(mission::GuidanceConfig base, const MissionConfig& c) {
+  if (c.corner_blend_m > 0.0) {
+    base.corner_blend_m = c.corner_blend_m;
+    base.corner_blend_tolerance_m = c.corner_blend_tolerance_m;
+  }
+  return base;
+}
+
+mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const MissionConfig& c) {
+  base.corner_blend_m = c.gvi_corner_blend_m;
+  base.corner_blend_tolerance_m = c.gvi_corner_blend_tolerance_m;
+  base.max_lateral_accel_mps2 = c.gvi_lateral_accel_mps2;
+  if (c.gvi_max_accel_mps2 > 0.0) base.max_accel_mps2 = c.gvi_max_accel_mps2;
+  base.max_lag_m = c.gvi_max_lag_m;
+  base.arc_speed_in_space = c.gvi_arc_speed_in_space;
+  return base;
+}
 
 MissionRunner::MissionRunner(sitl::Harness& harness, const MissionConfig& config, MissionObserver* observer)
     : h_(harness), config_(config), observer_(observer), modes_(mission::MissionModesConfig{}) {}
@@ -1294,10 +1300,8 @@ MissionOutcome MissionRunner::run() {
   MissionOutcome out;
   sortie_start_ns_ = h_.now_ns();
   if (config_.corner_blend_m > 0.0) {
-    mission::GuidanceConfig arcs = h_.guidance();
-    arcs.corner_blend_m = config_.corner_blend_m;
-    arcs.corner_blend_tolerance_m = config_.corner_blend_tolerance_m;
-    if (Status g = h_.set_guidance(arcs); !g.ok()) emit("guidance_config_refused", "corner arcs: " + g.error().message);
+    if (Status g = h_.set_guidance(flight_guidance(h_.guidance(), config_)); !g.ok())
+      emit("guidance_config_refused", "corner arcs: " + g.error().message);
   }
   if (restored_) {
     emit("resume",

@@ -64,40 +64,45 @@ struct MissionConfig {
   std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
   double gvi_flight_timeout_s = 600.0;
   /// Guidance's corner arcs on GVI flights (GuidanceConfig::corner_blend_m / corner_blend_tolerance_m /
-  /// max_lateral_accel_mps2; the other flights keep sharp corners: a manhole's 0.11 m a side leaves nothing to
-  /// cut). Measured with `ballast-bench gvi_flight` at 0.1 m (docs/planning.md, "Corner arcs"): 16–31 % less GVI
-  /// flight for 0.1–1.1 points of coverage in sim18 K1, exp1 K2, exp2 K2, and no closer approach. 0 = sharp.
+  /// max_lateral_accel_mps2). Measured with `ballast-bench gvi_flight` at 0.1 m (docs/planning.md, "Corner
+  /// arcs"): 16–31 % less GVI flight for 0.1–1.1 points of coverage in sim18 K1, exp1 K2, exp2 K2, and no closer
+  /// approach. 0 = sharp.
   double gvi_corner_blend_m = 0.3;
   double gvi_corner_blend_tolerance_m = 0.04;
-  /// Corner arcs on every other flight too (VE, transit, the way home; a manhole's straight traversal has no
-  /// corner to round): GuidanceConfig::corner_blend_m / corner_blend_tolerance_m at guidance's own lateral limit.
-  /// 0 = sharp (the default). Measured at 0.3 / 0.04 m (docs/mission.md): exp1–exp3 within ±3 % of the time,
-  /// sim18 touched a web frame in a GVI flight (K5, at 1.06 m/s, with 2 m/s² across GVI arcs).
-  double corner_blend_m = 0.0;
+  /// Corner arcs on every other flight (VE, transit, the way home; a manhole's straight traversal has no corner
+  /// to round; flight_guidance()): GuidanceConfig::corner_blend_m / corner_blend_tolerance_m at guidance's own
+  /// lateral limit, the arcs at their speed in space. 0 = sharp. Why (session 10): guidance's sharp corners are
+  /// overshot — a climbing 47° corner of a VE path in sim18's K15 by 0.12 m at 0.61 m/s, past the 0.075 m its
+  /// turning box kept, into a wall longitudinal; on arcs the same route is flown within 0.063 m (test
+  /// mission.MissionGuidance.AClimbingCornerOfAVePathIsFlownWithinThePlannersMargin). An arc stays within the
+  /// tolerance of its corner, inside the turn, where the planner's boxes along both segments already cleared.
+  double corner_blend_m = 0.3;
   double corner_blend_tolerance_m = 0.04;
   /// A first plan that leaves at least this share of the viewpoints unreachable from where the robot stands is
   /// tried again from the compartment's centre (event gvi_plan_partial; the plan covering more is flown). 1 = never;
   /// 0 = always (tests).
   double gvi_retry_unreachable_share = 0.5;
-  /// GuidanceConfig::max_lateral_accel_mps2 on GVI flights (the arcs' speed). 1, as elsewhere: at 2 the arcs'
-  /// feed-forward plus the position loop's correction come near the vehicle's 3 m/s², and a sim18 run with 2
-  /// touched a web frame (docs/mission.md).
-  double gvi_lateral_accel_mps2 = 1.0;
+  /// GuidanceConfig::max_lateral_accel_mps2 on GVI flights (the arcs' speed). Session 7 kept it at 1: at 2, with
+  /// the arcs' speed steps of the time, a sim18 run touched a web frame. With the arcs at their speed in space
+  /// (session 10, docs/mission.md) 2 flies each of sim18 and exp1–exp3 4–7 % faster than session 9's build, with
+  /// every closest approach ≥ 0.052 m.
+  double gvi_lateral_accel_mps2 = 2.0;
   /// GuidanceConfig::max_accel_mps2 on GVI flights: the reference's acceleration and braking along the path
   /// (fed forward). A GVI leg is ≈ 0.7 m between corners, so it never reaches cruise speed and this, not the
   /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). Measured at 2 (session 7, sim18 at
-  /// 0.1 m): a GVI flight touched a web frame in K10 at 0.74 m/s (docs/mission.md), so it stays off.
+  /// 0.1 m): a GVI flight touched a web frame in K10 at 0.74 m/s (docs/mission.md). Again at 2 in session 10 on
+  /// the arcs at their speed in space: 5–8 % less mission time than without, but GVI flights passed 0.025 m
+  /// (exp1) and 0.037 m (exp2) from stiffeners and the largest cross-track in the bench grew 0.101 → 0.138 m, so
+  /// it stays off.
   double gvi_max_accel_mps2 = 0.0;
   /// GuidanceConfig::max_lag_m on GVI flights: the reference moves on no further than this ahead of the vehicle
   /// along the path, so a vehicle trailing it does not cut inside the tour's corner arcs. 0 = off (measured: it
   /// takes the lag out of guidance's tracking error but not the vehicle's distance from its path).
   double gvi_max_lag_m = 0.0;
-  /// GuidanceConfig::arc_speed_in_space on GVI flights. false keeps session 8's arcs (the speed fed forward steps
-  /// down by k where an arc begins): with true, the GVI flights run half as far beside their paths and exp2's
-  /// closest approach went from 0.007 to 0.050 m, but sim18 then touched a ceiling longitudinal in a VE flight
-  /// (K15, a sharp corner overshot by 0.13 m at 0.61 m/s — VE's own guidance, unchanged): adopted once VE's
-  /// corners are safe (docs/planning.md, "Arc speed in space").
-  bool gvi_arc_speed_in_space = false;
+  /// GuidanceConfig::arc_speed_in_space on GVI flights. false: session 8's arcs (the speed fed forward steps down
+  /// by k where an arc begins), which the vehicle overshoots. With true the GVI flights run half as far beside
+  /// their paths (docs/planning.md, "Arc speed in space"); adopted in session 10 with arcs on VE's corners too.
+  bool gvi_arc_speed_in_space = true;
   /// > 0: a compartment's GVI flight is not started when its modelled flight (GviPlan's order.flight_model_s;
   /// the simulated flight is ≈ 1.28× it, sim18 K1) × this and then the way home do not fit the battery, and this
   /// sortie has inspected a compartment already: the robot flies home (event gvi_deferred) and the next sortie
@@ -145,6 +150,13 @@ struct MissionConfig {
   double land_height_m = 0.35;          ///< body centre above the prior floor when landed
   double max_mission_seconds = 7200.0;  ///< simulated time limit: beyond it the mission returns home
 };
+
+/// The guidance the mission flies every path but GVI's with (VE, transit, manhole approach and traversal, the way
+/// home): `base` (the harness's: the scenario's speed) with MissionConfig's corner arcs.
+mission::GuidanceConfig flight_guidance(mission::GuidanceConfig base, const MissionConfig& c);
+/// The guidance GVI flights are flown with: `base` with the corner arcs, the lateral and along-path acceleration,
+/// the lag limit and the arc speed mode of the mission's GVI settings. The planner's order refinement models the same.
+mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const MissionConfig& c);
 
 /// Everything the observer may be told, in order.
 struct MissionEvent {

@@ -79,8 +79,10 @@ guidance:
   max_lateral_accel_mps2: 1.0   # corners between short chords (rounded GVI corners): v <= sqrt(a * R)
   # Fly-through corners on arcs (half-width up to this, at most the tolerance inside the corner point), with the
   # centripetal acceleration and the yaw rate fed forward to PX4 (afx/afy/afz, yaw_rate). 0 = sharp corners.
-  corner_blend_m: 0.0
-  corner_blend_tolerance_m: 0.02
+  # The mission's flights (MissionConfig::corner_blend_m): sharp corners are overshot by more than the
+  # planners' margin (docs/mission.md, session 10).
+  corner_blend_m: 0.3
+  corner_blend_tolerance_m: 0.04
   max_waypoints: 8192
 
 # path_file: /var/lib/ballast/path.yaml   # waypoints: [{position_enu_m: [x, y, z], yaw_rad, stop, dwell_s}]

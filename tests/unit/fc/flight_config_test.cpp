@@ -74,6 +74,9 @@ TEST(FlightConfig, InstalledDefaultIsValidAndSchedulesEveryEnabledTask) {
   EXPECT_EQ(c->task(TaskId::lidar)->core_class, rt::CoreClass::little);
   EXPECT_DOUBLE_EQ(c->map.resolution_m, 0.05);
   EXPECT_EQ(c->realtime.base_period_ns, 2'500 * kNsPerUs);
+  // Corners on arcs, as the mission flies them (autonomy::MissionConfig::corner_blend_m / _tolerance_m).
+  EXPECT_DOUBLE_EQ(c->guidance.corner_blend_m, 0.3);
+  EXPECT_DOUBLE_EQ(c->guidance.corner_blend_tolerance_m, 0.04);
 }
 
 TEST(FlightConfig, ReadsTheUdpAutopilotAndTheMount) {
