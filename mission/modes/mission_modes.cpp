@@ -205,6 +205,13 @@ bool MissionModes::restore(std::span<const CompartmentState> states, std::uint32
   return true;
 }
 
+bool MissionModes::reopen(std::size_t compartment) {
+  if (compartment >= states_.size() || states_[compartment] != CompartmentState::kUnreachable) return false;
+  states_[compartment] = CompartmentState::kUnvisited;
+  manhole_attempts_[compartment] = 0;
+  return true;
+}
+
 bool MissionModes::work_left() const {
   for (const CompartmentState c : states_) {
     if (c == CompartmentState::kUnvisited || c == CompartmentState::kExplored) return true;

@@ -127,6 +127,10 @@ class MissionModes {
   /// is put on the ground at home (kDone), so that begin_sortie() starts the next sortie. False (and no change)
   /// when the number of states differs from the configuration's.
   bool restore(std::span<const CompartmentState> states, std::uint32_t manholes_traversed);
+  /// A compartment given up (kUnreachable) back to kUnvisited, its manhole attempts reset: the robot has since
+  /// reached a new neighbour of it, whose wall nobody has looked at yet. True when the state changed. It is
+  /// bounded: a compartment is reached for the first time at most once, so each can reopen its neighbours once.
+  bool reopen(std::size_t compartment);
   /// Some compartment is neither inspected nor given up.
   [[nodiscard]] bool work_left() const;
 

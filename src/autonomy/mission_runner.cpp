@@ -109,6 +109,8 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
     r->priors_.push_back(map::Aabb::from_center_size(c.centre_m, c.size_m));
     r->ids_.push_back(c.id);
   }
+  r->wall_without_manhole_.assign(r->priors_.size() * r->priors_.size(), 0);
+  r->neighbours_reopened_.assign(r->priors_.size(), 0);
   // Neighbours share a wall: along one horizontal axis their facing sides are within a wall's thickness plus
   // the priors' error of each other, and along the other they overlap by more than the robot needs. The
   // blueprint's list of connections is not used: whether and where a wall has a manhole is for the LiDAR.
@@ -278,6 +280,20 @@ void MissionRunner::record_transition(const mission::Transition& t) {
        fmt("\"from\":\"%s\",\"to\":\"%s\",\"event\":\"%s\",\"reason\":\"%s\",\"compartment\":\"%s\",\"target\":\"%s\"",
            mission::to_string(t.from), mission::to_string(t.to), mission::to_string(t.event),
            mission::to_string(t.reason), name(t.compartment).c_str(), name(t.target_compartment).c_str()));
+}
+
+void MissionRunner::reopen_neighbours(std::size_t c) {
+  if (neighbours_reopened_[c] != 0) return;
+  neighbours_reopened_[c] = 1;
+  const std::size_t n = priors_.size();
+  for (std::size_t u = 0; u < n; ++u) {
+    if (u == c || !adjacent(c, u) || wall_without_manhole_[c * n + u] != 0 || !modes_.reopen(u)) continue;
+    ++reopened_;
+    emit("compartment_reopened",
+         fmt("%s: given up before, but %s is a neighbour whose wall into it has not been looked at", ids_[u].c_str(),
+             ids_[c].c_str()),
+         fmt("\"compartment\":\"%s\",\"from\":\"%s\"", ids_[u].c_str(), ids_[c].c_str()));
+  }
 }
 
 // ── routes ──────────────────────────────────────────────────────────────────────────────────────────────
@@ -668,6 +684,42 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
     for (auto& p : w) p.yaw_rad = std::remainder(p.yaw_rad + std::numbers::pi, 2.0 * std::numbers::pi);
   }
   if (w.empty()) return false;
+  mission::OpeningCandidate axis = passage.opening;
+  if (reverse) axis.normal_enu = -axis.normal_enu;
+  const std::size_t into = reverse ? passage.from : passage.to;
+  // The manhole as the first time: approach point, its opening re-detected from this side, the slow centred flight.
+  const auto as_first_time = [&]() {
+    std::vector<mission::TraversalWaypoint> through;
+    mission::OpeningCandidate refined;
+    double max_tracking_error_m = 0.0;
+    // Each attempt that leaves the budget backs out first (traverse_detected), so trying again is safe.
+    bool passed = false;
+    for (std::uint32_t k = 0; k < config_.known_manhole_first_time_attempts && !passed; ++k) {
+      passed = traverse_detected(axis, physical_, into, through, refined, max_tracking_error_m) ==
+               mission::Event::kTraversed;
+    }
+    if (!passed) {
+      emit("flight_failed",
+           fmt("known manhole %s-%s: not passed as the first time either (%u attempts)", ids_[passage.from].c_str(),
+               ids_[passage.to].c_str(), config_.known_manhole_first_time_attempts));
+      return false;
+    }
+    emit("manhole_flown",
+         fmt("through the known manhole into %s, re-detected, max tracking error %.3f m", ids_[into].c_str(),
+             max_tracking_error_m),
+         fmt("\"into\":\"%s\",\"redetected\":true,\"max_tracking_error_m\":%.4f", ids_[into].c_str(),
+             max_tracking_error_m));
+    return true;
+  };
+  mission::TraversalParams budget = config_.traversal;
+  if (config_.known_manhole_tracking_margin_m >= 0.0)
+    budget.tracking_margin_m = config_.known_manhole_tracking_margin_m;
+  // A manhole with only a few centimetres a side (a 0.5 m one: 0.06 m for the 0.38 m robot) is not flown on the
+  // known axis, which the vehicle cannot hold that closely at the known-manhole speed: as the first time.
+  if (0.5 * (passage.opening.width_m - config_.traversal.robot.width_m) - config_.traversal.tracking_margin_m <
+      config_.known_manhole_min_budget_m) {
+    return as_first_time();
+  }
   // To the passage's start with the through heading, then straight through at the slow speed. When the
   // start does not link to the global graph (it is where the robot stopped after the first traversal, and
   // that vertex may have been dropped), the robot joins the through path at its first waypoint that links,
@@ -685,13 +737,8 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   }
   // The first traversal's clearance budget on the known axis (its normal along the direction of travel),
   // checked on every guidance tick: leaving it stops the flight, the robot backs out along the axis and tries
-  // once more at the first traversal's speed.
-  mission::OpeningCandidate axis = passage.opening;
-  if (reverse) axis.normal_enu = -axis.normal_enu;
+  // once more at the first traversal's speed, then as the first time.
   const double through_yaw = w.back().yaw_rad;
-  mission::TraversalParams budget = config_.traversal;
-  if (config_.known_manhole_tracking_margin_m >= 0.0)
-    budget.tracking_margin_m = config_.known_manhole_tracking_margin_m;
   mission::AxisError off;
   const sitl::FlightMonitor monitor = [&](TimeNs, const Pose& pose) {
     off = mission::axis_error(axis, through_yaw, pose, budget);
@@ -722,6 +769,9 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
       break;
     }
   }
+  // Both flights along the known axis left the budget (an axis found from the other side, a tracking error the
+  // vehicle does not usually make): the manhole as the first time, its opening re-detected from this side.
+  if (r.outcome == sitl::FlightOutcome::kAborted) return as_first_time();
   if (r.outcome != sitl::FlightOutcome::kCompleted) {
     emit("flight_failed", fmt("known manhole %s-%s: %s", ids_from, ids_to, sitl::to_string(r.outcome)));
     return false;
@@ -1047,7 +1097,7 @@ mission::Event MissionRunner::approach_manhole() {
   for (std::size_t v = 0; v < priors_.size(); ++v) {
     const bool visited = v == physical_ || (modes_.state(v) != mission::CompartmentState::kUnvisited &&
                                             modes_.state(v) != mission::CompartmentState::kUnreachable);
-    if (!visited || !adjacent(v, target)) continue;
+    if (!visited || !adjacent(v, target) || wall_without_manhole_[v * priors_.size() + target] != 0) continue;
     const double cost = passage_route_cost_m(physical_, v) + (centre(priors_[target]) - centre(priors_[v])).norm();
     if (cost < new_m) {
       new_m = cost;
@@ -1134,6 +1184,7 @@ mission::Event MissionRunner::approach_manhole() {
              ids_[known_from()].c_str()));
     return take_known();
   }
+  wall_without_manhole_[from * priors_.size() + target] = 1;
   const DetectStats& d = detect_stats_;
   emit("manhole_not_confirmed",
        fmt("%s -> %s: no opening the robot fits through was confirmed (%zu tracks; %llu scans: %llu without the "
@@ -1156,8 +1207,26 @@ mission::Event MissionRunner::traverse_manhole() {
       return mission::Event::kTraversed;
     }
   }
+  Passage passage;
+  double max_tracking_error_m = 0.0;
+  const mission::Event e =
+      traverse_detected(*chosen_opening_, from, target, passage.through, passage.opening, max_tracking_error_m);
+  if (e != mission::Event::kTraversed) return e;
+  passage.from = from;
+  passage.to = target;
+  passages_.push_back(std::move(passage));
+  emit("manhole_traversed",
+       fmt("%s -> %s, max tracking error %.3f m", ids_[from].c_str(), ids_[target].c_str(), max_tracking_error_m),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"max_tracking_error_m\":%.4f", ids_[from].c_str(), ids_[target].c_str(),
+           max_tracking_error_m));
+  return mission::Event::kTraversed;
+}
+
+mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate& opening, std::size_t from,
+                                                std::size_t target, std::vector<mission::TraversalWaypoint>& through,
+                                                mission::OpeningCandidate& opening_out, double& max_tracking_error_m) {
   mission::ManholeTraversal& t = *traversal_;
-  t.begin(*chosen_opening_, h_.now_ns());
+  t.begin(opening, h_.now_ns());
   auto aborted = [&](const char* what) {
     ++traversal_aborts_;
     emit("traversal_aborted",
@@ -1178,6 +1247,7 @@ mission::Event MissionRunner::traverse_manhole() {
   const double yaw = approach.yaw_rad();
   h_.fly(single_stop(approach.position, yaw, 0.3), seconds_to_ns(5.0));
   // Re-confirm from the approach point (a closer view refines the opening and the through path).
+  hint_ = {to_prior(priors_[from]), to_prior(priors_[target])};
   detecting_ = true;
   tracker_->clear();
   const TimeNs reconfirm_until = h_.now_ns() + seconds_to_ns(config_.traversal.reconfirm_timeout_s + 1.0);
@@ -1197,7 +1267,7 @@ mission::Event MissionRunner::traverse_manhole() {
   }
   if (t.phase() != mission::TraversalPhase::kThrough) return aborted("align");
   // Through, with the clearance budget checked on every guidance tick.
-  const std::vector<mission::TraversalWaypoint> through(t.through_path().begin(), t.through_path().end());
+  through.assign(t.through_path().begin(), t.through_path().end());
   const sitl::FlightMonitor monitor = [&t](TimeNs now, const Pose& pose) {
     const mission::TraversalPhase phase = t.update(now, pose);
     return phase == mission::TraversalPhase::kThrough || phase == mission::TraversalPhase::kDone;
@@ -1209,18 +1279,10 @@ mission::Event MissionRunner::traverse_manhole() {
   }
   t.update(h_.now_ns(), h_.pose());
   if (t.phase() != mission::TraversalPhase::kDone) return aborted("through");
-  Passage passage;
-  passage.from = from;
-  passage.to = target;
-  passage.opening = t.opening();
-  passage.through = through;
-  passages_.push_back(std::move(passage));
+  opening_out = t.opening();
+  max_tracking_error_m = r.max_tracking_error_m;
   physical_ = target;
   global_->add_position(h_.map(), h_.pose().position);
-  emit("manhole_traversed",
-       fmt("%s -> %s, max tracking error %.3f m", ids_[from].c_str(), ids_[target].c_str(), r.max_tracking_error_m),
-       fmt("\"from\":\"%s\",\"to\":\"%s\",\"max_tracking_error_m\":%.4f", ids_[from].c_str(), ids_[target].c_str(),
-           r.max_tracking_error_m));
   return mission::Event::kTraversed;
 }
 
@@ -1276,7 +1338,9 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
 }
 
 std::size_t MissionRunner::progress_score() const {
-  std::size_t n = 0;  // unvisited 0, explored 1, inspected or given up 2
+  // unvisited 0, explored 1, inspected or given up 2; a compartment reopened since keeps its 2 (it was progress:
+  // a new neighbour reached), so the score never falls.
+  std::size_t n = 2 * reopened_;
   for (std::size_t c = 0; c < priors_.size(); ++c) {
     switch (modes_.state(c)) {
       case mission::CompartmentState::kUnvisited:
@@ -1399,6 +1463,9 @@ MissionOutcome MissionRunner::run() {
     const mission::Transition t =
         modes_.handle(e, h_.now_ns(), needs_next ? next_query() : mission::NextCompartmentQuery{});
     record_transition(t);
+    if (t.to == mission::Mode::kExplore && t.from != mission::Mode::kExplore && t.compartment >= 0) {
+      reopen_neighbours(static_cast<std::size_t>(t.compartment));
+    }
     if (checkpoint_hook_ && (e == mission::Event::kInspected || e == mission::Event::kLanded)) checkpoint_hook_();
     ignored_in_a_row = t.reason == mission::Reason::kIgnoredEvent ? ignored_in_a_row + 1 : 0;
     if (ignored_in_a_row >= 3) {

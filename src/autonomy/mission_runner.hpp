@@ -140,6 +140,17 @@ struct MissionConfig {
   /// Leaving the budget in the wall's zone stops the flight: the robot backs out along the axis
   /// (known_manhole_aborted) and tries once more at the first traversal's speed.
   double known_manhole_tracking_margin_m = -1.0;
+  /// m: a known manhole whose lateral budget (half of its width less the robot's, less the first traversal's
+  /// tracking margin, traversal.tracking_margin_m) is
+  /// below this is flown as the first time (traverse_detected: re-detected from this side, slow and centred)
+  /// instead of along its known axis. Why: a 0.5 m manhole leaves 0.06 m a side, a 0.027 m budget, which the
+  /// known-axis flight left twice at 0.3–0.6 m/s in a tank of our own (odd_tank, session 10) and passed the rim
+  /// at 0.032 m; a 0.6 m one leaves a 0.08 m budget.
+  double known_manhole_min_budget_m = 0.04;
+  /// Attempts at a known manhole flown as the first time (each one that leaves the clearance budget backs out
+  /// first), as the mode machine allows a new manhole (max_manhole_attempts). A 0.5 m manhole's 0.027 m budget
+  /// is near the vehicle's own wander (≈ 0.03 m in the sim's disturbance): one attempt alone failed in odd_tank.
+  std::uint32_t known_manhole_first_time_attempts = 3;
 
   std::uint32_t max_battery_swaps = 24;  ///< sorties after the first (0 = one sortie); one that moves no
                                          ///< compartment on ends the mission
@@ -283,7 +294,23 @@ class MissionRunner {
   /// Flies compartment by compartment through known passages to `compartment`; false if there is no route
   /// or a flight fails.
   bool fly_to_compartment(std::size_t compartment);
+  /// Flies a known passage: a large opening through the map, a manhole along its known axis (twice at most, the
+  /// second slower, backing out in between), and when that leaves the clearance budget both times — or at once
+  /// when the manhole leaves less than known_manhole_min_budget_m — the manhole as the first time, re-detected
+  /// from this side (traverse_detected).
   bool fly_passage(const Passage& passage, bool reverse);
+  /// The first-time traversal of the manhole `opening` (normal from `from` into `to`): approach point, the
+  /// opening re-confirmed from there, alignment on the refined axis, the slow centred path through with the
+  /// clearance budget on every tick; on an abort the robot backs out. Fills `through` and `opening_out` (the
+  /// refined opening) and returns kTraversed with the robot in `to`, else kTraversalAborted.
+  mission::Event traverse_detected(const mission::OpeningCandidate& opening, std::size_t from, std::size_t to,
+                                   std::vector<mission::TraversalWaypoint>& through,
+                                   mission::OpeningCandidate& opening_out, double& max_tracking_error_m);
+  /// On the robot's first arrival in compartment `c` (this run): every neighbour of it that was given up
+  /// (unreachable), and whose wall from `c` has not been looked at, goes back to unvisited
+  /// (MissionModes::reopen; event compartment_reopened): a compartment given up from one side may have its
+  /// manhole in another wall, seen only once the robot is on that side.
+  void reopen_neighbours(std::size_t c);
   /// Compartments from `from` to `to` through known passages (empty when none; {from} when equal).
   std::vector<std::size_t> passage_route(std::size_t from, std::size_t to) const;
   double passage_route_cost_m(std::size_t from, std::size_t to) const;
@@ -327,6 +354,12 @@ class MissionRunner {
   std::vector<std::string> ids_;
   std::vector<std::pair<std::size_t, std::size_t>> connections_;
   std::vector<Passage> passages_;
+  /// [from · n + to]: the wall from compartment `from` into `to` was looked at from all its viewing points and
+  /// no manhole was confirmed; the next approach to `to` looks from another visited neighbour (this run only).
+  std::vector<std::uint8_t> wall_without_manhole_;
+  /// [c]: the robot has reached compartment c and reopened its neighbours given up before (once per run).
+  std::vector<std::uint8_t> neighbours_reopened_;
+  std::size_t reopened_ = 0;  ///< compartments reopened (progress_score counts them as the give-up they undid)
   std::vector<double> compartment_seconds_;
   std::vector<double> graph_m_, straight_m_;  // next_query()'s answers
   std::size_t physical_ = 0;                  ///< the compartment the robot is in

@@ -389,6 +389,23 @@ struct Loader {
     ms.inspect_floor = m.optional<bool>("inspect_floor", false);
     ms.blueprint_centre_error_m = m.optional<double>("blueprint_centre_error_m", 0.0, {0.0, 10.0});
     ms.blueprint_size_error_m = m.optional<double>("blueprint_size_error_m", 0.0, {0.0, 10.0});
+    for (config::Section item : m.sequence("blueprint_errors", false)) {
+      BlueprintError e;
+      e.compartment = item.required<std::string>("compartment");
+      e.centre_offset_m = item.optional_vec3("centre_offset_m", e.centre_offset_m, {-5.0, 5.0});
+      e.size_scale = item.optional_vec3("size_scale", e.size_scale, {0.5, 2.0});
+      if (!e.compartment.empty() && !s.find(e.compartment)) {
+        item.fail("compartment", "unknown compartment id '" + e.compartment + "'");
+        continue;
+      }
+      const bool repeated = std::any_of(ms.blueprint_errors.begin(), ms.blueprint_errors.end(),
+                                        [&](const BlueprintError& o) { return o.compartment == e.compartment; });
+      if (repeated) {
+        item.fail("compartment", "'" + e.compartment + "' already has a blueprint error");
+        continue;
+      }
+      ms.blueprint_errors.push_back(e);
+    }
     const std::vector<std::string> default_labels = {"plate",   "longitudinal", "web_frame",
                                                      "bracket", "stiffener",    "anode"};
     for (const std::string& name : m.optional<std::vector<std::string>>("inspect_labels", default_labels)) {
@@ -594,6 +611,11 @@ Blueprint Scenario::blueprint() const {
     for (int k = 0; k < 3; ++k) {
       b.centre_m[k] += rng.normal(mission.blueprint_centre_error_m);
       b.size_m[k] = std::max(0.1, b.size_m[k] + rng.normal(mission.blueprint_size_error_m));
+    }
+    for (const BlueprintError& e : mission.blueprint_errors) {
+      if (e.compartment != c.id) continue;
+      b.centre_m += e.centre_offset_m;
+      b.size_m = b.size_m.cwiseProduct(e.size_scale);
     }
     bp.compartments.push_back(b);
   }

@@ -157,17 +157,26 @@ struct Blueprint {
   std::vector<BlueprintConnection> connections;
 };
 
+/// A fixed error of one compartment's blueprint prior (after the seeded σ errors): a test can put a prior off
+/// by exactly what a surveyor's drawing may be off by (issue 8: up to 0.3 m and 10 %).
+struct BlueprintError {
+  std::string compartment;
+  Eigen::Vector3d centre_offset_m = Eigen::Vector3d::Zero();  ///< added to the prior's centre
+  Eigen::Vector3d size_scale = Eigen::Vector3d::Ones();       ///< multiplies the prior's size, per axis
+};
+
 struct MissionSpec {
   Eigen::Vector3d start_position_m = Eigen::Vector3d::Zero();
   double start_yaw_rad = 0;
   double delta_min_m = 0.5;
   double delta_max_m = 1.25;
   double nominal_speed_mps = 1.0;
-  double max_flight_height_m = 1e9;       ///< cap on the robot centre's z (world), m
-  std::vector<Label> inspect_labels;      ///< V_C
-  bool inspect_floor = false;             ///< floor plates are in V_C only when true
-  double blueprint_centre_error_m = 0.0;  ///< σ of the perturbation of the blueprint centres
-  double blueprint_size_error_m = 0.0;    ///< σ of the perturbation of the blueprint sizes
+  double max_flight_height_m = 1e9;              ///< cap on the robot centre's z (world), m
+  std::vector<Label> inspect_labels;             ///< V_C
+  bool inspect_floor = false;                    ///< floor plates are in V_C only when true
+  double blueprint_centre_error_m = 0.0;         ///< σ of the perturbation of the blueprint centres
+  double blueprint_size_error_m = 0.0;           ///< σ of the perturbation of the blueprint sizes
+  std::vector<BlueprintError> blueprint_errors;  ///< fixed errors of named compartments' priors
 };
 
 struct LidarSpec {

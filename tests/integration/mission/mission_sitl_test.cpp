@@ -31,6 +31,7 @@ class Collect final : public MissionObserver {
   void on_event(const MissionEvent& e) override {
     kinds.push_back(e.kind);
     if (e.kind == "flight_failed") failed_flights.push_back(e.json);
+    if (e.kind == "manhole_flown") flown.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode, std::int32_t) override { digest.add(now, pose); }
@@ -40,6 +41,7 @@ class Collect final : public MissionObserver {
   }
   std::vector<std::string> kinds;
   std::vector<std::string> failed_flights;  ///< the JSON fields of each flight_failed event
+  std::vector<std::string> flown;           ///< ... and of each manhole_flown event
   TrajectoryDigest digest;
 };
 
@@ -188,9 +190,11 @@ TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome)
   EXPECT_NE(f.outcome.reason.find("unreachable"), std::string::npos) << f.outcome.reason;
   EXPECT_TRUE(f.outcome.returned_home);
   EXPECT_EQ(f.collisions, 0U);
-  // Three approaches (max_manhole_attempts), none confirmed.
-  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 3U);
+  // The one wall into B looked at once (its viewing points all tried, nothing confirmed); the other attempts
+  // (max_manhole_attempts, 3) find no neighbour's wall left to look from, and B is given up without flying.
+  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 1U);
   EXPECT_EQ(f.events.count("manhole_confirmed"), 0U);
+  EXPECT_EQ(f.events.count("compartment_reopened"), 0U);
 }
 
 TEST(MissionSitl, ARobotTheMapPutsInCollisionStepsClearAndExplores) {
@@ -259,23 +263,74 @@ TEST(MissionSitl, ANewManholeBesideTheRobotIsPreferredToAKnownPassageManyHopsAwa
   EXPECT_LT(f.outcome.mission_time_ns, g.outcome.mission_time_ns);
 }
 
-TEST(MissionSitl, AKnownManholeFlightThatLeavesTheClearanceBudgetBacksOutAndTriesOnceMore) {
-  // The way home through the manhole found on the way out, with a budget no flight can keep (a margin larger
-  // than the 0.11 m a side the opening leaves): the monitor stops the known-manhole flight as the robot
-  // enters the wall's zone, it backs out along the axis, tries once more at the first traversal's speed,
-  // stops again, backs out, and the way home is reported failed — with no contact, and the robot still on
-  // its side of the wall.
+TEST(MissionSitl, AKnownManholeFlightThatLeavesTheClearanceBudgetBacksOutTriesOnceMoreThenFliesItAsTheFirstTime) {
+  // The way home through the manhole found on the way out, with a budget no known-axis flight can keep (a
+  // margin larger than the 0.11 m a side the opening leaves): the monitor stops the known-manhole flight as
+  // the robot enters the wall's zone, it backs out along the axis, tries once more at the first traversal's
+  // speed, stops again, backs out — and then flies the manhole as the first time, re-detected from this side
+  // (approach point, re-confirmation, alignment, the first traversal's own 0.03 m margin), and comes home.
   MissionConfig config;
   config.max_battery_swaps = 0;
   config.known_manhole_tracking_margin_m = 0.2;
   const Flown f = fly(load("two_rooms.yaml"), config);
-  EXPECT_FALSE(f.outcome.completed);
-  EXPECT_EQ(f.outcome.manholes_traversed, 1U) << "the first traversal keeps its own 0.03 m margin";
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.outcome.manholes_traversed, 1U) << "one manhole, flown twice";
   EXPECT_EQ(f.events.count("known_manhole_aborted"), 2U);
-  EXPECT_EQ(f.events.count("manhole_flown"), 0U);
-  EXPECT_GE(f.events.count("flight_failed"), 1U);
-  EXPECT_FALSE(f.outcome.returned_home);
+  ASSERT_EQ(f.events.flown.size(), 1U);
+  EXPECT_NE(f.events.flown[0].find("\"redetected\":true"), std::string::npos) << f.events.flown[0];
+  EXPECT_EQ(f.events.count("flight_failed"), 0U);
   EXPECT_EQ(f.collisions, 0U);
+}
+
+TEST(MissionSitl, AWallWithoutAManholeIsNotLookedAtAgainTheNextLookIsFromAnotherNeighbour) {
+  // one_wall_shut: K2's only manhole is in its wall with K1. Reached by K1 → K3 → K4, the robot looks at K4's
+  // wall with K2 first and finds nothing; the next look is from K1 (through the known manholes), where it finds
+  // K2's manhole — K2 is inspected, not given up after three looks at the same plain wall.
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const Flown f = fly(load("one_wall_shut.yaml"), config);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
+  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 1U) << "K4's wall with K2, once";
+  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+}
+
+TEST(MissionSitl, ACompartmentGivenUpFromOneSideIsTakenUpAgainWhenTheRobotReachesANewNeighbourOfIt) {
+  // late_neighbour: K3's only manhole is into K4. From K1 (K3's only visited neighbour at first) the robot finds
+  // no manhole and gives K3 up; on reaching K4 by K1 → K2 → K4 it reopens K3 and finds the manhole from there.
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const Flown f = fly(load("late_neighbour.yaml"), config);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
+  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 1U) << "K1's wall with K3, once";
+  EXPECT_EQ(f.events.count("compartment_reopened"), 1U) << "K3, on reaching K4";
+  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+}
+
+TEST(MissionSitl, PriorsOffByThreeTenthsOfAMetreAndTenPercentStillGiveTheWholeTankInspected) {
+  // off_blueprint: every prior off by a fixed 0.2–0.3 m and 10 % (mission.blueprint_errors, issue 8's bound):
+  // walls, viewing points and GVI boxes start from the wrong drawing; the LiDAR's map has to put them right.
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const Flown f = fly(load("off_blueprint.yaml"), config);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
+  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
+  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  // Each manhole found from the first wall looked at; only the wall without one (K2-K4), if looked at, fails.
+  EXPECT_LE(f.events.count("manhole_not_confirmed"), 1U);
+  EXPECT_EQ(f.events.count("traversal_aborted"), 0U);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+  EXPECT_GT(f.true_coverage, 0.80);  // 0.854 with the tests' coarse map and LiDAR (94.8 % with the program's)
 }
 
 TEST(MissionSitl, SameSeedSameTrajectory) {

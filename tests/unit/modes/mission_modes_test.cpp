@@ -155,6 +155,42 @@ TEST(MissionModes, AManholeNeverConfirmedIsRetriedThenTheCompartmentIsGivenUp) {
   EXPECT_EQ(m.inspected_count(), 1U);
 }
 
+TEST(MissionModes, ACompartmentGivenUpIsReopenedWithFreshAttemptsAndIsTargetedAgain) {
+  MissionModes m = make(3, /*attempts=*/2);
+  m.handle(Event::kStart, 0);
+  m.handle(Event::kExplored, 1);
+  m.handle(Event::kInspected, 2, row(3, 0).query());
+  ASSERT_EQ(m.target_compartment(), 1);
+  m.handle(Event::kManholeNotConfirmed, 3, row(3, 0).query());
+  m.handle(Event::kManholeNotConfirmed, 4, row(3, 0).query());  // 1 given up: 2 is next
+  ASSERT_EQ(m.state(1), CompartmentState::kUnreachable);
+  ASSERT_EQ(m.target_compartment(), 2);
+  EXPECT_FALSE(m.reopen(0));   // inspected: not given up, nothing to reopen
+  EXPECT_FALSE(m.reopen(2));   // unvisited already
+  EXPECT_FALSE(m.reopen(99));  // no such compartment
+  m.handle(Event::kManholeConfirmed, 5);
+  m.handle(Event::kTraversed, 6);  // in 2, a new neighbour of 1
+  EXPECT_TRUE(m.reopen(1));
+  EXPECT_FALSE(m.reopen(1));  // once
+  EXPECT_EQ(m.state(1), CompartmentState::kUnvisited);
+  EXPECT_TRUE(m.work_left());
+  m.handle(Event::kExplored, 7);
+  const Transition next = m.handle(Event::kInspected, 8, row(3, 2).query());
+  EXPECT_EQ(next.to, Mode::kManholeApproach);
+  EXPECT_EQ(m.target_compartment(), 1);
+  // Its attempts start again from zero: one failure is a retry, not a give-up.
+  const Transition retry = m.handle(Event::kManholeNotConfirmed, 9, row(3, 2).query());
+  EXPECT_EQ(retry.reason, Reason::kRetryManhole);
+  EXPECT_EQ(m.state(1), CompartmentState::kUnvisited);
+  m.handle(Event::kManholeConfirmed, 10);
+  m.handle(Event::kTraversed, 11);
+  m.handle(Event::kExplored, 12);
+  const Transition home = m.handle(Event::kInspected, 13, row(3, 1).query());
+  EXPECT_EQ(home.to, Mode::kReturnHome);
+  EXPECT_EQ(home.reason, Reason::kAllCompartmentsDone);
+  EXPECT_EQ(m.inspected_count(), 3U);
+}
+
 TEST(MissionModes, TraversalAbortCountsAsAFailedAttempt) {
   MissionModes m = make(2, /*attempts=*/2);
   m.handle(Event::kStart, 0);

@@ -173,5 +173,44 @@ TEST(Scenario, BlueprintIsPerturbedOnlyWhenAsked) {
   EXPECT_TRUE(a.compartments[1].centre_m == b.compartments[1].centre_m);  // seeded: the same every time
 }
 
+TEST(Scenario, AFixedBlueprintErrorMovesAndScalesOnlyItsCompartment) {
+  const Scenario exact = test::parse_or_die(two_rooms_yaml());
+  std::string text = two_rooms_yaml();
+  text.replace(text.find("delta_max_m: 1.25"), 17,
+               "delta_max_m: 1.25\n  blueprint_errors:\n"
+               "    - {compartment: K2, centre_offset_m: [0.3, -0.2, 0], size_scale: [0.9, 1.1, 1]}");
+  const Scenario off = test::parse_or_die(text);
+  ASSERT_EQ(off.mission.blueprint_errors.size(), 1U);
+  const Blueprint bp = off.blueprint();
+  EXPECT_TRUE(bp.compartments[0].centre_m.isApprox(exact.compartments[0].interior.centre()));
+  EXPECT_TRUE(bp.compartments[0].size_m.isApprox(exact.compartments[0].interior.size()));
+  const Eigen::Vector3d moved = bp.compartments[1].centre_m - exact.compartments[1].interior.centre();
+  EXPECT_NEAR(moved.x(), 0.3, 1e-12);
+  EXPECT_NEAR(moved.y(), -0.2, 1e-12);
+  EXPECT_NEAR(moved.z(), 0.0, 1e-12);
+  const Eigen::Vector3d size = exact.compartments[1].interior.size();
+  EXPECT_NEAR(bp.compartments[1].size_m.x(), 0.9 * size.x(), 1e-12);
+  EXPECT_NEAR(bp.compartments[1].size_m.y(), 1.1 * size.y(), 1e-12);
+  EXPECT_NEAR(bp.compartments[1].size_m.z(), size.z(), 1e-12);
+}
+
+TEST(Scenario, ABlueprintErrorForAnUnknownOrRepeatedCompartmentOrAWildScaleIsRefused) {
+  const auto with = [](const std::string& items) {
+    std::string text = two_rooms_yaml();
+    text.replace(text.find("delta_max_m: 1.25"), 17, "delta_max_m: 1.25\n  blueprint_errors:\n" + items);
+    return error_of(text);
+  };
+  EXPECT_THAT(with("    - {compartment: K9, centre_offset_m: [0.3, 0, 0]}"),
+              HasSubstr("mission.blueprint_errors[0].compartment: unknown compartment id 'K9'"));
+  EXPECT_THAT(with("    - {compartment: K2}\n    - {compartment: K2, size_scale: [1, 1, 1.1]}"),
+              HasSubstr("mission.blueprint_errors[1].compartment: 'K2' already has a blueprint error"));
+  EXPECT_THAT(with("    - {compartment: K1, size_scale: [3, 1, 1]}"),
+              HasSubstr("mission.blueprint_errors[0].size_scale"));
+  EXPECT_THAT(with("    - {centre_offset_m: [0.3, 0, 0]}"),
+              HasSubstr("mission.blueprint_errors[0].compartment: missing required key"));
+  EXPECT_THAT(with("    - {compartment: K1, offset: [0.3, 0, 0]}"),
+              HasSubstr("mission.blueprint_errors[0].offset: unknown key"));
+}
+
 }  // namespace
 }  // namespace ballast::sim
