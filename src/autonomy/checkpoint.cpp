@@ -62,6 +62,34 @@ bool get(std::ifstream& in, T& v) {
   return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
 }
 
+// The string and bool conversions, and the walls, are kept out of read_checkpoint: inlined there, g++ 12 at -O2
+// reports a "potential null pointer dereference" inside nlohmann's is_string / is_boolean (-Wnull-dereference,
+// a false positive that comes and goes with how much of read_checkpoint it inlines).
+[[gnu::noinline]] std::string string_of(const nlohmann::json& v) { return v.get<std::string>(); }
+[[gnu::noinline]] std::string text_of(const nlohmann::json& object, const char* key) {
+  const auto it = object.find(key);
+  return it != object.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+[[gnu::noinline]] bool flag_of(const nlohmann::json& object, const char* key) {
+  const auto it = object.find(key);
+  return it != object.end() && it->get<bool>();
+}
+// Absent before 2026-12-22 (true, none): those walls may be looked at again.
+[[gnu::noinline]] bool read_walls(const nlohmann::json& state, std::size_t compartments,
+                                  std::vector<std::array<std::size_t, 2>>& out) {
+  const auto it = state.find("walls_without_manhole");
+  if (it == state.end()) return true;
+  const nlohmann::json& walls = *it;
+  if (!walls.is_array()) return false;
+  for (const auto& w : walls) {
+    if (!w.is_array() || w.size() != 2 || !w[0].is_number_unsigned() || !w[1].is_number_unsigned()) return false;
+    const std::array<std::size_t, 2> wall{w[0].get<std::size_t>(), w[1].get<std::size_t>()};
+    if (wall[0] >= compartments || wall[1] >= compartments || wall[0] == wall[1]) return false;
+    out.push_back(wall);
+  }
+  return true;
+}
+
 }  // namespace
 
 Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, const map::VoxelMap& map,
@@ -85,6 +113,8 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
   j["step_clears"] = c.step_clears;
   for (const auto s : c.states) j["states"].push_back(compartment_state_name(s));
   j["compartment_seconds"] = c.compartment_seconds;
+  j["walls_without_manhole"] = nlohmann::json::array();
+  for (const auto& w : c.walls_without_manhole) j["walls_without_manhole"].push_back({w[0], w[1]});
   j["passages"] = nlohmann::json::array();
   for (const Passage& p : c.passages) {
     nlohmann::json q;
@@ -151,8 +181,8 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
   Checkpoint c;
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
-    if (j.value("format", "") != "ballast-checkpoint-1") return Error{state_file.string() + ": unknown format"};
-    c.scenario = j.at("scenario").get<std::string>();
+    if (text_of(j, "format") != "ballast-checkpoint-1") return Error{state_file.string() + ": unknown format"};
+    c.scenario = string_of(j.at("scenario"));
     c.seed = j.at("seed").get<std::uint64_t>();
     c.resolution_m = j.at("resolution_m").get<double>();
     c.sortie = j.at("sortie").get<std::uint32_t>();
@@ -164,12 +194,17 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     if (j.contains("step_clears")) c.step_clears = j.at("step_clears").get<std::uint32_t>();  // absent before 2026-12
     for (const auto& s : j.at("states")) {
       mission::CompartmentState state{};
-      if (!state_from(s.get<std::string>(), &state)) {
-        return Error{state_file.string() + ": states: unknown state '" + s.get<std::string>() + "'"};
+      const std::string name = string_of(s);
+      if (!state_from(name, &state)) {
+        return Error{state_file.string() + ": states: unknown state '" + name + "'"};
       }
       c.states.push_back(state);
     }
     c.compartment_seconds = j.at("compartment_seconds").get<std::vector<double>>();
+    if (!read_walls(j, c.states.size(), c.walls_without_manhole)) {
+      return Error{state_file.string() + ": walls_without_manhole: expected [from, to] pairs of two different " +
+                   "compartment indices below " + std::to_string(c.states.size())};
+    }
     for (const auto& q : j.at("passages")) {
       Passage p;
       p.from = q.at("from").get<std::size_t>();
@@ -185,7 +220,7 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       p.opening.width_axis_enu = v3(q.at("width_axis"));
       p.opening.width_m = q.at("width_m").get<double>();
       p.opening.height_m = q.at("height_m").get<double>();
-      p.open = q.value("open", false);
+      p.open = flag_of(q, "open");
       // Older checkpoints have none: measured again. (Not json::value(): GCC 12 then warns of a null
       // dereference inside nlohmann's inlined string check.)
       p.flown_s = q.contains("flown_s") ? q.at("flown_s").get<double>() : 0.0;

@@ -2,11 +2,13 @@
 // Mission checkpoints (docs/mission.md "Resume"): after every compartment and at the end of every sortie
 // the program writes DIR/checkpoint/ —
 //   state.json   scenario, seed, resolution, sortie, the compartments' states, the manholes traversed (with
-//                their through paths), time and path flown so far, the trajectory digest so far
+//                their through paths), the walls looked at without a manhole, time and path flown so far, the
+//                trajectory digest so far
 //   map.bin      the robot's map: every known voxel's log-odds, camera distance and return count
 //   seen.bin     the simulator's ground truth of what the camera has seen (so true_coverage carries over)
 // each written to a temporary name and renamed, so a crash leaves the previous checkpoint intact.
 // `ballast-mission --resume DIR` reads them and flies a new sortie from home with a fresh battery.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -32,6 +34,8 @@ struct Checkpoint {
   std::uint32_t step_clears = 0;
   std::vector<Passage> passages;
   std::vector<double> compartment_seconds;
+  /// [from, to] (compartment indices): walls looked at without a manhole confirmed (absent before 2026-12-22).
+  std::vector<std::array<std::size_t, 2>> walls_without_manhole;
 };
 
 /// "unvisited", "explored", "inspected", "unreachable" (the checkpoint's and the report's spelling).

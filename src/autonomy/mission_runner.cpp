@@ -1337,6 +1337,24 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   return true;
 }
 
+std::vector<std::array<std::size_t, 2>> MissionRunner::walls_without_manhole() const {
+  std::vector<std::array<std::size_t, 2>> out;
+  const std::size_t n = priors_.size();
+  for (std::size_t k = 0; k < wall_without_manhole_.size(); ++k) {
+    if (wall_without_manhole_[k] != 0) out.push_back({k / n, k % n});
+  }
+  return out;
+}
+
+bool MissionRunner::restore_walls_without_manhole(std::span<const std::array<std::size_t, 2>> walls) {
+  const std::size_t n = priors_.size();
+  for (const auto& w : walls) {
+    if (w[0] >= n || w[1] >= n) return false;
+  }
+  for (const auto& w : walls) wall_without_manhole_[w[0] * n + w[1]] = 1;
+  return true;
+}
+
 std::size_t MissionRunner::progress_score() const {
   // unvisited 0, explored 1, inspected or given up 2; a compartment reopened since keeps its 2 (it was progress:
   // a new neighbour reached), so the score never falls.

@@ -254,6 +254,12 @@ class MissionRunner {
   [[nodiscard]] std::uint32_t step_clears() const { return step_clears_; }
   [[nodiscard]] const std::vector<Passage>& passages() const { return passages_; }
   [[nodiscard]] const std::vector<double>& compartment_seconds() const { return compartment_seconds_; }
+  /// [from, to]: the walls looked at from all their viewing points without a manhole confirmed (this run and any
+  /// it resumed), in index order — kept in the checkpoint so that a resumed mission does not look again.
+  [[nodiscard]] std::vector<std::array<std::size_t, 2>> walls_without_manhole() const;
+  /// With restore(): the walls an earlier run found without a manhole. False (nothing changed) when an index
+  /// is out of range.
+  bool restore_walls_without_manhole(std::span<const std::array<std::size_t, 2>> walls);
   /// Simulated flight time so far, over all sorties (and runs, when resumed).
   [[nodiscard]] TimeNs mission_time_ns() const;
   /// Σ over compartments of unvisited 0, explored 1, inspected or unreachable 2 (a sortie's progress).

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -18,6 +19,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <unistd.h>
 
@@ -131,6 +133,9 @@ int main(int argc, char** argv) {
              "sorties after the first when the battery reaches its reserve (one that achieves nothing ends it)", "24")
       .value("max-seconds", "S", "simulated time after which the robot returns home", "7200")
       .value("resume", "DIR", "continue an interrupted mission from DIR's log (a new sortie from home)")
+      .value("entry", "X,Y,Z[,YAW]",
+             "put the robot down at another hatch: start and land at X,Y,Z (m, world) facing YAW (deg, 0 = +x) "
+             "instead of the scenario's start (with --resume: the next sortie enters from there)")
       .flag("quiet", "no progress line")
       .epilog(
           "Writes DIR/report.json, report.md, events.jsonl, path.csv, cameras.csv, map.bt, coverage.ot,\n"
@@ -192,6 +197,32 @@ int main(int argc, char** argv) {
     }
     scenario.seed = static_cast<std::uint64_t>(*seed);
   }
+  if (options.has("entry")) {
+    // X,Y,Z[,YAW_DEG]: another hatch. Every sortie of this run starts and lands there.
+    std::vector<double> v;
+    std::string text = options.get("entry");
+    bool numbers = true;
+    for (std::size_t at = 0; at <= text.size() && numbers;) {
+      const std::size_t comma = std::min(text.find(',', at), text.size());
+      const std::string item = text.substr(at, comma - at);
+      char* end = nullptr;
+      const double x = std::strtod(item.c_str(), &end);
+      numbers = !item.empty() && end == item.c_str() + item.size() && std::isfinite(x);
+      v.push_back(x);
+      at = comma + 1;
+    }
+    if (!numbers || (v.size() != 3 && v.size() != 4)) {
+      options.error("--entry '" + text + "': expected X,Y,Z or X,Y,Z,YAW_DEG (numbers, m and degrees)");
+      return 2;
+    }
+    const Eigen::Vector3d entry(v[0], v[1], v[2]);
+    if (const std::string why = scenario.start_problem(entry); !why.empty()) {
+      options.error("--entry '" + text + "': " + why + " of scenario " + scenario.name);
+      return 2;
+    }
+    scenario.mission.start_position_m = entry;
+    scenario.mission.start_yaw_rad = v.size() == 4 ? v[3] * std::numbers::pi / 180.0 : 0.0;
+  }
   const std::filesystem::path out_dir = std::filesystem::path(resume ? options.get("resume") : options.get("out"));
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
@@ -252,7 +283,8 @@ int main(int argc, char** argv) {
     }
     if (!h.restore_seen(seen) ||
         !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->step_clears, c->passages,
-                            c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s))) {
+                            c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s)) ||
+        !(*runner)->restore_walls_without_manhole(c->walls_without_manhole)) {
       options.error((out_dir / "checkpoint").string() + ": the checkpoint does not fit scenario " + scenario.name);
       return 2;
     }
@@ -274,6 +306,7 @@ int main(int argc, char** argv) {
     c.step_clears = (*runner)->step_clears();
     c.passages = (*runner)->passages();
     c.compartment_seconds = (*runner)->compartment_seconds();
+    c.walls_without_manhole = (*runner)->walls_without_manhole();
     if (Status s = autonomy::write_checkpoint(out_dir, c, h.map(), h.simulator().seen_distance_m()); !s.ok()) {
       std::fprintf(stderr, "ballast-mission: checkpoint: %s\n", s.error().message.c_str());
     }

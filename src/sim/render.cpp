@@ -333,17 +333,39 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
     canvas.text(a.x() + 3, b.y() + 6, "start", 2, kStart);
   }
 
-  // ---- elevation (looking north): interiors, walls with their openings, the height cap ----
-  canvas.text(margin_left, elev_top - 40, "elevation, looking north (x right, z up)", 2, kBlack);
-  for (const Compartment& c : scenario.compartments) {
+  // ---- elevation (looking north): the front row's interiors, walls with their openings, the height cap ----
+  // A grid's rows stand behind one another in this view: only the front one is drawn (a compartment with none in
+  // front of it over the same x), with the openings of its compartments, each tagged as in the plan — drawn on top
+  // of each other, two rows' openings in the same x-wall would read as one.
+  std::vector<std::uint8_t> front(scenario.compartments.size(), 1);
+  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
+    const Aabb& a = scenario.compartments[i].interior;
+    for (const Compartment& other : scenario.compartments) {
+      const Aabb& b = other.interior;
+      const bool over_same_x = std::min(a.max.x(), b.max.x()) - std::max(a.min.x(), b.min.x()) > 1e-6;
+      if (over_same_x && b.max.y() <= a.min.y() + 1e-6) front[i] = 0;
+    }
+  }
+  const bool rows_behind = std::find(front.begin(), front.end(), 0) != front.end();
+  canvas.text(margin_left, elev_top - 40,
+              rows_behind ? "elevation of the front (south) row, looking north (x right, z up)"
+                          : "elevation, looking north (x right, z up)",
+              2, kBlack);
+  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
+    if (front[i] == 0) continue;
+    const Compartment& c = scenario.compartments[i];
     const double t = c.plate_thickness_m;
     erect(c.interior.min.x() - t, c.interior.min.z() - t, c.interior.max.x() + t, c.interior.max.z() + t,
           label_colour(Label::kPlate));
   }
-  for (const Compartment& c : scenario.compartments) {
+  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
+    if (front[i] == 0) continue;
+    const Compartment& c = scenario.compartments[i];
     erect(c.interior.min.x(), c.interior.min.z(), c.interior.max.x(), c.interior.max.z(), kInterior);
   }
-  for (const Compartment& c : scenario.compartments) {
+  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
+    if (front[i] == 0) continue;
+    const Compartment& c = scenario.compartments[i];
     // Walls as 3 px outlines so the thin plates stay visible at any scale.
     const Eigen::Vector2d a = to_elev(c.interior.min.x(), c.interior.max.z());
     const Eigen::Vector2d b = to_elev(c.interior.max.x(), c.interior.min.z());
@@ -351,6 +373,7 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
   }
   for (std::size_t k = 0; k < scenario.openings.size(); ++k) {
     const Opening& o = scenario.openings[k];
+    if (front[o.a] == 0 && front[o.b] == 0) continue;
     const Aabb h = o.hole_box();
     const Rgb colour = o.kind == OpeningKind::kManhole ? kManhole : kLarge;
     if (o.axis == 0) {
@@ -362,14 +385,14 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
       const Eigen::Vector2d b = to_elev(h.max.x(), h.min.z());
       canvas.outline_rect(a.x(), a.y(), b.x(), b.y(), 2, colour);
     }
+    if (tag_openings) {
+      const Eigen::Vector2d p = to_elev(o.axis == 0 ? h.max.x() + 0.1 : h.max.x() + 0.05, h.max.z());
+      canvas.label(p.x() + 4, p.y(), tags[k], 2, kBlack);
+    }
   }
-  std::vector<Aabb> labelled;  // grids stack rows in this view: name only the front one
-  for (const Compartment& c : scenario.compartments) {
-    Aabb xz = c.interior;
-    xz.min.y() = -1;
-    xz.max.y() = 1;
-    if (std::any_of(labelled.begin(), labelled.end(), [&](const Aabb& o) { return o.overlaps(xz); })) continue;
-    labelled.push_back(xz);
+  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
+    if (front[i] == 0) continue;
+    const Compartment& c = scenario.compartments[i];
     const Eigen::Vector2d p = to_elev(c.interior.min.x(), c.interior.max.z());
     canvas.text(p.x() + 8, p.y() + 8, c.id, 2, kBlack);
   }

@@ -420,15 +420,7 @@ struct Loader {
       m.fail("delta_min_m", "must be smaller than delta_max_m");
     }
     if (m.has("start_position_m") && !s.compartments.empty()) {
-      const Eigen::Vector3d half = 0.5 * s.vehicle.box_size_m;
-      bool inside = false;
-      for (const Compartment& c : s.compartments) {
-        const Aabb free{c.interior.min + half, c.interior.max - half};
-        inside = inside || free.contains(ms.start_position_m);
-      }
-      if (!inside) m.fail("start_position_m", "the robot box does not fit inside a compartment at the start");
-      if (ms.start_position_m.z() > ms.max_flight_height_m)
-        m.fail("start_position_m", "the start is above max_flight_height_m");
+      if (const std::string why = s.start_problem(ms.start_position_m); !why.empty()) m.fail("start_position_m", why);
     }
   }
 
@@ -581,6 +573,18 @@ std::optional<std::size_t> Scenario::find(const std::string& id) const {
     if (compartments[i].id == id) return i;
   }
   return std::nullopt;
+}
+
+std::string Scenario::start_problem(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d half = 0.5 * vehicle.box_size_m;
+  bool inside = false;
+  for (const Compartment& c : compartments) {
+    const Aabb free{c.interior.min + half, c.interior.max - half};
+    inside = inside || free.contains(p);
+  }
+  if (!inside) return "the robot box does not fit inside a compartment at the start";
+  if (p.z() > mission.max_flight_height_m) return "the start is above max_flight_height_m";
+  return {};
 }
 
 std::optional<std::size_t> Scenario::compartment_at(const Eigen::Vector3d& p, double margin) const {

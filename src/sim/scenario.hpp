@@ -284,6 +284,9 @@ struct Scenario {
   [[nodiscard]] std::optional<std::size_t> compartment_at(const Eigen::Vector3d& p, double margin = 0.0) const;
   /// The bounding box of every interior, walls included.
   [[nodiscard]] Aabb bounds() const;
+  /// Why the robot cannot start (and land) at `p`: its box does not fit inside a compartment, or `p` is above
+  /// the height cap. Empty when it can (the check of mission.start_position_m, and of ballast-mission --entry).
+  [[nodiscard]] std::string start_problem(const Eigen::Vector3d& p) const;
   /// The priors handed to the robot, perturbed by the scenario's blueprint errors (seeded).
   [[nodiscard]] Blueprint blueprint() const;
 };

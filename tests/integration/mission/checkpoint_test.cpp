@@ -56,6 +56,7 @@ Checkpoint example() {
   open.to = 3;
   open.open = true;
   c.passages.push_back(open);
+  c.walls_without_manhole = {{1, 3}, {3, 1}};
   return c;
 }
 
@@ -93,6 +94,7 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   EXPECT_DOUBLE_EQ(p.through[1].speed_mps, 0.3);
   EXPECT_TRUE(r->passages[1].open);
   EXPECT_DOUBLE_EQ(r->passages[1].flown_s, 0.0);
+  EXPECT_EQ(r->walls_without_manhole, c.walls_without_manhole);
 }
 
 TEST(MissionCheckpoint, ANegativeFlightTimeIsRefusedNamingTheFileAndField) {
@@ -113,6 +115,30 @@ TEST(MissionCheckpoint, ANegativeFlightTimeIsRefusedNamingTheFileAndField) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("state.json"), std::string::npos) << r.error().message;
   EXPECT_NE(r.error().message.find("flown_s"), std::string::npos) << r.error().message;
+}
+
+TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpointHasNone) {
+  const test::TempDir dir("ballast-checkpoint-walls");
+  auto m = map::VoxelMap::create(small_map());
+  ASSERT_TRUE(m.ok());
+  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {}).ok());
+  const std::filesystem::path state = dir.path() / "checkpoint" / "state.json";
+  nlohmann::json j;
+  {
+    std::ifstream in(state);
+    in >> j;
+  }
+  ASSERT_EQ(j.at("walls_without_manhole").size(), 2U);
+  j["walls_without_manhole"][1] = {3, 4};  // four compartments: index 4 is not one of them
+  std::ofstream(state) << j.dump(1);
+  auto bad = read_checkpoint(dir.path(), nullptr, nullptr);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("walls_without_manhole"), std::string::npos) << bad.error().message;
+  j.erase("walls_without_manhole");  // written before 2026-12-22
+  std::ofstream(state) << j.dump(1);
+  auto old = read_checkpoint(dir.path(), nullptr, nullptr);
+  ASSERT_TRUE(old.ok()) << old.error().message;
+  EXPECT_TRUE(old->walls_without_manhole.empty());
 }
 
 }  // namespace

@@ -2,8 +2,10 @@
 // compartment that cannot be reached, battery sorties, determinism. The scenarios are our own
 // (tests/integration/mission/scenarios), not the paper's, so nothing here is tuned to the built-in four.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,7 +62,8 @@ struct Flown {
   Collect events;
 };
 
-Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOptions options = fast_options()) {
+Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOptions options = fast_options(),
+          const std::function<void(MissionRunner&)>& before_run = {}) {
   Flown f;
   auto h = sitl::Harness::create(scenario, options);
   EXPECT_TRUE(h.ok()) << (h.ok() ? "" : h.error().message);
@@ -68,6 +71,7 @@ Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOpti
   auto runner = MissionRunner::create(**h, config, &f.events);
   EXPECT_TRUE(runner.ok()) << (runner.ok() ? "" : runner.error().message);
   if (!runner.ok()) return f;
+  if (before_run) before_run(**runner);
   f.outcome = (*runner)->run();
   f.collisions = (*h)->collisions();
   f.true_coverage = (*h)->simulator().coverage().true_coverage();
@@ -297,6 +301,26 @@ TEST(MissionSitl, AWallWithoutAManholeIsNotLookedAtAgainTheNextLookIsFromAnother
   EXPECT_EQ(f.outcome.manholes_traversed, 3U);
   EXPECT_TRUE(f.outcome.returned_home);
   EXPECT_EQ(f.collisions, 0U);
+}
+
+TEST(MissionSitl, AWallRestoredFromACheckpointAsWithoutAManholeIsNotLookedAt) {
+  // one_wall_shut again, resumed as it were with K4's wall into K2 already known to have no manhole (what the
+  // checkpoint's walls_without_manhole carries): the robot looks for K2's manhole from K1 at once.
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const auto restore = [](MissionRunner& r) {
+    const std::array<std::size_t, 2> out_of_range[] = {{3, 4}};
+    EXPECT_FALSE(r.restore_walls_without_manhole(out_of_range));
+    EXPECT_TRUE(r.walls_without_manhole().empty()) << "a refused restore changes nothing";
+    const std::array<std::size_t, 2> k4_k2[] = {{3, 1}};
+    EXPECT_TRUE(r.restore_walls_without_manhole(k4_k2));
+  };
+  const Flown f = fly(load("one_wall_shut.yaml"), config, fast_options(), restore);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
+  EXPECT_EQ(f.events.count("manhole_not_confirmed"), 0U) << "K4's wall with K2 is not looked at";
+  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
+  EXPECT_TRUE(f.outcome.returned_home);
 }
 
 TEST(MissionSitl, ACompartmentGivenUpFromOneSideIsTakenUpAgainWhenTheRobotReachesANewNeighbourOfIt) {

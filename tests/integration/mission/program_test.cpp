@@ -204,6 +204,56 @@ TEST(MissionProgram, AMissionEndedByItsBatteryIsResumedFromItsCheckpointToTheEnd
   EXPECT_EQ(r3.at("mission_time_s"), r2.at("mission_time_s"));
 }
 
+TEST(MissionProgram, AResumedSortieEntersFromAnotherHatchAndLandsThere) {
+  // The paper's long tanks are split across sorties, "possibly entering from another hatch". The first run (half
+  // a pack, no swaps) explores B through the manhole but must leave its inspection for later; the resumed sortie
+  // is put down in B (--entry), inspects it there and lands there: no manhole flown, none needed.
+  const test::TempDir dir("ballast-mission-entry");
+  const std::filesystem::path scenario = dir.path() / "two_rooms_small_pack.yaml";
+  {
+    std::ofstream f(scenario);
+    f << slurp(test::source_dir() / "tests" / "integration" / "mission" / "scenarios" / "two_rooms.yaml")
+      << "battery: {capacity_mah: 2500}\n";
+  }
+  const std::filesystem::path out = dir.path() / "run";
+  const ProgramRun first =
+      run_mission("--scenario " + scenario.string() + " --out " + out.string() + " --res 0.1 --battery-swaps 0 --quiet",
+                  dir.path());
+  ASSERT_NE(first.exit_code, 0) << "the mission is not complete after one sortie";
+  const nlohmann::json r1 = nlohmann::json::parse(slurp(out / "report.json"));
+  ASSERT_EQ(r1.at("compartments_inspected"), 1);
+  const std::size_t first_events = events_of(out).size();
+
+  // A hatch outside the tank, or a box that does not fit, is refused before anything flies.
+  for (const std::string bad : {"20,1.6,1.0", "5.5,1.6", "5.5,1.6,0.05", "5.5,one,1.0"}) {
+    const ProgramRun refused = run_mission("--resume " + out.string() + " --entry " + bad + " --quiet", dir.path());
+    EXPECT_EQ(refused.exit_code, 2) << bad;
+    EXPECT_NE(refused.err.find("--entry '" + bad + "'"), std::string::npos) << refused.err;
+  }
+  EXPECT_EQ(events_of(out).size(), first_events) << "a refused resume writes nothing";
+
+  const ProgramRun resumed =
+      run_mission("--resume " + out.string() + " --entry 5.5,1.6,1.0,180 --battery-swaps 2 --quiet", dir.path());
+  std::printf("%s", resumed.out.c_str());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err << resumed.out;
+  const nlohmann::json r2 = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_TRUE(r2.at("completed").get<bool>()) << r2.at("reason");
+  EXPECT_EQ(r2.at("compartments_inspected"), 2);
+  EXPECT_TRUE(r2.at("returned_home").get<bool>()) << "landed where it was put down";
+  EXPECT_EQ(r2.at("collisions"), 0);
+  EXPECT_EQ(r2.at("manholes_traversed"), r1.at("manholes_traversed"));
+  const nlohmann::json events = events_of(out);
+  std::size_t starts_in_b = 0;
+  std::size_t manhole_flights = 0;
+  for (std::size_t i = first_events; i < events.size(); ++i) {
+    const std::string kind = events[i].at("kind").get<std::string>();
+    starts_in_b += kind == "start" && events[i].at("start") == "B" ? 1U : 0U;
+    manhole_flights += kind == "manhole_flown" || kind == "manhole_traversed" ? 1U : 0U;
+  }
+  EXPECT_EQ(starts_in_b, 1U) << "the resumed run starts in B";
+  EXPECT_EQ(manhole_flights, 0U) << "entered from B's own hatch, the robot never needs the manhole";
+}
+
 TEST(MissionProgram, ABadScenarioFileIsRefusedWithItsLineAndExitCode2) {
   const test::TempDir dir("ballast-mission-bad");
   {

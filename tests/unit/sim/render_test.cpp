@@ -1,0 +1,82 @@
+#include "sim/render.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sim/geometry.hpp"
+#include "sim_test_support.hpp"
+
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_ONLY_PNG
+#include <stb_image.h>
+
+namespace ballast::sim {
+namespace {
+
+// A 2 × 2 tank: the front (south) row K1 | K2 joined by a manhole, the back row K3 | K4 by a large opening in
+// the same x-wall, and K1-K3 by a manhole in the y-wall between the rows.
+std::string two_rows_yaml() {
+  return "name: rows\nseed: 3\ncompartments:\n  grid: {rows: 2, cols: 2, length_m: 3, width_m: 2.5, height_m: 2.5, "
+         "plate_thickness_m: 0.02}\n"
+         "openings:\n"
+         "  - {between: [K1, K2], type: manhole, width_m: 0.6, height_m: 0.8, sill_m: 0.6, corner_radius_m: 0.1}\n"
+         "  - {between: [K3, K4], type: large, width_m: 1.2, height_m: 2.0}\n"
+         "  - {between: [K1, K3], type: manhole, width_m: 0.6, height_m: 0.8, sill_m: 0.6, corner_radius_m: 0.1}\n"
+         "mission:\n  start_position_m: [1.5, 1.2, 1.0]\n  delta_max_m: 1.25\n" +
+         test::quiet_models();
+}
+
+struct Picture {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+  /// Pixels of colour `c` in rows [row_begin, row_end).
+  [[nodiscard]] int count(std::uint8_t r, std::uint8_t g, std::uint8_t b, int row_begin, int row_end) const {
+    int n = 0;
+    for (int y = std::max(0, row_begin); y < std::min(height, row_end); ++y) {
+      for (int x = 0; x < width; ++x) {
+        const std::size_t i =
+            3 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x));
+        n += rgb[i] == r && rgb[i + 1] == g && rgb[i + 2] == b ? 1 : 0;
+      }
+    }
+    return n;
+  }
+};
+
+Picture read_png(const std::filesystem::path& file) {
+  Picture p;
+  int channels = 0;
+  unsigned char* data = stbi_load(file.string().c_str(), &p.width, &p.height, &channels, 3);
+  if (data == nullptr) return p;
+  p.rgb.assign(data, data + static_cast<std::size_t>(p.width) * static_cast<std::size_t>(p.height) * 3);
+  stbi_image_free(data);
+  return p;
+}
+
+TEST(PlanPicture, TheElevationShowsTheFrontRowAndItsOpeningsNotTheRowBehind) {
+  const Scenario s = test::parse_or_die(two_rows_yaml());
+  auto world = build_world(s);
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  const ballast::test::TempDir dir("ballast-plan-png");
+  const auto file = dir.path() / "rows.png";
+  constexpr double kPpm = 60.0;
+  ASSERT_TRUE(write_plan_png(s, *world, file, {kPpm}).ok());
+  const Picture pic = read_png(file);
+  ASSERT_GT(pic.width, 0) << "not a readable PNG";
+  // The plan occupies rows [100, 100 + plan height), the elevation starts 90 px below (render.cpp's layout).
+  const int plan_end = 100 + static_cast<int>(std::ceil(world->bounds().size().y() * kPpm));
+  const int elevation_begin = plan_end + 60;  // below the plan's bottom labels, above the elevation's caption
+  // The large opening (K3-K4, back row) is in the plan, not in the elevation; the manholes are in both.
+  EXPECT_GT(pic.count(240, 180, 0, 100, plan_end), 100) << "the large opening's bar in the plan";
+  EXPECT_EQ(pic.count(240, 180, 0, elevation_begin, pic.height), 0) << "the back row's opening drawn in front";
+  EXPECT_GT(pic.count(0, 170, 200, elevation_begin, pic.height), 50) << "the front row's manholes (K1-K2, K1-K3)";
+}
+
+}  // namespace
+}  // namespace ballast::sim
