@@ -60,6 +60,21 @@ Checkpoint example() {
   return c;
 }
 
+/// example() written to `dir` (with an empty map): its state.json, for a test to spoil.
+std::filesystem::path written_state(const test::TempDir& dir) {
+  auto m = map::VoxelMap::create(small_map());
+  EXPECT_TRUE(m.ok());
+  EXPECT_TRUE(m.ok() && write_checkpoint(dir.path(), example(), *m, {}).ok());
+  return dir.path() / "checkpoint" / "state.json";
+}
+
+nlohmann::json read_json(const std::filesystem::path& file) {
+  nlohmann::json j;
+  std::ifstream in(file);
+  in >> j;
+  return j;
+}
+
 TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   const test::TempDir dir("ballast-checkpoint");
   auto m = map::VoxelMap::create(small_map());
@@ -99,15 +114,8 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
 
 TEST(MissionCheckpoint, ANegativeFlightTimeIsRefusedNamingTheFileAndField) {
   const test::TempDir dir("ballast-checkpoint-bad");
-  auto m = map::VoxelMap::create(small_map());
-  ASSERT_TRUE(m.ok());
-  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {}).ok());
-  const std::filesystem::path state = dir.path() / "checkpoint" / "state.json";
-  nlohmann::json j;
-  {
-    std::ifstream in(state);
-    in >> j;
-  }
+  const std::filesystem::path state = written_state(dir);
+  nlohmann::json j = read_json(state);
   ASSERT_DOUBLE_EQ(j.at("passages").at(0).at("flown_s").get<double>(), 8.7);
   j["passages"][0]["flown_s"] = -1.0;
   std::ofstream(state) << j.dump(1);
@@ -119,15 +127,8 @@ TEST(MissionCheckpoint, ANegativeFlightTimeIsRefusedNamingTheFileAndField) {
 
 TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpointHasNone) {
   const test::TempDir dir("ballast-checkpoint-walls");
-  auto m = map::VoxelMap::create(small_map());
-  ASSERT_TRUE(m.ok());
-  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {}).ok());
-  const std::filesystem::path state = dir.path() / "checkpoint" / "state.json";
-  nlohmann::json j;
-  {
-    std::ifstream in(state);
-    in >> j;
-  }
+  const std::filesystem::path state = written_state(dir);
+  nlohmann::json j = read_json(state);
   ASSERT_EQ(j.at("walls_without_manhole").size(), 2U);
   j["walls_without_manhole"][1] = {3, 4};  // four compartments: index 4 is not one of them
   std::ofstream(state) << j.dump(1);

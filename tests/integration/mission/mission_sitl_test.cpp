@@ -287,6 +287,17 @@ TEST(MissionSitl, AKnownManholeFlightThatLeavesTheClearanceBudgetBacksOutTriesOn
   EXPECT_EQ(f.collisions, 0U);
 }
 
+/// The whole tank inspected: completed, every compartment inspected and none given up, `manholes` traversed,
+/// home, no contact.
+void expect_whole_tank(const Flown& f, std::size_t compartments, std::uint32_t manholes) {
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, compartments);
+  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  EXPECT_EQ(f.outcome.manholes_traversed, manholes);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+}
+
 TEST(MissionSitl, AWallWithoutAManholeIsNotLookedAtAgainTheNextLookIsFromAnotherNeighbour) {
   // one_wall_shut: K2's only manhole is in its wall with K1. Reached by K1 → K3 → K4, the robot looks at K4's
   // wall with K2 first and finds nothing; the next look is from K1 (through the known manholes), where it finds
@@ -294,13 +305,8 @@ TEST(MissionSitl, AWallWithoutAManholeIsNotLookedAtAgainTheNextLookIsFromAnother
   MissionConfig config;
   config.max_battery_swaps = 3;
   const Flown f = fly(load("one_wall_shut.yaml"), config);
-  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
-  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
-  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  expect_whole_tank(f, 4, 3);
   EXPECT_EQ(f.events.count("manhole_not_confirmed"), 1U) << "K4's wall with K2, once";
-  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
-  EXPECT_TRUE(f.outcome.returned_home);
-  EXPECT_EQ(f.collisions, 0U);
 }
 
 TEST(MissionSitl, AWallRestoredFromACheckpointAsWithoutAManholeIsNotLookedAt) {
@@ -316,11 +322,8 @@ TEST(MissionSitl, AWallRestoredFromACheckpointAsWithoutAManholeIsNotLookedAt) {
     EXPECT_TRUE(r.restore_walls_without_manhole(k4_k2));
   };
   const Flown f = fly(load("one_wall_shut.yaml"), config, fast_options(), restore);
-  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
-  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
+  expect_whole_tank(f, 4, 3);
   EXPECT_EQ(f.events.count("manhole_not_confirmed"), 0U) << "K4's wall with K2 is not looked at";
-  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
-  EXPECT_TRUE(f.outcome.returned_home);
 }
 
 TEST(MissionSitl, ACompartmentGivenUpFromOneSideIsTakenUpAgainWhenTheRobotReachesANewNeighbourOfIt) {
@@ -329,14 +332,9 @@ TEST(MissionSitl, ACompartmentGivenUpFromOneSideIsTakenUpAgainWhenTheRobotReache
   MissionConfig config;
   config.max_battery_swaps = 3;
   const Flown f = fly(load("late_neighbour.yaml"), config);
-  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
-  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
-  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  expect_whole_tank(f, 4, 3);
   EXPECT_EQ(f.events.count("manhole_not_confirmed"), 1U) << "K1's wall with K3, once";
   EXPECT_EQ(f.events.count("compartment_reopened"), 1U) << "K3, on reaching K4";
-  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
-  EXPECT_TRUE(f.outcome.returned_home);
-  EXPECT_EQ(f.collisions, 0U);
 }
 
 TEST(MissionSitl, PriorsOffByThreeTenthsOfAMetreAndTenPercentStillGiveTheWholeTankInspected) {
@@ -345,15 +343,10 @@ TEST(MissionSitl, PriorsOffByThreeTenthsOfAMetreAndTenPercentStillGiveTheWholeTa
   MissionConfig config;
   config.max_battery_swaps = 3;
   const Flown f = fly(load("off_blueprint.yaml"), config);
-  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
-  EXPECT_EQ(f.outcome.compartments_inspected, 4U);
-  EXPECT_EQ(f.outcome.manholes_traversed, 3U);
-  EXPECT_EQ(f.outcome.compartments_unreachable, 0U);
+  expect_whole_tank(f, 4, 3);
   // Each manhole found from the first wall looked at; only the wall without one (K2-K4), if looked at, fails.
   EXPECT_LE(f.events.count("manhole_not_confirmed"), 1U);
   EXPECT_EQ(f.events.count("traversal_aborted"), 0U);
-  EXPECT_TRUE(f.outcome.returned_home);
-  EXPECT_EQ(f.collisions, 0U);
   EXPECT_GT(f.true_coverage, 0.80);  // 0.854 with the tests' coarse map and LiDAR (94.8 % with the program's)
 }
 

@@ -121,6 +121,20 @@ std::size_t count_kind(const nlohmann::json& events, const std::string& kind) {
   return n;
 }
 
+/// Our two-compartment tank with half the RMF-Owl's pack, flown into `out` with no battery swap: one sortie
+/// cannot do it all, so it lands at home with work left (and a checkpoint).
+ProgramRun first_sortie_of_two_rooms_on_half_a_pack(const test::TempDir& dir, const std::filesystem::path& out) {
+  const std::filesystem::path scenario = dir.path() / "two_rooms_small_pack.yaml";
+  {
+    std::ofstream f(scenario);
+    f << slurp(test::source_dir() / "tests" / "integration" / "mission" / "scenarios" / "two_rooms.yaml")
+      << "battery: {capacity_mah: 2500}\n";
+  }
+  return run_mission(
+      "--scenario " + scenario.string() + " --out " + out.string() + " --res 0.1 --battery-swaps 0 --quiet",
+      dir.path());
+}
+
 TEST(MissionProgram, AMissionEndedByItsBatteryIsResumedFromItsCheckpointToTheEnd) {
   // Our two-compartment tank with half the RMF-Owl's pack: one sortie cannot do it all. The first run may not
   // swap the battery (--battery-swaps 0), so it lands at home with work left and says so; `--resume DIR` then
@@ -128,16 +142,8 @@ TEST(MissionProgram, AMissionEndedByItsBatteryIsResumedFromItsCheckpointToTheEnd
   // clock, path, log and digest continue the first run's. Resumed twice from copies of the same checkpoint, it
   // flies the same trajectory.
   const test::TempDir dir("ballast-mission-resume");
-  const std::filesystem::path scenario = dir.path() / "two_rooms_small_pack.yaml";
-  {
-    std::ofstream f(scenario);
-    f << slurp(test::source_dir() / "tests" / "integration" / "mission" / "scenarios" / "two_rooms.yaml")
-      << "battery: {capacity_mah: 2500}\n";
-  }
   const std::filesystem::path out = dir.path() / "run";
-  const ProgramRun first =
-      run_mission("--scenario " + scenario.string() + " --out " + out.string() + " --res 0.1 --battery-swaps 0 --quiet",
-                  dir.path());
+  const ProgramRun first = first_sortie_of_two_rooms_on_half_a_pack(dir, out);
   std::printf("%s", first.out.c_str());
   EXPECT_NE(first.exit_code, 0) << "the mission is not complete after one sortie";
   const nlohmann::json r1 = nlohmann::json::parse(slurp(out / "report.json"));
@@ -209,16 +215,8 @@ TEST(MissionProgram, AResumedSortieEntersFromAnotherHatchAndLandsThere) {
   // a pack, no swaps) explores B through the manhole but must leave its inspection for later; the resumed sortie
   // is put down in B (--entry), inspects it there and lands there: no manhole flown, none needed.
   const test::TempDir dir("ballast-mission-entry");
-  const std::filesystem::path scenario = dir.path() / "two_rooms_small_pack.yaml";
-  {
-    std::ofstream f(scenario);
-    f << slurp(test::source_dir() / "tests" / "integration" / "mission" / "scenarios" / "two_rooms.yaml")
-      << "battery: {capacity_mah: 2500}\n";
-  }
   const std::filesystem::path out = dir.path() / "run";
-  const ProgramRun first =
-      run_mission("--scenario " + scenario.string() + " --out " + out.string() + " --res 0.1 --battery-swaps 0 --quiet",
-                  dir.path());
+  const ProgramRun first = first_sortie_of_two_rooms_on_half_a_pack(dir, out);
   ASSERT_NE(first.exit_code, 0) << "the mission is not complete after one sortie";
   const nlohmann::json r1 = nlohmann::json::parse(slurp(out / "report.json"));
   ASSERT_EQ(r1.at("compartments_inspected"), 1);
