@@ -200,7 +200,7 @@ int main(int argc, char** argv) {
   if (options.has("entry")) {
     // X,Y,Z[,YAW_DEG]: another hatch. Every sortie of this run starts and lands there.
     std::vector<double> v;
-    std::string text = options.get("entry");
+    const std::string text = options.get("entry");
     bool numbers = true;
     for (std::size_t at = 0; at <= text.size() && numbers;) {
       const std::size_t comma = std::min(text.find(',', at), text.size());
