@@ -406,7 +406,8 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
     const Eigen::Vector2d p = to_elev(world.max.x(), cap);
     canvas.text(p.x() + 8, p.y() - 6, "height cap " + fixed(cap, 2) + " m", 2, kStart);
   }
-  {
+  if (const auto start = scenario.compartment_at(scenario.mission.start_position_m); start && front[*start] != 0) {
+    // The start box, when it is in the row drawn (a start behind it would look as if it were in front).
     const Eigen::Vector3d& s = scenario.mission.start_position_m;
     const Eigen::Vector2d a =
         to_elev(s.x() - 0.5 * scenario.vehicle.box_size_m.x(), s.z() + 0.5 * scenario.vehicle.box_size_m.z());

@@ -32,6 +32,8 @@ std::string two_rows_yaml() {
          test::quiet_models();
 }
 
+constexpr std::uint8_t kStartRgb[3] = {220, 0, 60};  // render.cpp's colour of the start box
+
 struct Picture {
   int width = 0, height = 0;
   std::vector<std::uint8_t> rgb;
@@ -76,6 +78,31 @@ TEST(PlanPicture, TheElevationShowsTheFrontRowAndItsOpeningsNotTheRowBehind) {
   EXPECT_GT(pic.count(240, 180, 0, 100, plan_end), 100) << "the large opening's bar in the plan";
   EXPECT_EQ(pic.count(240, 180, 0, elevation_begin, pic.height), 0) << "the back row's opening drawn in front";
   EXPECT_GT(pic.count(0, 170, 200, elevation_begin, pic.height), 50) << "the front row's manholes (K1-K2, K1-K3)";
+}
+
+TEST(PlanPicture, TheStartBoxIsInTheElevationOnlyWhenTheStartIsInTheFrontRow) {
+  for (const bool in_front : {true, false}) {
+    std::string text = two_rows_yaml();
+    if (!in_front) text.replace(text.find("[1.5, 1.2, 1.0]"), 15, "[1.5, 3.7, 1.0]");  // in K3, behind K1
+    const Scenario s = test::parse_or_die(text);
+    auto world = build_world(s);
+    ASSERT_TRUE(world.ok()) << world.error().message;
+    const ballast::test::TempDir dir("ballast-plan-start");
+    const auto file = dir.path() / "rows.png";
+    constexpr double kPpm = 60.0;
+    ASSERT_TRUE(write_plan_png(s, *world, file, {kPpm}).ok());
+    const Picture pic = read_png(file);
+    ASSERT_GT(pic.width, 0);
+    const int plan_end = 100 + static_cast<int>(std::ceil(world->bounds().size().y() * kPpm));
+    const int elevation_begin = plan_end + 60;
+    const int start_pixels = pic.count(kStartRgb[0], kStartRgb[1], kStartRgb[2], elevation_begin, pic.height);
+    EXPECT_GT(pic.count(kStartRgb[0], kStartRgb[1], kStartRgb[2], 100, plan_end), 20) << "the start in the plan";
+    if (in_front) {
+      EXPECT_GT(start_pixels, 20) << "a start in K1 is drawn in K1's elevation";
+    } else {
+      EXPECT_EQ(start_pixels, 0) << "a start in K3 (behind) is not drawn as if in K1";
+    }
+  }
 }
 
 }  // namespace
