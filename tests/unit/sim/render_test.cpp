@@ -61,46 +61,51 @@ Picture read_png(const std::filesystem::path& file) {
   return p;
 }
 
-TEST(PlanPicture, TheElevationShowsTheFrontRowAndItsOpeningsNotTheRowBehind) {
-  const Scenario s = test::parse_or_die(two_rows_yaml());
+/// The scenario's plan.png at 60 px/m, read back, with the row where the plan ends and the elevation's band begins.
+struct Rendered {
+  Picture pic;
+  int plan_end = 0;         ///< the plan occupies rows [100, plan_end) (render.cpp's layout)
+  int elevation_begin = 0;  ///< below the plan's bottom labels, above the elevation's caption (90 px below)
+};
+
+Rendered render(const std::string& yaml) {
+  Rendered r;
+  const Scenario s = test::parse_or_die(yaml);
   auto world = build_world(s);
-  ASSERT_TRUE(world.ok()) << world.error().message;
+  EXPECT_TRUE(world.ok()) << (world.ok() ? "" : world.error().message);
+  if (!world.ok()) return r;
   const ballast::test::TempDir dir("ballast-plan-png");
-  const auto file = dir.path() / "rows.png";
+  const auto file = dir.path() / "plan.png";
   constexpr double kPpm = 60.0;
-  ASSERT_TRUE(write_plan_png(s, *world, file, {kPpm}).ok());
-  const Picture pic = read_png(file);
-  ASSERT_GT(pic.width, 0) << "not a readable PNG";
-  // The plan occupies rows [100, 100 + plan height), the elevation starts 90 px below (render.cpp's layout).
-  const int plan_end = 100 + static_cast<int>(std::ceil(world->bounds().size().y() * kPpm));
-  const int elevation_begin = plan_end + 60;  // below the plan's bottom labels, above the elevation's caption
+  EXPECT_TRUE(write_plan_png(s, *world, file, {kPpm}).ok());
+  r.pic = read_png(file);
+  EXPECT_GT(r.pic.width, 0) << "not a readable PNG";
+  r.plan_end = 100 + static_cast<int>(std::ceil(world->bounds().size().y() * kPpm));
+  r.elevation_begin = r.plan_end + 60;
+  return r;
+}
+
+TEST(PlanPicture, TheElevationShowsTheFrontRowAndItsOpeningsNotTheRowBehind) {
+  const Rendered r = render(two_rows_yaml());
   // The large opening (K3-K4, back row) is in the plan, not in the elevation; the manholes are in both.
-  EXPECT_GT(pic.count(240, 180, 0, 100, plan_end), 100) << "the large opening's bar in the plan";
-  EXPECT_EQ(pic.count(240, 180, 0, elevation_begin, pic.height), 0) << "the back row's opening drawn in front";
-  EXPECT_GT(pic.count(0, 170, 200, elevation_begin, pic.height), 50) << "the front row's manholes (K1-K2, K1-K3)";
+  EXPECT_GT(r.pic.count(240, 180, 0, 100, r.plan_end), 100) << "the large opening's bar in the plan";
+  EXPECT_EQ(r.pic.count(240, 180, 0, r.elevation_begin, r.pic.height), 0) << "the back row's opening drawn in front";
+  EXPECT_GT(r.pic.count(0, 170, 200, r.elevation_begin, r.pic.height), 50) << "the front row's manholes (K1-K2, K1-K3)";
 }
 
 TEST(PlanPicture, TheStartBoxIsInTheElevationOnlyWhenTheStartIsInTheFrontRow) {
   for (const bool in_front : {true, false}) {
     std::string text = two_rows_yaml();
     if (!in_front) text.replace(text.find("[1.5, 1.2, 1.0]"), 15, "[1.5, 3.7, 1.0]");  // in K3, behind K1
-    const Scenario s = test::parse_or_die(text);
-    auto world = build_world(s);
-    ASSERT_TRUE(world.ok()) << world.error().message;
-    const ballast::test::TempDir dir("ballast-plan-start");
-    const auto file = dir.path() / "rows.png";
-    constexpr double kPpm = 60.0;
-    ASSERT_TRUE(write_plan_png(s, *world, file, {kPpm}).ok());
-    const Picture pic = read_png(file);
-    ASSERT_GT(pic.width, 0);
-    const int plan_end = 100 + static_cast<int>(std::ceil(world->bounds().size().y() * kPpm));
-    const int elevation_begin = plan_end + 60;
-    const int start_pixels = pic.count(kStartRgb[0], kStartRgb[1], kStartRgb[2], elevation_begin, pic.height);
-    EXPECT_GT(pic.count(kStartRgb[0], kStartRgb[1], kStartRgb[2], 100, plan_end), 20) << "the start in the plan";
+    const Rendered r = render(text);
+    const auto start_pixels = [&r](int begin, int end) {
+      return r.pic.count(kStartRgb[0], kStartRgb[1], kStartRgb[2], begin, end);
+    };
+    EXPECT_GT(start_pixels(100, r.plan_end), 20) << "the start in the plan";
     if (in_front) {
-      EXPECT_GT(start_pixels, 20) << "a start in K1 is drawn in K1's elevation";
+      EXPECT_GT(start_pixels(r.elevation_begin, r.pic.height), 20) << "a start in K1 is drawn in K1's elevation";
     } else {
-      EXPECT_EQ(start_pixels, 0) << "a start in K3 (behind) is not drawn as if in K1";
+      EXPECT_EQ(start_pixels(r.elevation_begin, r.pic.height), 0) << "a start in K3 (behind) is not drawn as if in K1";
     }
   }
 }
