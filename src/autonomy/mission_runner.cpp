@@ -287,7 +287,7 @@ void MissionRunner::reopen_neighbours(std::size_t c) {
   neighbours_reopened_[c] = 1;
   const std::size_t n = priors_.size();
   for (std::size_t u = 0; u < n; ++u) {
-    if (u == c || !adjacent(c, u) || wall_without_manhole_[c * n + u] != 0 || !modes_.reopen(u)) continue;
+    if (u == c || !adjacent(c, u) || wall_mark(c, u) != 0 || !modes_.reopen(u)) continue;
     ++reopened_;
     emit("compartment_reopened",
          fmt("%s: given up before, but %s is a neighbour whose wall into it has not been looked at", ids_[u].c_str(),
@@ -1097,7 +1097,7 @@ mission::Event MissionRunner::approach_manhole() {
   for (std::size_t v = 0; v < priors_.size(); ++v) {
     const bool visited = v == physical_ || (modes_.state(v) != mission::CompartmentState::kUnvisited &&
                                             modes_.state(v) != mission::CompartmentState::kUnreachable);
-    if (!visited || !adjacent(v, target) || wall_without_manhole_[v * priors_.size() + target] != 0) continue;
+    if (!visited || !adjacent(v, target) || wall_mark(v, target) != 0) continue;
     const double cost = passage_route_cost_m(physical_, v) + (centre(priors_[target]) - centre(priors_[v])).norm();
     if (cost < new_m) {
       new_m = cost;
@@ -1184,7 +1184,7 @@ mission::Event MissionRunner::approach_manhole() {
              ids_[known_from()].c_str()));
     return take_known();
   }
-  wall_without_manhole_[from * priors_.size() + target] = 1;
+  wall_mark(from, target) = 1;
   const DetectStats& d = detect_stats_;
   emit("manhole_not_confirmed",
        fmt("%s -> %s: no opening the robot fits through was confirmed (%zu tracks; %llu scans: %llu without the "
@@ -1351,7 +1351,7 @@ bool MissionRunner::restore_walls_without_manhole(std::span<const std::array<std
   for (const auto& w : walls) {
     if (w[0] >= n || w[1] >= n) return false;
   }
-  for (const auto& w : walls) wall_without_manhole_[w[0] * n + w[1]] = 1;
+  for (const auto& w : walls) wall_mark(w[0], w[1]) = 1;
   return true;
 }
 

@@ -363,6 +363,12 @@ class MissionRunner {
   /// [from · n + to]: the wall from compartment `from` into `to` was looked at from all its viewing points and
   /// no manhole was confirmed; the next approach to `to` looks from another visited neighbour (this run only).
   std::vector<std::uint8_t> wall_without_manhole_;
+  std::uint8_t& wall_mark(std::size_t from, std::size_t to) {
+    return wall_without_manhole_[from * priors_.size() + to];
+  }
+  [[nodiscard]] std::uint8_t wall_mark(std::size_t from, std::size_t to) const {
+    return wall_without_manhole_[from * priors_.size() + to];
+  }
   /// [c]: the robot has reached compartment c and reopened its neighbours given up before (once per run).
   std::vector<std::uint8_t> neighbours_reopened_;
   std::size_t reopened_ = 0;  ///< compartments reopened (progress_score counts them as the give-up they undid)

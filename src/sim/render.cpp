@@ -346,26 +346,27 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
       if (over_same_x && b.max.y() <= a.min.y() + 1e-6) front[i] = 0;
     }
   }
-  const bool rows_behind = std::find(front.begin(), front.end(), 0) != front.end();
+  std::vector<const Compartment*> drawn;
+  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
+    if (front[i] != 0) drawn.push_back(&scenario.compartments[i]);
+  }
+  const bool rows_behind = drawn.size() < scenario.compartments.size();
   canvas.text(margin_left, elev_top - 40,
               rows_behind ? "elevation of the front (south) row, looking north (x right, z up)"
                           : "elevation, looking north (x right, z up)",
               2, kBlack);
-  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
-    if (front[i] == 0) continue;
-    const Compartment& c = scenario.compartments[i];
+  for (const Compartment* front_one : drawn) {
+    const Compartment& c = *front_one;
     const double t = c.plate_thickness_m;
     erect(c.interior.min.x() - t, c.interior.min.z() - t, c.interior.max.x() + t, c.interior.max.z() + t,
           label_colour(Label::kPlate));
   }
-  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
-    if (front[i] == 0) continue;
-    const Compartment& c = scenario.compartments[i];
+  for (const Compartment* front_one : drawn) {
+    const Compartment& c = *front_one;
     erect(c.interior.min.x(), c.interior.min.z(), c.interior.max.x(), c.interior.max.z(), kInterior);
   }
-  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
-    if (front[i] == 0) continue;
-    const Compartment& c = scenario.compartments[i];
+  for (const Compartment* front_one : drawn) {
+    const Compartment& c = *front_one;
     // Walls as 3 px outlines so the thin plates stay visible at any scale.
     const Eigen::Vector2d a = to_elev(c.interior.min.x(), c.interior.max.z());
     const Eigen::Vector2d b = to_elev(c.interior.max.x(), c.interior.min.z());
@@ -390,9 +391,8 @@ Status write_plan_png(const Scenario& scenario, const WorldGeometry& geometry, c
       canvas.label(p.x() + 4, p.y(), tags[k], 2, kBlack);
     }
   }
-  for (std::size_t i = 0; i < scenario.compartments.size(); ++i) {
-    if (front[i] == 0) continue;
-    const Compartment& c = scenario.compartments[i];
+  for (const Compartment* front_one : drawn) {
+    const Compartment& c = *front_one;
     const Eigen::Vector2d p = to_elev(c.interior.min.x(), c.interior.max.z());
     canvas.text(p.x() + 8, p.y() + 8, c.id, 2, kBlack);
   }
