@@ -21,6 +21,10 @@ struct Waypoint {
   double max_speed_mps = 0.0;  ///< speed limit on the segment ending here; 0 = the nominal speed
   bool stop = false;           ///< come to rest here (and reach the yaw) before going on
   double dwell_s = 0.0;        ///< time to hold at a stop once reached (e.g. a camera viewpoint)
+  /// > 0: this corner's arc (GuidanceConfig::corner_blend_m) may pass up to this far inside the corner point, in
+  /// place of GuidanceConfig::corner_blend_tolerance_m; 0 = the guidance's. A planner sets it where it has checked
+  /// the robot box free along the wider arc (GVI: widen_corner_arcs); the arc is then flown faster (√(a·R)).
+  double blend_tolerance_m = 0.0;
 };
 
 using Path = std::vector<Waypoint>;

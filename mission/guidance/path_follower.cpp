@@ -71,25 +71,53 @@ constexpr double kMinArcSpeedMps = 0.1;
 
 }  // namespace
 
-double PathFollower::blend_half_width(std::size_t i) const {
-  if (!(config_.corner_blend_m > 0.0) || !(config_.max_lateral_accel_mps2 > 0.0) || i == 0 || i + 1 >= count_ ||
-      path_[i].stop) {
-    return 0.0;
-  }
+namespace {
+
+// corner_blend_half_width with the segments' lengths given (PathFollower has them as differences of its arc lengths).
+double blend_half_width_of(const Eigen::Vector3d& before, const Eigen::Vector3d& at, const Eigen::Vector3d& after,
+                           double length_in_m, double length_out_m, double blend_m, double tolerance_m) {
   Eigen::Vector3d t_in;
   Eigen::Vector3d t_out;
   double turn_rad = 0.0;
-  if (!corner_geometry(path_[i - 1].position_enu_m, path_[i].position_enu_m, path_[i + 1].position_enu_m, t_in, t_out,
-                       turn_rad)) {
+  if (!(blend_m > 0.0) || !(tolerance_m > 0.0) || !corner_geometry(before, at, after, t_in, t_out, turn_rad)) {
     return 0.0;
   }
   // Straight on (nothing to blend) or nearly a reversal (the arc's centre runs away; the profile stops there).
   if (turn_rad < 1e-3 || turn_rad > 170.0 * std::numbers::pi / 180.0) return 0.0;
-  const double half_in = 0.5 * (s_at_[i] - s_at_[i - 1]);
-  const double half_out = 0.5 * (s_at_[i + 1] - s_at_[i]);
   // The arc's middle lies R (1/cos(θ/2) − 1) = b tan(θ/4) inside the corner point.
-  const double within_tolerance = config_.corner_blend_tolerance_m / std::tan(0.25 * turn_rad);
-  return std::min({config_.corner_blend_m, half_in, half_out, within_tolerance});
+  const double within_tolerance = tolerance_m / std::tan(0.25 * turn_rad);
+  return std::min({blend_m, 0.5 * length_in_m, 0.5 * length_out_m, within_tolerance});
+}
+
+}  // namespace
+
+double corner_blend_half_width(const Eigen::Vector3d& before, const Eigen::Vector3d& at, const Eigen::Vector3d& after,
+                               double blend_m, double tolerance_m) {
+  return blend_half_width_of(before, at, after, (at - before).norm(), (after - at).norm(), blend_m, tolerance_m);
+}
+
+CornerArc corner_arc(const Eigen::Vector3d& before, const Eigen::Vector3d& at, const Eigen::Vector3d& after,
+                     double half_width_m) {
+  CornerArc arc;
+  Eigen::Vector3d t_out;
+  corner_geometry(before, at, after, arc.t_in, t_out, arc.turn_rad);
+  arc.radius_m = arc_radius_m(half_width_m, arc.turn_rad);
+  arc.normal = (t_out - std::cos(arc.turn_rad) * arc.t_in).normalized();
+  arc.centre = at - half_width_m * arc.t_in + arc.radius_m * arc.normal;
+  return arc;
+}
+
+Eigen::Vector3d CornerArc::point(double u) const {
+  const double phi = std::clamp(u, 0.0, 1.0) * turn_rad;
+  return centre - radius_m * (std::cos(phi) * normal - std::sin(phi) * t_in);
+}
+
+double PathFollower::blend_half_width(std::size_t i) const {
+  if (!(config_.max_lateral_accel_mps2 > 0.0) || i == 0 || i + 1 >= count_ || path_[i].stop) return 0.0;
+  const double tolerance_m =
+      path_[i].blend_tolerance_m > 0.0 ? path_[i].blend_tolerance_m : config_.corner_blend_tolerance_m;
+  return blend_half_width_of(path_[i - 1].position_enu_m, path_[i].position_enu_m, path_[i + 1].position_enu_m,
+                             s_at_[i] - s_at_[i - 1], s_at_[i + 1] - s_at_[i], config_.corner_blend_m, tolerance_m);
 }
 
 double PathFollower::speed_limit_at(std::size_t i) const {
@@ -231,21 +259,15 @@ PathFollower::Reference PathFollower::reference_at(double s_m) const {
   } else {
     return r;
   }
-  Eigen::Vector3d t_in;
-  Eigen::Vector3d t_out;
-  double turn_rad = 0.0;
-  corner_geometry(path_[corner - 1].position_enu_m, path_[corner].position_enu_m, path_[corner + 1].position_enu_m,
-                  t_in, t_out, turn_rad);  // true: blend_m_ > 0 only where it was
-  const double b = blend_m_[corner];
-  const double radius = arc_radius_m(b, turn_rad);
-  const Eigen::Vector3d normal = (t_out - std::cos(turn_rad) * t_in).normalized();  // towards the centre at the start
-  const Eigen::Vector3d centre = path_[corner].position_enu_m - b * t_in + radius * normal;
-  const double phi = std::clamp(u, 0.0, 1.0) * turn_rad;
-  const Eigen::Vector3d inward = std::cos(phi) * normal - std::sin(phi) * t_in;
-  r.position = centre - radius * inward;
-  r.tangent = std::sin(phi) * normal + std::cos(phi) * t_in;
-  r.curvature = inward / radius;
-  r.speed_scale = arc_speed_scale(turn_rad);
+  // blend_m_ > 0 only where the corner's geometry is sound.
+  const CornerArc arc = corner_arc(path_[corner - 1].position_enu_m, path_[corner].position_enu_m,
+                                   path_[corner + 1].position_enu_m, blend_m_[corner]);
+  const double phi = std::clamp(u, 0.0, 1.0) * arc.turn_rad;
+  const Eigen::Vector3d inward = std::cos(phi) * arc.normal - std::sin(phi) * arc.t_in;
+  r.position = arc.point(u);
+  r.tangent = std::sin(phi) * arc.normal + std::cos(phi) * arc.t_in;
+  r.curvature = inward / arc.radius_m;
+  r.speed_scale = arc_speed_scale(arc.turn_rad);
   r.corner = corner;
   return r;
 }

@@ -65,6 +65,29 @@ struct GuidanceConfig {
 
 Status validate(const GuidanceConfig& config);
 
+/// The arc guidance flies a fly-through corner on (GuidanceConfig::corner_blend_m): the circle tangent to the
+/// segments before → at and at → after, leaving the first `half_width_m` before the corner and joining the second
+/// as far after it.
+struct CornerArc {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< from the arc's start towards the centre
+  Eigen::Vector3d t_in = Eigen::Vector3d::Zero();    ///< unit direction of the incoming segment
+  double radius_m = 0.0;
+  double turn_rad = 0.0;
+  /// The arc's point at u ∈ [0, 1] (0 its start on the incoming segment, ½ its middle, 1 its end).
+  [[nodiscard]] Eigen::Vector3d point(double u) const;
+};
+
+/// The half-width b guidance gives the corner at `at` (0 = flown sharp): min(blend_m, half of either segment,
+/// tolerance_m / tan(θ/4) — the arc's middle passes b·tan(θ/4) inside the corner point); 0 for a turn under
+/// 0.06° or over 170° (a near-reversal) or a null segment. PathFollower uses it (with the stop, end and arc-speed
+/// rules besides), and a planner checking the sweep of the arc it will fly.
+double corner_blend_half_width(const Eigen::Vector3d& before, const Eigen::Vector3d& at, const Eigen::Vector3d& after,
+                               double blend_m, double tolerance_m);
+/// The arc of half-width b > 0 at the corner `at` (precondition: corner_blend_half_width gave b or more).
+CornerArc corner_arc(const Eigen::Vector3d& before, const Eigen::Vector3d& at, const Eigen::Vector3d& after,
+                     double half_width_m);
+
 struct GuidanceSetpoint {
   Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();       ///< feed-forward

@@ -109,10 +109,17 @@ Status validate(const GviConfig& c) {
   if (c.max_extension_samples < 0) {
     return bad("max_extension_samples", ">= 0", static_cast<double>(c.max_extension_samples));
   }
+  if (c.relocate_passes < 0) return bad("relocate_passes", ">= 0", c.relocate_passes);
   if (c.tsp_iterations < 0) return bad("tsp_iterations", ">= 0", static_cast<double>(c.tsp_iterations));
   if (c.tsp_time_ns <= 0) return bad("tsp_time_ns", "> 0", static_cast<double>(c.tsp_time_ns));
   if (!(c.corner_cut_m >= 0.0) || !std::isfinite(c.corner_cut_m)) return bad("corner_cut_m", ">= 0", c.corner_cut_m);
   if (c.corner_passes < 0 || c.corner_passes > 4) return bad("corner_passes", "in [0, 4]", c.corner_passes);
+  if (!(c.corner_arc_visit_share >= 0.0 && c.corner_arc_visit_share <= 1.0)) {
+    return bad("corner_arc_visit_share", "in [0, 1]", c.corner_arc_visit_share);
+  }
+  if (!(c.corner_arc_tolerance_m >= 0.0) || !std::isfinite(c.corner_arc_tolerance_m)) {
+    return bad("corner_arc_tolerance_m", ">= 0", c.corner_arc_tolerance_m);
+  }
   if (!(c.corner_overshoot_m >= 0.0) || !std::isfinite(c.corner_overshoot_m)) {
     return bad("corner_overshoot_m", ">= 0", c.corner_overshoot_m);
   }
@@ -150,6 +157,10 @@ GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
   // check) a sim18 K1 flight took 158.1 s for 174.3 s at 89.31 % for 88.29 %, but in exp2 the vehicle ran 0.3 m
   // off a rounded diagonal leg and passed 0.012 m from a wall longitudinal (docs/planning.md).
   c.yaw_rate_radps = 0.7;
+  // Corner arcs stay guidance's own (corner_arc_tolerance_m 0; docs/planning.md, "Wider corner arcs"): widened at
+  // the viewpoints, each second saved cost coverage at ≈ 11 s of flight per point (sim18 K1); widened between them
+  // only, 1–3 % of a mission for a vehicle further off its path (the bench's largest cross-track 0.101 → 0.115 m,
+  // exp2's closest approach 0.074 → 0.045 m).
   c.refine_order_passes = 20;
   c.stop_at_viewpoints = false;
   c.viewpoint_dwell_s = 0.0;
@@ -605,6 +616,110 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
   return out;
 }
 
+std::vector<std::int32_t> relocate_viewpoints(const CoverSets& sets, std::span<const Viewpoint> viewpoints,
+                                              std::span<const std::uint8_t> active, std::span<const std::int32_t> tour,
+                                              const Eigen::Vector3d& start, std::int32_t passes,
+                                              RelocationStats& stats) {
+  std::vector<std::int32_t> seq(tour.begin(), tour.end());
+  const std::size_t n_sets = std::min(sets.set_count(), viewpoints.size());
+  // Element → the sets that hold it (compressed rows).
+  std::vector<std::uint32_t> row(sets.element_count + 1, 0);
+  for (std::size_t v = 0; v < n_sets; ++v) {
+    for (const std::uint32_t e : sets.set(v)) ++row[e + 1];
+  }
+  for (std::size_t e = 0; e < sets.element_count; ++e) row[e + 1] += row[e];
+  std::vector<std::int32_t> holders(row.back());
+  {
+    std::vector<std::uint32_t> fill(row.begin(), row.end() - 1);
+    for (std::size_t v = 0; v < n_sets; ++v) {
+      for (const std::uint32_t e : sets.set(v)) holders[fill[e]++] = static_cast<std::int32_t>(v);
+    }
+  }
+  std::vector<std::uint32_t> count(sets.element_count, 0);  // visits that see each element
+  std::vector<std::uint8_t> visited(n_sets, 0);
+  for (const std::int32_t v : seq) {
+    if (v < 0 || static_cast<std::size_t>(v) >= n_sets) continue;
+    visited[static_cast<std::size_t>(v)] = 1;
+    for (const std::uint32_t e : sets.set(static_cast<std::size_t>(v))) ++count[e];
+  }
+  const auto position = [&](std::int32_t v) { return viewpoints[static_cast<std::size_t>(v)].position_enu_m; };
+  const auto detour = [](const Eigen::Vector3d& prev, const Eigen::Vector3d& c, const Eigen::Vector3d* next) {
+    return next ? (c - prev).norm() + (*next - c).norm() - (*next - prev).norm() : (c - prev).norm();
+  };
+  const auto total_detour = [&](const std::vector<std::int32_t>& q) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      const Eigen::Vector3d prev = k == 0 ? start : position(q[k - 1]);
+      const Eigen::Vector3d next = k + 1 < q.size() ? position(q[k + 1]) : Eigen::Vector3d::Zero();
+      sum += detour(prev, position(q[k]), k + 1 < q.size() ? &next : nullptr);
+    }
+    return sum;
+  };
+  stats.detour_before_m = total_detour(seq);
+  std::vector<std::uint32_t> mark(sets.element_count, 0);
+  std::uint32_t stamp = 0;
+  std::vector<std::uint32_t> own;
+  for (std::int32_t pass = 0; pass < passes; ++pass) {
+    bool changed = false;
+    for (std::size_t k = 0; k < seq.size();) {
+      const std::int32_t v = seq[k];
+      if (v < 0 || static_cast<std::size_t>(v) >= n_sets) {
+        ++k;
+        continue;
+      }
+      own.clear();
+      for (const std::uint32_t e : sets.set(static_cast<std::size_t>(v))) {
+        if (count[e] == 1) own.push_back(e);
+      }
+      if (own.empty()) {  // every element it sees another visit sees too
+        for (const std::uint32_t e : sets.set(static_cast<std::size_t>(v))) --count[e];
+        visited[static_cast<std::size_t>(v)] = 0;
+        seq.erase(seq.begin() + static_cast<std::ptrdiff_t>(k));
+        ++stats.dropped;
+        changed = true;
+        continue;
+      }
+      const Eigen::Vector3d prev = k == 0 ? start : position(seq[k - 1]);
+      const bool has_next = k + 1 < seq.size();
+      const Eigen::Vector3d next = has_next ? position(seq[k + 1]) : Eigen::Vector3d::Zero();
+      const double current = detour(prev, position(v), has_next ? &next : nullptr);
+      // Candidates: the holders of the own element held by the fewest sets; a candidate must hold every own one.
+      std::uint32_t rarest = own.front();
+      for (const std::uint32_t e : own) {
+        if (row[e + 1] - row[e] < row[rarest + 1] - row[rarest]) rarest = e;
+      }
+      ++stamp;
+      for (const std::uint32_t e : own) mark[e] = stamp;
+      std::int32_t best = -1;
+      double best_detour = current - 1e-6;
+      for (std::uint32_t h = row[rarest]; h < row[rarest + 1]; ++h) {
+        const std::int32_t c = holders[h];
+        if (c == v || visited[static_cast<std::size_t>(c)] != 0 || active[static_cast<std::size_t>(c)] == 0) continue;
+        const double d = detour(prev, position(c), has_next ? &next : nullptr);
+        if (!(d < best_detour)) continue;
+        std::size_t held = 0;
+        for (const std::uint32_t e : sets.set(static_cast<std::size_t>(c))) held += mark[e] == stamp ? 1U : 0U;
+        if (held != own.size()) continue;
+        best = c;
+        best_detour = d;
+      }
+      if (best >= 0) {
+        for (const std::uint32_t e : sets.set(static_cast<std::size_t>(v))) --count[e];
+        for (const std::uint32_t e : sets.set(static_cast<std::size_t>(best))) ++count[e];
+        visited[static_cast<std::size_t>(v)] = 0;
+        visited[static_cast<std::size_t>(best)] = 1;
+        seq[k] = best;
+        ++stats.swapped;
+        changed = true;
+      }
+      ++k;
+    }
+    if (!changed) break;
+  }
+  stats.detour_after_m = total_detour(seq);
+  return seq;
+}
+
 double leg_flying_time_s(double distance_m, const GviConfig& config) {
   const double v = config.nominal_speed_mps;
   const double a = config.order_accel_mps2;
@@ -751,6 +866,121 @@ Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std
     current.swap(next);
   }
   return current;
+}
+
+namespace {
+
+/// The robot box swept along the arc guidance flies at corner i of `path` with `tolerance_m` is free (sampled every
+/// ≤ 0.05 m); a corner guidance flies sharp is trivially so.
+bool arc_free(const map::VoxelMap& map, const map::RobotBox& robot, const GuidanceConfig& guidance,
+              std::span<const Waypoint> path, std::size_t i, double tolerance_m) {
+  const Eigen::Vector3d& before = path[i - 1].position_enu_m;
+  const Eigen::Vector3d& at = path[i].position_enu_m;
+  const Eigen::Vector3d& after = path[i + 1].position_enu_m;
+  const double b = corner_blend_half_width(before, at, after, guidance.corner_blend_m, tolerance_m);
+  if (!(b > 0.0)) return true;
+  const CornerArc arc = corner_arc(before, at, after, b);
+  const auto pieces =
+      std::max<std::int32_t>(2, static_cast<std::int32_t>(std::ceil(arc.radius_m * arc.turn_rad / 0.05)));
+  Eigen::Vector3d from = arc.point(0.0);
+  for (std::int32_t k = 1; k <= pieces; ++k) {
+    const Eigen::Vector3d to = arc.point(static_cast<double>(k) / pieces);
+    if (!is_free(map::segment_collision(map, from, to, robot))) return false;
+    from = to;
+  }
+  return true;
+}
+
+/// How far inside corner i its arc with `tolerance_m` passes (0: flown sharp), and the corner's outward bisector.
+double arc_depth_m(std::span<const Waypoint> path, std::size_t i, const GuidanceConfig& guidance, double tolerance_m,
+                   Eigen::Vector3d& outward) {
+  const Eigen::Vector3d& at = path[i].position_enu_m;
+  const double b = corner_blend_half_width(path[i - 1].position_enu_m, at, path[i + 1].position_enu_m,
+                                           guidance.corner_blend_m, tolerance_m);
+  if (!(b > 0.0)) return 0.0;
+  const CornerArc arc = corner_arc(path[i - 1].position_enu_m, at, path[i + 1].position_enu_m, b);
+  const Eigen::Vector3d middle = arc.point(0.5);
+  const double depth = (at - middle).norm();
+  if (depth > 1e-9) outward = (at - middle) / depth;
+  return depth;
+}
+
+}  // namespace
+
+std::size_t widen_corner_arcs(const map::VoxelMap& map, const map::RobotBox& robot, const GuidanceConfig& guidance,
+                              double tolerance_m, Path& path, std::span<const std::size_t> visits, VisitArcs visit_arcs,
+                              const std::function<bool(std::size_t, const Eigen::Vector3d&)>& accept_visit) {
+  std::size_t widened = 0;
+  if (!(tolerance_m > guidance.corner_blend_tolerance_m) || !(guidance.corner_blend_m > 0.0)) return widened;
+  const auto interior = [&](std::size_t i) { return i >= 1 && i + 1 < path.size() && !path[i].stop; };
+  if (visit_arcs == VisitArcs::kChecked && !accept_visit) visit_arcs = VisitArcs::kKeep;
+  // Per waypoint: 1 = a viewpoint whose arc stays guidance's own, 2 = one whose wider arc must be accepted.
+  std::vector<std::uint8_t> role(visit_arcs == VisitArcs::kKeep || visit_arcs == VisitArcs::kChecked ? path.size() : 0,
+                                 0);
+  for (const std::size_t i : visits) {
+    if (i < role.size()) role[i] = visit_arcs == VisitArcs::kKeep ? 1 : 2;
+  }
+  const std::span<const std::size_t> through =
+      visit_arcs == VisitArcs::kThrough ? visits : std::span<const std::size_t>();
+  // The viewpoints flown through: the corner moved out along its bisector by the wider arc's depth, so that the
+  // arc's middle — where the reference is when it reaches the viewpoint — is the viewpoint again. The legs to the
+  // moved corner and its box must be free; the arcs are checked below.
+  for (const std::size_t i : through) {
+    if (!interior(i)) continue;
+    const Eigen::Vector3d viewpoint = path[i].position_enu_m;
+    for (const double tol : {tolerance_m, 0.5 * tolerance_m}) {
+      if (!(tol > guidance.corner_blend_tolerance_m)) break;
+      // Moving the corner sharpens its turn, which deepens the arc: a few fixed-point steps (corner = viewpoint +
+      // the depth of the arc at the corner) bring the arc's middle onto the viewpoint.
+      const Waypoint original = path[i];
+      Eigen::Vector3d outward = Eigen::Vector3d::Zero();
+      double depth = 0.0;
+      for (int step = 0; step < 4; ++step) {
+        depth = arc_depth_m(path, i, guidance, tol, outward);
+        if (!(depth > 1e-3)) break;
+        path[i].position_enu_m = viewpoint + depth * outward;
+      }
+      Waypoint moved = path[i];
+      path[i] = original;
+      if (!(depth > 1e-3)) break;
+      if (!is_free(map::box_collision(map, moved.position_enu_m, robot)) ||
+          !is_free(map::segment_collision(map, path[i - 1].position_enu_m, moved.position_enu_m, robot)) ||
+          !is_free(map::segment_collision(map, moved.position_enu_m, path[i + 1].position_enu_m, robot))) {
+        continue;
+      }
+      path[i] = moved;
+      path[i].blend_tolerance_m = tol;
+      break;
+    }
+  }
+  // Every corner: the widest arc (the tolerance a moved corner was moved for, else the full one, else half) whose
+  // sweep is free, after every corner has moved (a neighbour's move turns this corner's segments). A corner moved
+  // but now without its arc keeps guidance's own: its legs are checked, and the margin holds that arc.
+  for (std::size_t i = 1; i + 1 < path.size(); ++i) {
+    if (!interior(i) || (!role.empty() && role[i] == 1)) continue;
+    const double set = path[i].blend_tolerance_m;
+    path[i].blend_tolerance_m = 0.0;
+    const double own_b =
+        corner_blend_half_width(path[i - 1].position_enu_m, path[i].position_enu_m, path[i + 1].position_enu_m,
+                                guidance.corner_blend_m, guidance.corner_blend_tolerance_m);
+    const double first = set > 0.0 ? set : tolerance_m;
+    for (const double tol : {first, 0.5 * first}) {
+      if (!(tol > guidance.corner_blend_tolerance_m)) break;
+      const double b = corner_blend_half_width(path[i - 1].position_enu_m, path[i].position_enu_m,
+                                               path[i + 1].position_enu_m, guidance.corner_blend_m, tol);
+      if (!(b > own_b + 1e-9)) break;  // held by half a segment (or the blend's own size): nothing to gain
+      if (!arc_free(map, robot, guidance, path, i, tol)) continue;
+      if (!role.empty() && role[i] == 2) {
+        const CornerArc arc =
+            corner_arc(path[i - 1].position_enu_m, path[i].position_enu_m, path[i + 1].position_enu_m, b);
+        if (!accept_visit(i, arc.point(0.5))) continue;
+      }
+      path[i].blend_tolerance_m = tol;
+      ++widened;
+      break;
+    }
+  }
+  return widened;
 }
 
 const char* to_string(GviStage stage) {
@@ -1004,12 +1234,66 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
       stats.selected = static_cast<std::uint32_t>(kept_vertices.size() - 1);
     }
   }
+  if (config_.relocate_passes > 0 && order->order.size() > 2) {
+    std::vector<std::int32_t> tour;
+    for (std::size_t t = 1; t < order->order.size(); ++t) {
+      tour.push_back(order->node_viewpoints[static_cast<std::size_t>(order->order[t])]);
+    }
+    const std::vector<std::int32_t> moved = relocate_viewpoints(
+        gains_, viewpoints_, reachable_, tour, robot_position_enu_m, config_.relocate_passes, stats.relocation);
+    if (stats.relocation.swapped + stats.relocation.dropped > 0 && !moved.empty()) {
+      std::vector<VertexId> moved_vertices{robot};
+      std::vector<std::int32_t> moved_viewpoints{-1};
+      for (const std::int32_t vp : moved) {
+        moved_vertices.push_back(graph_.vertex_of_viewpoint(vp));
+        moved_viewpoints.push_back(vp);
+      }
+      order = order_vertices(graph_, viewpoints_, moved_vertices, moved_viewpoints, config_, trees_);
+      if (!order.ok()) return order.error();
+      stats.selected = static_cast<std::uint32_t>(moved.size());
+    }
+  }
   plan.order = std::move(order).value();
   lap(GviStage::kOrder);
   plan.path = compute_gvi_path(map, graph_, viewpoints_, plan.order, trees_, config_, &plan.visit_waypoints);
   if (config_.corner_cut_m > 0.0) {
     plan.path = round_gvi_corners(map, config_.robot, plan.path, config_.corner_cut_m, config_.corner_passes,
                                   config_.corner_overshoot_m, &plan.visit_waypoints);
+  }
+  if (config_.corner_arc_tolerance_m > 0.0) {
+    VisitArcs visit_arcs = config_.corner_arc_visits;
+    if (visit_arcs == VisitArcs::kChecked && config_.gains_by_face) visit_arcs = VisitArcs::kKeep;  // voxels only
+    // kChecked: what each visit alone sees (its own share of the cover), and whether a camera at the arc's middle
+    // with the viewpoint's heading still sees enough of it.
+    std::vector<std::uint32_t> seen_by(visit_arcs == VisitArcs::kChecked ? gains_.element_count : 0, 0);
+    std::vector<std::int32_t> visit_of_waypoint(visit_arcs == VisitArcs::kChecked ? plan.path.size() : 0, -1);
+    if (visit_arcs == VisitArcs::kChecked) {
+      for (std::size_t t = 1; t < plan.order.order.size(); ++t) {
+        const std::int32_t vp = plan.order.node_viewpoints[static_cast<std::size_t>(plan.order.order[t])];
+        for (const std::uint32_t e : gains_.set(static_cast<std::size_t>(vp))) ++seen_by[e];
+        if (t - 1 < plan.visit_waypoints.size() && plan.visit_waypoints[t - 1] < visit_of_waypoint.size()) {
+          visit_of_waypoint[plan.visit_waypoints[t - 1]] = vp;
+        }
+      }
+    }
+    const auto accept = [&](std::size_t waypoint, const Eigen::Vector3d& middle) {
+      const std::int32_t vp = waypoint < visit_of_waypoint.size() ? visit_of_waypoint[waypoint] : -1;
+      if (vp < 0) return false;
+      Viewpoint there = viewpoints_[static_cast<std::size_t>(vp)];
+      there.position_enu_m = middle;
+      gain_of(map, rays, vc, there, config_, gain_scratch_.visible_);
+      std::size_t own = 0;
+      std::size_t kept = 0;
+      for (const std::uint32_t e : gains_.set(static_cast<std::size_t>(vp))) {
+        if (seen_by[e] != 1) continue;
+        ++own;
+        kept += gain_scratch_.visible_.contains(element_voxels_[e]) ? 1U : 0U;
+      }
+      return static_cast<double>(kept) >= config_.corner_arc_visit_share * static_cast<double>(own);
+    };
+    stats.arcs_widened = static_cast<std::uint32_t>(widen_corner_arcs(map, config_.robot, config_.order_guidance,
+                                                                      config_.corner_arc_tolerance_m, plan.path,
+                                                                      plan.visit_waypoints, visit_arcs, accept));
   }
   lap(GviStage::kPath);
   for (std::size_t t = 1; t < plan.order.order.size(); ++t) {

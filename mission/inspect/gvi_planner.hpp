@@ -45,6 +45,16 @@
 
 namespace ballast::mission {
 
+/// widen_corner_arcs on the corners that are viewpoints (the camera's position there is what the plan counted on).
+enum class VisitArcs : std::uint8_t {
+  kWiden,    ///< like every other corner: the arc passes up to the tolerance inside the viewpoint
+  kThrough,  ///< the corner moved out along its bisector so the wider arc's middle is the viewpoint
+  kKeep,     ///< guidance's own arc (within its tolerance of the viewpoint); only the corners between widened
+  /// widened where the camera at the wider arc's middle (with the viewpoint's heading) still sees at least
+  /// GviConfig::corner_arc_visit_share of what only that viewpoint sees (its own share of the cover), else kept
+  kChecked,
+};
+
 struct GviConfig {
   // ── the box Bⁱ ──
   double box_margin_m = 0.3;  ///< ≥ 0: the compartment prior is enlarged by this on every side
@@ -106,6 +116,11 @@ struct GviConfig {
   /// too short), not d / nominal_speed: viewpoints scattered in 3-D make a corner at nearly every one, and
   /// guidance brakes for corners, so short legs are flown stop-and-go (measured: ≈ 2× the d / v estimate).
   double order_accel_mps2 = 0.0;
+  /// ≥ 0: sweeps of relocate_viewpoints after line 12 (0 = off): along the tour, each selected viewpoint is swapped
+  /// for the candidate that sees every element only it sees with the shortest detour between its neighbours in the
+  /// tour, or dropped when the others see all of it; then line 12 orders the result again. The greedy picks by gain
+  /// alone; among the many grid points and headings that see a viewpoint's own share, it takes one anywhere.
+  std::int32_t relocate_passes = 0;
   std::int64_t tsp_iterations = 2000;  ///< ≥ 0: perturbation rounds (binding: reproducible order)
   TimeNs tsp_time_ns = 5 * kNsPerS;    ///< > 0: safety limit on the solver's wall time
   /// ≥ 0, with yaw_rate_radps > 0 and viewpoints flown through: sweeps of refine_tour after the TSP, which
@@ -130,6 +145,16 @@ struct GviConfig {
   /// angle. The camera then passes within cut · cos(θ/2) of the viewpoint instead of through it. 0 = off.
   double corner_cut_m = 0.0;
   std::int32_t corner_passes = 2;  ///< [0, 4]: Chaikin passes of corner_cut_m, each on the previous result
+  /// ≥ 0: widen_corner_arcs — each fly-through corner whose guidance arc (order_guidance's corner_blend_m) at this
+  /// tolerance keeps `robot` free gets it as its Waypoint::blend_tolerance_m (else half of it, else the guidance's
+  /// own). The planning box's margin holds the arc at guidance's 0.04 m, not a wider one: the arc bulges into the
+  /// inside of the corner, where no leg was checked. A wider arc has a larger radius and is flown faster (√(a·R):
+  /// at 0.04 m a right-angle corner of 0.3 m arcs is flown at 0.44 m/s at 2 m/s², at 0.15 m at 0.77 m/s). 0 = off.
+  double corner_arc_tolerance_m = 0.0;
+  /// With corner_arc_tolerance_m: what the viewpoints' own corners get (widen_corner_arcs' `visit_arcs`).
+  VisitArcs corner_arc_visits = VisitArcs::kWiden;
+  /// [0, 1], with kChecked: the share of a viewpoint's own elements the camera must still see from its wider arc.
+  double corner_arc_visit_share = 0.95;
   /// ≥ 0: a corner is rounded only where `robot` is free this far beyond it, straight on and along the turn's
   /// bisector: the vehicle overshoots a corner it takes at speed (0.17 m measured in exp2); 0 = no check.
   double corner_overshoot_m = 0.2;
@@ -272,6 +297,25 @@ struct VisitOrder {
   std::int32_t refine_moves = 0;
 };
 
+struct RelocationStats {
+  std::int32_t swapped = 0;      ///< viewpoints replaced by a candidate nearer their tour neighbours
+  std::int32_t dropped = 0;      ///< viewpoints whose every element another selected one sees
+  double detour_before_m = 0.0;  ///< Σ straight-line detours of the visits before, and after
+  double detour_after_m = 0.0;
+};
+
+/// GviConfig::relocate_passes. `tour`: viewpoint indices in visiting order (the robot at `start` before the first).
+/// An element is "own" to a visit when no other visit's set (`sets`, one per viewpoint) holds it. Per sweep, visit by
+/// visit: none own → the visit is dropped; else the active candidate (not already visited) whose set holds every own
+/// element and whose straight-line detour |prev c| + |c next| − |prev next| (|prev c| for the last) is the shortest,
+/// if shorter than the visit's own, takes its place. Every element the visits saw stays seen by some visit. Returns
+/// the new visiting sequence (the same order, swapped in place, dropped removed). Deterministic (ties: the lower
+/// index).
+std::vector<std::int32_t> relocate_viewpoints(const CoverSets& sets, std::span<const Viewpoint> viewpoints,
+                                              std::span<const std::uint8_t> active, std::span<const std::int32_t> tour,
+                                              const Eigen::Vector3d& start, std::int32_t passes,
+                                              RelocationStats& stats);
+
 /// The flying time (s) line 12 counts for a leg of distance_m: distance_m / nominal_speed_mps, or with
 /// order_accel_mps2 > 0 the rest-to-rest trapezoid (triangle) at that acceleration.
 [[nodiscard]] double leg_flying_time_s(double distance_m, const GviConfig& config);
@@ -311,6 +355,23 @@ Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std
                        double corner_cut_m, std::int32_t passes, double overshoot_m = 0.0,
                        std::vector<std::size_t>* visit_waypoints = nullptr);
 
+/// Line 13, flown: GviConfig::corner_arc_tolerance_m. For each waypoint of `path` that is not a stop, the first or
+/// the last, the arc `guidance` would fly there (corner_blend_half_width, corner_arc) with `tolerance_m` — or, if
+/// its sweep is not free, with half of it — is sampled every ≤ 0.05 m and the robot box swept between the samples
+/// (segment_collision, unknown not free); the first tolerance that is free and wider than the guidance's own
+/// (which the planning box's margin covers) is set as the waypoint's blend_tolerance_m. Corners whose arc is held
+/// by half a segment gain nothing and are left. The arcs stay within their segments' halves, so checking each on
+/// its own is enough. Returns the number of corners widened.
+/// `visits` (the viewpoints' waypoint indices, GviPlan::visit_waypoints) with `visit_arcs`: kWiden treats them as
+/// any corner; kThrough first moves each out along its corner's bisector by the depth of its wider arc, so the arc's
+/// middle passes the viewpoint again (when the moved corner's box and both legs to it are free; the full tolerance,
+/// else half); kKeep leaves them guidance's own arc.
+/// kChecked asks `accept_visit(waypoint index, the wider arc's middle)` for each (kKeep without it).
+std::size_t widen_corner_arcs(const map::VoxelMap& map, const map::RobotBox& robot, const GuidanceConfig& guidance,
+                              double tolerance_m, Path& path, std::span<const std::size_t> visits = {},
+                              VisitArcs visit_arcs = VisitArcs::kWiden,
+                              const std::function<bool(std::size_t, const Eigen::Vector3d&)>& accept_visit = {});
+
 /// Stages of GviPlanner::plan, for GviStats::stage_ns.
 enum class GviStage : std::uint8_t { kEsdf, kViewpoints, kGraph, kExtend, kGains, kCover, kOrder, kPath, kCount };
 const char* to_string(GviStage stage);
@@ -327,6 +388,8 @@ struct GviStats {
   std::uint64_t gain_evaluations = 0;  ///< lazy-greedy re-pricings
   std::uint32_t pruned_by_path = 0;    ///< selected viewpoints dropped by prune_seen_from_path (not in `selected`)
   std::uint32_t path_samples = 0;      ///< camera poses sampled along the legs for it
+  std::uint32_t arcs_widened = 0;      ///< corners given corner_arc_tolerance_m (or half of it)
+  RelocationStats relocation;          ///< relocate_passes' swaps and drops
   double path_m = 0.0;                 ///< length of the returned path
   /// Time per stage by the clock given to GviPlanner::set_clock (all 0 without one).
   std::array<TimeNs, static_cast<std::size_t>(GviStage::kCount)> stage_ns{};

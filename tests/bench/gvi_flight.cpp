@@ -124,6 +124,63 @@ const Variant kVariants[] = {
        c.path_sample_spacing_m = 0.1;
        c.path_sample_min_hits = 3;
      }},
+    {"arcs_0.1", "mission with corner arcs widened to 0.1 m at every corner, the viewpoints' too, where free",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.1;
+       c.corner_arc_visits = mission::VisitArcs::kWiden;
+     }},
+    {"arcs_0.15", "arcs_0.1 at 0.15 m",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.15;
+       c.corner_arc_visits = mission::VisitArcs::kWiden;
+     }},
+    {"arcs_0.1_through", "arcs_0.1 with the viewpoints' corners moved out so the arcs pass through them",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.1;
+       c.corner_arc_visits = mission::VisitArcs::kThrough;
+     }},
+    {"arcs_0.15_through", "arcs_0.15 with the viewpoints' corners moved out so the arcs pass through them",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.15;
+       c.corner_arc_visits = mission::VisitArcs::kThrough;
+     }},
+    {"arcs_0.15_between", "corner arcs widened to 0.15 m between the viewpoints only (theirs kept)",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.15;
+       c.corner_arc_visits = mission::VisitArcs::kKeep;
+     }},
+    {"arcs_0.1_checked", "corner arcs widened to 0.1 m, at a viewpoint where its arc still sees 95 % of its own share",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.1;
+       c.corner_arc_visits = mission::VisitArcs::kChecked;
+     }},
+    {"arcs_0.15_checked", "arcs_0.15 checked at the viewpoints (95 %)",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.15;
+       c.corner_arc_visits = mission::VisitArcs::kChecked;
+     }},
+    {"arcs_0.15_checked_90", "arcs_0.15 checked at the viewpoints (90 %)",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.15;
+       c.corner_arc_visits = mission::VisitArcs::kChecked;
+       c.corner_arc_visit_share = 0.9;
+     }},
+    {"relocate", "arcs_0.1 with the visits relocated nearer their tour neighbours (relocate_passes 3)",
+     [](mission::GviConfig& c) {
+       c.relocate_passes = 3;
+       c.corner_arc_tolerance_m = 0.1;
+       c.corner_arc_visits = mission::VisitArcs::kWiden;
+     }},
+    {"relocate_no_arcs", "relocate without widened arcs",
+     [](mission::GviConfig& c) {
+       c.relocate_passes = 3;
+       c.corner_arc_tolerance_m = 0.0;
+     }},
+    {"arcs_0.2", "arcs_0.1 at 0.2 m",
+     [](mission::GviConfig& c) {
+       c.corner_arc_tolerance_m = 0.2;
+       c.corner_arc_visits = mission::VisitArcs::kWiden;
+     }},
     {"round_0.2x3", "mission with corners rounded 0.2 m back, 3 passes",
      [](mission::GviConfig& c) { rounded(c, 0.2, 3, 0.0, 0.7); }},
 };
@@ -255,20 +312,21 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       stops += pass.stops;
       max_track_m = std::max(max_track_m, pass.flight.max_tracking_error_m);
       max_cross_m = std::max(max_cross_m, pass.flight.max_cross_track_m);
-      char line[1024];
+      char line[1280];
       std::snprintf(line, sizeof line,
                     "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
                     "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
                     "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
                     "\"turn_rad\":%.1f,\"model_s\":%.1f,\"tsp_model_s\":%.1f,\"max_track_m\":%.3f,\"max_cross_m\":%.3f,"
-                    "\"mean_cross_m\":%.3f,\"closest_m\":%.3f,"
+                    "\"mean_cross_m\":%.3f,\"closest_m\":%.3f,\"arcs_widened\":%u,\"relocated\":%d,"
                     "\"corner_sharpness\":%.1f,"
                     "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f,\"max_"
                     "lag\":%.2f,\"arc_speed\":\"%s\"}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
                     flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
                     pass.flight_model_s, pass.tsp_flight_model_s, max_track_m, max_cross_m,
-                    pass.flight.mean_cross_track_m, harness.simulator().min_clearance_m(), corner_sharpness, max_accel,
+                    pass.flight.mean_cross_track_m, harness.simulator().min_clearance_m(), pass.stats.arcs_widened,
+                    pass.stats.relocation.swapped + pass.stats.relocation.dropped, corner_sharpness, max_accel,
                     lateral_accel, corner_blend, blend_tolerance, max_lag, arc_in_space ? "space" : "parameter");
       std::cout << line << "\n" << std::flush;
     }

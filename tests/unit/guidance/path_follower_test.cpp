@@ -361,6 +361,43 @@ TEST(PathFollower, ABlendedCornerIsFlownOnAnArcWithinItsToleranceWithTheCentripe
   EXPECT_LT(d.closest_m, 1e-9);
 }
 
+TEST(PathFollower, AWaypointsOwnBlendToleranceWidensItsArcAndTheArcIsTheOneCornerArcDescribes) {
+  // The same right angle. The corner waypoint carries 0.1 m (guidance's own 0.04 m): b = min(0.3, 0.1 / tan 22.5°
+  // = 0.241) = 0.241 m, R = b: flown at √(1 · 0.241) = 0.491 m/s, 0.1 m inside the corner, quicker than at 0.04 m.
+  const Eigen::Vector3d corner(2, 0, 1);
+  Path path{at(2, 0), at(2, 2)};
+  GuidanceConfig blended;
+  blended.corner_blend_m = 0.3;
+  blended.corner_blend_tolerance_m = 0.04;
+  const CornerTrace own = trace_corner(blended, path, corner);
+  path[0].blend_tolerance_m = 0.1;
+  const CornerTrace wide = trace_corner(blended, path, corner);
+  ASSERT_TRUE(own.finished);
+  ASSERT_TRUE(wide.finished);
+  EXPECT_NEAR(own.closest_m, 0.04, 2e-3);
+  EXPECT_NEAR(wide.closest_m, 0.1, 2e-3);
+  EXPECT_NEAR(wide.speed_at_closest_mps, std::sqrt(0.1 / std::tan(0.125 * std::numbers::pi)), 0.01);
+  EXPECT_LT(wide.duration_ns, own.duration_ns - 100 * kNsPerMs);
+  EXPECT_LT(wide.max_step_m, wide.max_speed_mps * 0.02 + 1e-6);  // still continuous
+
+  // corner_blend_half_width / corner_arc: the geometry guidance flies. The arc starts b before the corner on the
+  // incoming leg, ends b after it on the outgoing one, and its middle passes the tolerance inside the corner.
+  const Eigen::Vector3d before(0, 0, 1);
+  const Eigen::Vector3d after(2, 2, 1);
+  const double b = corner_blend_half_width(before, corner, after, 0.3, 0.1);
+  EXPECT_NEAR(b, 0.1 / std::tan(0.125 * std::numbers::pi), 1e-9);
+  const CornerArc arc = corner_arc(before, corner, after, b);
+  EXPECT_LT((arc.point(0.0) - Eigen::Vector3d(2 - b, 0, 1)).norm(), 1e-9);
+  EXPECT_LT((arc.point(1.0) - Eigen::Vector3d(2, b, 1)).norm(), 1e-9);
+  EXPECT_NEAR((arc.point(0.5) - corner).norm(), 0.1, 1e-9);
+  // Held by half a leg, by the blend's own size; none straight on, for a reversal, on a null leg.
+  EXPECT_NEAR(corner_blend_half_width(Eigen::Vector3d(1.8, 0, 1), corner, after, 0.3, 0.1), 0.1, 1e-9);
+  EXPECT_NEAR(corner_blend_half_width(before, corner, after, 0.2, 0.1), 0.2, 1e-9);
+  EXPECT_EQ(corner_blend_half_width(before, corner, Eigen::Vector3d(3, 0, 1), 0.3, 0.1), 0.0);
+  EXPECT_EQ(corner_blend_half_width(before, corner, Eigen::Vector3d(1, 0.01, 1), 0.3, 0.1), 0.0);
+  EXPECT_EQ(corner_blend_half_width(corner, corner, after, 0.3, 0.1), 0.0);
+}
+
 TEST(PathFollower, TheYawSetpointsRateIsFedForward) {
   // A stop 0.05 m away with a heading 1 rad to the left: the turn runs at the 0.8 rad/s limit and the rate fed
   // forward is the setpoint's own (+0.8, counter-clockwise), then 0 once the heading is reached.

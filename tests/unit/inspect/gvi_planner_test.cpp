@@ -1,6 +1,7 @@
 // GVI, Algorithm 1 line by line on fully known maps painted from box worlds.
 #include "mission/inspect/gvi_planner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -493,6 +494,154 @@ TEST(GviPlan, RoundedCornersAreCutWhereTheChordIsFreeAndKeepStopsAndYaws) {
   GviConfig c;
   c.corner_passes = 5;
   EXPECT_FALSE(validate(c).ok());
+}
+
+TEST(GviPlan, CornerArcsAreWidenedOnlyWhereTheWiderArcsSweepIsFree) {
+  // A right angle at (2, 1) between 1.5 m legs, flown on guidance's 0.6 m arcs. At guidance's own 0.04 m the arc
+  // passes 0.04 m inside the corner; widened to 0.3 m the arc is the full 0.6 m one, 0.25 m inside (its middle at
+  // (1.82, 1.18)), the robot box there reaching x 1.50 and y 1.50 — into the inside of the corner, which neither
+  // leg's box covers (they reach x 1.68 and y 1.32).
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  const map::RobotBox robot = map::turning_box(map::RobotBox{});
+  GuidanceConfig guidance;
+  guidance.corner_blend_m = 0.6;
+  guidance.corner_blend_tolerance_m = 0.04;
+  Path path(4);
+  path[0].position_enu_m = {0.5, 1.0, 1.5};
+  path[1].position_enu_m = {2.0, 1.0, 1.5};
+  path[2].position_enu_m = {2.0, 2.5, 1.5};
+  path[2].stop = true;  // a stop is never blended
+  path[3].position_enu_m = {3.0, 2.5, 1.5};
+  Path free_room = path;
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.3, free_room), 1U);
+  EXPECT_EQ(free_room[1].blend_tolerance_m, 0.3);
+  EXPECT_EQ(free_room[2].blend_tolerance_m, 0.0);
+  // Through the viewpoint: the corner moves out along its bisector by the arc's depth (0.6 m · tan 22.5° = 0.25 m),
+  // so the arc's middle — where the reference is when it reaches the viewpoint — lies on the viewpoint (within
+  // the change of the turn the move makes: here under 2 cm); stops and the ends do not move.
+  Path through = path;
+  const std::vector<std::size_t> visits{1, 2, 3};
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.3, through, visits, VisitArcs::kThrough), 1U);
+  EXPECT_EQ(through[1].blend_tolerance_m, 0.3);
+  EXPECT_GT((through[1].position_enu_m - path[1].position_enu_m).norm(), 0.2);
+  EXPECT_GT(through[1].position_enu_m.x(), 2.0);  // outwards: beyond the corner in x, before it in y
+  EXPECT_LT(through[1].position_enu_m.y(), 1.0);
+  const double bt = corner_blend_half_width(through[0].position_enu_m, through[1].position_enu_m,
+                                            through[2].position_enu_m, guidance.corner_blend_m, 0.3);
+  const CornerArc moved_arc =
+      corner_arc(through[0].position_enu_m, through[1].position_enu_m, through[2].position_enu_m, bt);
+  EXPECT_LT((moved_arc.point(0.5) - path[1].position_enu_m).norm(), 0.02);
+  for (const std::size_t k : {0U, 2U, 3U}) EXPECT_EQ(through[k].position_enu_m, path[k].position_enu_m);
+  // Kept: a viewpoint's corner keeps guidance's own arc; widened like any other corner by default.
+  Path kept = path;
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.3, kept, visits, VisitArcs::kKeep), 0U);
+  EXPECT_EQ(kept[1].blend_tolerance_m, 0.0);
+  EXPECT_EQ(kept[1].position_enu_m, path[1].position_enu_m);
+  // Checked: the planner's verdict on the camera at the wider arc's middle decides (asked with that point).
+  Path refused = path;
+  Eigen::Vector3d asked = Eigen::Vector3d::Zero();
+  const auto no = [&](std::size_t waypoint, const Eigen::Vector3d& middle) {
+    EXPECT_EQ(waypoint, 1U);
+    asked = middle;
+    return false;
+  };
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.3, refused, visits, VisitArcs::kChecked, no), 0U);
+  EXPECT_EQ(refused[1].blend_tolerance_m, 0.0);
+  EXPECT_GT((asked - path[1].position_enu_m).norm(), 0.05);  // the half tolerance's middle, the last one asked
+  Path accepted = path;
+  const auto yes = [](std::size_t, const Eigen::Vector3d&) { return true; };
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.3, accepted, visits, VisitArcs::kChecked, yes), 1U);
+  EXPECT_EQ(accepted[1].blend_tolerance_m, 0.3);
+  Path widened = path;
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.3, widened, visits, VisitArcs::kWiden), 1U);
+  EXPECT_EQ(widened[1].position_enu_m, path[1].position_enu_m);
+  // Not wider than guidance's own, or no arcs: nothing to do.
+  Path same = path;
+  EXPECT_EQ(widen_corner_arcs(m, robot, guidance, 0.04, same), 0U);
+  GuidanceConfig sharp = guidance;
+  sharp.corner_blend_m = 0.0;
+  EXPECT_EQ(widen_corner_arcs(m, robot, sharp, 0.3, same), 0U);
+  EXPECT_EQ(same[1].blend_tolerance_m, 0.0);
+
+  // A post inside the corner, out of both legs' boxes: the 0.3 m arc would sweep the box into it.
+  test::map_scene::BoxWorld post = room_world();
+  post.obstacles.push_back({{1.52, 1.42, 0.0}, {1.58, 1.48, 3.0}});
+  map::VoxelMap inside = make_map(room_config(kRes));
+  paint_world(inside, post);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    ASSERT_EQ(map::segment_collision(inside, path[i].position_enu_m, path[i + 1].position_enu_m, robot),
+              map::CollisionStatus::kFree)
+        << "leg " << i;
+  }
+  Path blocked = path;
+  widen_corner_arcs(inside, robot, guidance, 0.3, blocked);
+  EXPECT_LT(blocked[1].blend_tolerance_m, 0.3);
+  // Whatever it kept, the arc it will be flown on is free.
+  const double tolerance = blocked[1].blend_tolerance_m > 0.0 ? blocked[1].blend_tolerance_m : 0.04;
+  const double b = corner_blend_half_width(path[0].position_enu_m, path[1].position_enu_m, path[2].position_enu_m,
+                                           guidance.corner_blend_m, tolerance);
+  const CornerArc arc = corner_arc(path[0].position_enu_m, path[1].position_enu_m, path[2].position_enu_m, b);
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_EQ(map::segment_collision(inside, arc.point(k / 20.0), arc.point((k + 1) / 20.0), robot),
+              map::CollisionStatus::kFree);
+  }
+  GviConfig c;
+  c.corner_arc_tolerance_m = -0.1;
+  EXPECT_FALSE(validate(c).ok());
+}
+
+TEST(GviPlan, RelocationSwapsAVisitForANearerOneThatSeesItsOwnShareAndDropsOneLeftWithNone) {
+  // Visits v0, v1, v3 from the robot at (−1, 0, 0). v1 is a detour to (5, 5, 0) for element 2 alone; v2, on the
+  // way at (1, 0, 0), sees 2 (and 3): v1 gives way to it. Then v3 sees nothing no other visit does: dropped.
+  CoverSets sets;
+  sets.element_count = 4;
+  sets.add_set(std::vector<std::uint32_t>{0, 1});
+  sets.add_set(std::vector<std::uint32_t>{2});
+  sets.add_set(std::vector<std::uint32_t>{2, 3});
+  sets.add_set(std::vector<std::uint32_t>{3});
+  std::vector<Viewpoint> vps(4);
+  vps[0].position_enu_m = {0, 0, 0};
+  vps[1].position_enu_m = {5, 5, 0};
+  vps[2].position_enu_m = {1, 0, 0};
+  vps[3].position_enu_m = {2, 0, 0};
+  std::vector<std::uint8_t> active(4, 1);
+  const std::vector<std::int32_t> tour{0, 1, 3};
+  RelocationStats stats;
+  EXPECT_EQ(relocate_viewpoints(sets, vps, active, tour, {-1, 0, 0}, 2, stats), (std::vector<std::int32_t>{0, 2}));
+  EXPECT_EQ(stats.swapped, 1);
+  EXPECT_EQ(stats.dropped, 1);
+  EXPECT_LT(stats.detour_after_m, stats.detour_before_m);
+  // A candidate the robot cannot reach is never taken; without passes, nothing moves.
+  active[2] = 0;
+  RelocationStats none;
+  EXPECT_EQ(relocate_viewpoints(sets, vps, active, tour, {-1, 0, 0}, 2, none), tour);
+  EXPECT_EQ(none.swapped + none.dropped, 0);
+  active[2] = 1;
+  EXPECT_EQ(relocate_viewpoints(sets, vps, active, tour, {-1, 0, 0}, 0, none), tour);
+}
+
+TEST(GviPlan, RelocatedPlansSeeWhatThePlainPlanSees) {
+  // The room: the relocated selection still sees every element the greedy's visits saw (perhaps more), and
+  // its straight-line detours are no longer.
+  GviConfig c = test::room_gvi_config();
+  const RoomPlan plain = plan_room(c);
+  c.relocate_passes = 3;
+  const RoomPlan moved = plan_room(c);
+  ASSERT_GT(plain.plan.stats.selected, 5U);
+  const auto seen = [](const RoomPlan& r) {
+    std::set<std::uint32_t> elements;
+    for (const std::int32_t v : r.plan.visit_viewpoints) {
+      for (const std::uint32_t e : r.planner.gain_sets().set(static_cast<std::size_t>(v))) elements.insert(e);
+    }
+    return elements;
+  };
+  const std::set<std::uint32_t> before = seen(plain);
+  const std::set<std::uint32_t> after = seen(moved);
+  EXPECT_TRUE(std::includes(after.begin(), after.end(), before.begin(), before.end()));
+  EXPECT_LE(moved.plan.stats.selected, plain.plan.stats.selected);
+  EXPECT_LE(moved.plan.stats.relocation.detour_after_m, moved.plan.stats.relocation.detour_before_m);
+  EXPECT_GT(moved.plan.stats.relocation.swapped + moved.plan.stats.relocation.dropped, 0);
 }
 
 TEST(GviPlan, AfterSeeingFromTheSelectionNoViewpointGainsMinGain) {
