@@ -1,6 +1,7 @@
 #include "mission/manhole/traversal.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <numbers>
@@ -200,6 +201,20 @@ bool outside_clearance_budget(const AxisError& e, const TraversalParams& params)
   return in_check_zone && (std::abs(e.lateral_m) > e.lateral_budget_m || std::abs(e.vertical_m) > e.vertical_budget_m);
 }
 
+std::size_t back_out_legs(const Eigen::Vector3d& centre_enu, const Eigen::Vector3d& normal_enu,
+                          const Eigen::Vector3d& from_enu, const Eigen::Vector3d& start_enu, double start_distance_m,
+                          std::array<Eigen::Vector3d, 2>& out) {
+  const double along = (from_enu - centre_enu).dot(normal_enu);
+  std::size_t count = 0;
+  if (along > -start_distance_m) {
+    // Back onto the axis within kBackOutRecentreM of travel along it (never beyond the start's plane).
+    const double to = std::max(-start_distance_m, along - kBackOutRecentreM);
+    out[count++] = centre_enu + to * normal_enu;
+  }
+  if (count == 0 || (out[count - 1] - start_enu).norm() > 1e-6) out[count++] = start_enu;
+  return count;
+}
+
 AxisError ManholeTraversal::axis_error(const Pose& robot_enu) const {
   return mission::axis_error(opening_, yaw_rad_, robot_enu, params_);
 }
@@ -207,21 +222,16 @@ AxisError ManholeTraversal::axis_error(const Pose& robot_enu) const {
 void ManholeTraversal::abort(TraversalAbort reason, const Eigen::Vector3d& from_enu) {
   abort_ = reason;
   phase_ = TraversalPhase::kBackOut;
-  // Straight back along the normal (keeping the offset, so no new contact with the rim) to the approach
-  // plane, then sideways to the approach point.
-  const Eigen::Vector3d& n = opening_.normal_enu;
-  const double along = (from_enu - opening_.centre_enu).dot(n);
   back_out_count_ = 0;
   back_out_[back_out_count_++] = TraversalWaypoint{from_enu, yaw_rad_, params_.back_out_speed_mps};
-  Eigen::Vector3d corner = from_enu;
-  if (along > -params_.approach_distance_m) {
-    corner = from_enu - (along + params_.approach_distance_m) * n;
-    back_out_count_ = line(from_enu, corner, params_.waypoint_spacing_m, yaw_rad_, params_.back_out_speed_mps,
-                           back_out_, back_out_count_);
-  }
-  if ((approach_.position - corner).norm() > 1e-6) {
-    back_out_count_ = line(corner, approach_.position, params_.waypoint_spacing_m, yaw_rad_, params_.back_out_speed_mps,
-                           back_out_, back_out_count_);
+  std::array<Eigen::Vector3d, 2> legs{};
+  const std::size_t count = back_out_legs(opening_.centre_enu, opening_.normal_enu, from_enu, approach_.position,
+                                          params_.approach_distance_m, legs);
+  Eigen::Vector3d at = from_enu;
+  for (std::size_t k = 0; k < count; ++k) {
+    back_out_count_ =
+        line(at, legs[k], params_.waypoint_spacing_m, yaw_rad_, params_.back_out_speed_mps, back_out_, back_out_count_);
+    at = legs[k];
   }
 }
 

@@ -12,6 +12,7 @@
 //               approach point; the mission decides what next (another manhole, a new approach).
 // Pure computation: the caller feeds detections and poses with their times; nothing allocates after
 // construction.
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -80,6 +81,20 @@ enum class TraversalAbort : std::uint8_t {
   kAlignTimeout,    ///< could not settle on the axis in time
   kTrackingError,   ///< left the clearance budget in the opening
 };
+
+/// m: how far back along the axis an aborted flight regains the axis (back_out_legs).
+inline constexpr double kBackOutRecentreM = 0.25;
+
+/// The back-out after an abort, from the robot at `from_enu` on the axis through `centre_enu` along `normal_enu`
+/// (into the next compartment) to the flight's start `start_enu` (on the axis, `start_distance_m` in front of the
+/// wall plane): the corner points after `from_enu`, in order (1 or 2; lines between them are the path). While in
+/// front of the start's plane the robot goes back along the axis *and onto it* — the axis point kBackOutRecentreM
+/// further back (at most the start's plane) — then to the start. A robot aborts because it is off the axis; a
+/// path that kept the offset would let a vehicle drifting sideways drift on into the rim (odd_tank, docs/mission.md),
+/// while towards the axis only adds clearance on the near side and leaves at least the centred one on the far side.
+std::size_t back_out_legs(const Eigen::Vector3d& centre_enu, const Eigen::Vector3d& normal_enu,
+                          const Eigen::Vector3d& from_enu, const Eigen::Vector3d& start_enu, double start_distance_m,
+                          std::array<Eigen::Vector3d, 2>& out);
 
 const char* to_string(TraversalPhase phase);
 const char* to_string(TraversalAbort reason);

@@ -1,6 +1,7 @@
 #include "autonomy/mission_runner.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -757,14 +758,16 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
              ids_from, ids_to, attempt + 1, off.lateral_m, off.vertical_m, off.lateral_budget_m, off.vertical_budget_m),
          fmt("\"from\":\"%s\",\"to\":\"%s\",\"attempt\":%d,\"lateral_m\":%.4f,\"vertical_m\":%.4f", ids_from, ids_to,
              attempt + 1, off.lateral_m, off.vertical_m));
-    // Straight back along the axis (keeping the offset, away from the rim) to the start's plane, then to it.
+    // Back along the axis and onto it (mission::back_out_legs) to the start's plane, then to the start.
     const Eigen::Vector3d here = h_.pose().position;
-    const double past_start_m = (here - w.front().position_enu).dot(axis.normal_enu);
+    const double start_distance_m = -(w.front().position_enu - axis.centre_enu).dot(axis.normal_enu);
+    std::array<Eigen::Vector3d, 2> legs{};
+    const std::size_t n_legs =
+        mission::back_out_legs(axis.centre_enu, axis.normal_enu, here, w.front().position_enu, start_distance_m, legs);
     std::vector<mission::TraversalWaypoint> back;
     back.push_back({here, through_yaw, config_.traversal.back_out_speed_mps});
-    back.push_back(
-        {here - std::max(0.0, past_start_m) * axis.normal_enu, through_yaw, config_.traversal.back_out_speed_mps});
-    back.push_back({w.front().position_enu, through_yaw, config_.traversal.back_out_speed_mps});
+    for (std::size_t k = 0; k < n_legs; ++k)
+      back.push_back({legs[k], through_yaw, config_.traversal.back_out_speed_mps});
     if (h_.fly(to_path(back), seconds_to_ns(config_.traverse_timeout_s)).outcome != sitl::FlightOutcome::kCompleted) {
       break;
     }

@@ -1,6 +1,7 @@
 // Manhole traversal: approach, re-confirmation, alignment, the straight centred path, and abort.
 #include "mission/manhole/traversal.hpp"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -76,6 +77,23 @@ TEST(ManholeTraversal, PlansAStraightCentredSlowPathAlongTheNormal) {
   EXPECT_LT(params.through_speed_mps, 1.0) << "slower than the nominal 1.0 m/s";
 }
 
+TEST(ManholeTraversal, BackOutLegsRegainTheAxisThenGoToTheStart) {
+  const Eigen::Vector3d centre(4, -1, 0.9);
+  const Eigen::Vector3d n(1, 0, 0);
+  const Eigen::Vector3d start = centre - 1.75 * n;
+  std::array<Eigen::Vector3d, 2> legs{};
+  // In the opening, 0.05 m off sideways and 0.02 m high: onto the axis 0.25 m back, then to the start.
+  ASSERT_EQ(back_out_legs(centre, n, centre + Eigen::Vector3d(0.1, 0.05, 0.02), start, 1.75, legs), 2U);
+  EXPECT_LT((legs[0] - (centre - 0.15 * n)).norm(), 1e-12);
+  EXPECT_LT((legs[1] - start).norm(), 1e-12);
+  // Within 0.25 m of the start's plane: the axis point is the start itself (not beyond its plane).
+  ASSERT_EQ(back_out_legs(centre, n, centre + Eigen::Vector3d(-1.6, 0.05, 0.0), start, 1.75, legs), 1U);
+  EXPECT_LT((legs[0] - start).norm(), 1e-12);
+  // Behind the start's plane already: straight to the start.
+  ASSERT_EQ(back_out_legs(centre, n, centre + Eigen::Vector3d(-2.0, 0.3, 0.0), start, 1.75, legs), 1U);
+  EXPECT_LT((legs[0] - start).norm(), 1e-12);
+}
+
 TEST(ManholeTraversal, FliesThroughWhenTrackingStaysInsideTheBudget) {
   ManholeTraversal t(TraversalParams{});
   const OpeningCandidate o = opening();
@@ -106,15 +124,23 @@ TEST(ManholeTraversal, AbortsAndBacksOutStraightWhenTheTrackingErrorExceedsTheBu
   ASSERT_GE(back.size(), 3U);
   EXPECT_LT((back.front().position_enu - stray.position).norm(), 1e-9);
   EXPECT_LT((back.back().position_enu - t.approach_pose().position).norm(), 1e-9);
-  // Straight back along the normal, keeping the offset, until clear of the wall by the approach distance.
+  // Back along the normal and onto the axis: never forward, the offset only shrinking (towards the axis, away from
+  // the near rim: a vehicle drifting sideways is pulled back, not left to drift on), on the axis from 0.25 m back.
+  double last_along = 1.0;
+  double last_lateral = 1.0;
   for (const TraversalWaypoint& w : back) {
     const Eigen::Vector3d rel = w.position_enu - o.centre_enu;
     const double along = rel.dot(o.normal_enu);
     const double lateral = rel.dot(o.width_axis_enu);
     EXPECT_LE(along, -0.05 + 1e-9);
-    if (along > -1.75 + 1e-6) {
-      EXPECT_NEAR(lateral, 0.09, 1e-9) << "moved sideways near the wall";
+    EXPECT_LE(along, last_along + 1e-9) << "moved towards the wall";
+    EXPECT_LE(std::abs(lateral), last_lateral + 1e-9) << "moved away from the axis";
+    EXPECT_GE(lateral, -1e-9) << "crossed the axis";
+    if (along <= -0.05 - kBackOutRecentreM + 1e-9) {
+      EXPECT_NEAR(lateral, 0.0, 1e-9) << "off the axis " << -along << " m in front of the wall";
     }
+    last_along = along;
+    last_lateral = std::abs(lateral);
     EXPECT_NEAR(w.yaw_rad, std::numbers::pi / 6.0, 1e-12) << "keeps facing the opening";
     EXPECT_DOUBLE_EQ(w.speed_mps, params.back_out_speed_mps);
   }
