@@ -165,7 +165,7 @@ Status PathFollower::set_path(std::span<const Waypoint> path, const Pose& vehicl
   }
   for (std::size_t i = 0; i < path.size(); ++i) {
     if (!finite(path[i].position_enu_m) || !std::isfinite(path[i].yaw_rad) || !std::isfinite(path[i].max_speed_mps) ||
-        !std::isfinite(path[i].dwell_s)) {
+        !std::isfinite(path[i].dwell_s) || !std::isfinite(path[i].blend_tolerance_m)) {
       return Error{"guidance: waypoint " + std::to_string(i) + " is not finite"};
     }
   }

@@ -110,6 +110,10 @@ Status validate(const GviConfig& c) {
     return bad("max_extension_samples", ">= 0", static_cast<double>(c.max_extension_samples));
   }
   if (c.relocate_passes < 0) return bad("relocate_passes", ">= 0", c.relocate_passes);
+  if (c.relocate_passes > 0 && c.prune_seen_from_path) {
+    // The pruning counted on what the legs see; relocated visits fly other legs.
+    return Status(Error{"gvi.relocate_passes must be 0 with prune_seen_from_path"});
+  }
   if (c.tsp_iterations < 0) return bad("tsp_iterations", ">= 0", static_cast<double>(c.tsp_iterations));
   if (c.tsp_time_ns <= 0) return bad("tsp_time_ns", "> 0", static_cast<double>(c.tsp_time_ns));
   if (!(c.corner_cut_m >= 0.0) || !std::isfinite(c.corner_cut_m)) return bad("corner_cut_m", ">= 0", c.corner_cut_m);
@@ -119,6 +123,10 @@ Status validate(const GviConfig& c) {
   }
   if (!(c.corner_arc_tolerance_m >= 0.0) || !std::isfinite(c.corner_arc_tolerance_m)) {
     return bad("corner_arc_tolerance_m", ">= 0", c.corner_arc_tolerance_m);
+  }
+  if (c.corner_arc_tolerance_m > 0.0 && c.corner_cut_m > 0.0 && c.corner_arc_visits != VisitArcs::kWiden) {
+    // After round_gvi_corners a viewpoint is two cut points, not one waypoint the modes could find.
+    return Status(Error{"gvi.corner_arc_visits must be kWiden with corner_cut_m > 0"});
   }
   if (!(c.corner_overshoot_m >= 0.0) || !std::isfinite(c.corner_overshoot_m)) {
     return bad("corner_overshoot_m", ">= 0", c.corner_overshoot_m);
@@ -620,8 +628,12 @@ std::vector<std::int32_t> relocate_viewpoints(const CoverSets& sets, std::span<c
                                               std::span<const std::uint8_t> active, std::span<const std::int32_t> tour,
                                               const Eigen::Vector3d& start, std::int32_t passes,
                                               RelocationStats& stats) {
-  std::vector<std::int32_t> seq(tour.begin(), tour.end());
-  const std::size_t n_sets = std::min(sets.set_count(), viewpoints.size());
+  stats = {};
+  const std::size_t n_sets = std::min({sets.set_count(), viewpoints.size(), active.size()});
+  std::vector<std::int32_t> seq;  // the tour's valid entries (a bad index is dropped, never read)
+  for (const std::int32_t v : tour) {
+    if (v >= 0 && static_cast<std::size_t>(v) < n_sets) seq.push_back(v);
+  }
   // Element → the sets that hold it (compressed rows).
   std::vector<std::uint32_t> row(sets.element_count + 1, 0);
   for (std::size_t v = 0; v < n_sets; ++v) {
@@ -910,29 +922,36 @@ double arc_depth_m(std::span<const Waypoint> path, std::size_t i, const Guidance
 std::size_t widen_corner_arcs(const map::VoxelMap& map, const map::RobotBox& robot, const GuidanceConfig& guidance,
                               double tolerance_m, Path& path, std::span<const std::size_t> visits, VisitArcs visit_arcs,
                               const std::function<bool(std::size_t, const Eigen::Vector3d&)>& accept_visit) {
-  std::size_t widened = 0;
-  if (!(tolerance_m > guidance.corner_blend_tolerance_m) || !(guidance.corner_blend_m > 0.0)) return widened;
+  if (!(tolerance_m > guidance.corner_blend_tolerance_m) || !(guidance.corner_blend_m > 0.0)) return 0;
   const auto interior = [&](std::size_t i) { return i >= 1 && i + 1 < path.size() && !path[i].stop; };
   if (visit_arcs == VisitArcs::kChecked && !accept_visit) visit_arcs = VisitArcs::kKeep;
-  // Per waypoint: 1 = a viewpoint whose arc stays guidance's own, 2 = one whose wider arc must be accepted.
-  std::vector<std::uint8_t> role(visit_arcs == VisitArcs::kKeep || visit_arcs == VisitArcs::kChecked ? path.size() : 0,
-                                 0);
+  // Per waypoint: what its corner may get.
+  enum Role : std::uint8_t { kAny, kOwn, kAsk, kMoved };
+  std::vector<std::uint8_t> role(path.size(), kAny);
+  std::vector<Eigen::Vector3d> original(visit_arcs == VisitArcs::kThrough ? path.size() : 0);
   for (const std::size_t i : visits) {
-    if (i < role.size()) role[i] = visit_arcs == VisitArcs::kKeep ? 1 : 2;
+    if (i >= path.size() || visit_arcs == VisitArcs::kWiden) continue;
+    role[i] = visit_arcs == VisitArcs::kChecked ? kAsk : kOwn;  // kThrough: kOwn unless moved below
   }
-  const std::span<const std::size_t> through =
-      visit_arcs == VisitArcs::kThrough ? visits : std::span<const std::size_t>();
-  // The viewpoints flown through: the corner moved out along its bisector by the wider arc's depth, so that the
-  // arc's middle — where the reference is when it reaches the viewpoint — is the viewpoint again. The legs to the
-  // moved corner and its box must be free; the arcs are checked below.
-  for (const std::size_t i : through) {
-    if (!interior(i)) continue;
+  const auto own_half_width = [&](std::size_t i) {
+    return corner_blend_half_width(path[i - 1].position_enu_m, path[i].position_enu_m, path[i + 1].position_enu_m,
+                                   guidance.corner_blend_m, guidance.corner_blend_tolerance_m);
+  };
+  const auto half_width = [&](std::size_t i, double tol) {
+    return corner_blend_half_width(path[i - 1].position_enu_m, path[i].position_enu_m, path[i + 1].position_enu_m,
+                                   guidance.corner_blend_m, tol);
+  };
+  // kThrough: the viewpoint's corner moved out along its bisector by the wider arc's depth, so that the arc's
+  // middle — where the reference is when it reaches the viewpoint — is the viewpoint again; only where the moved
+  // corner's box, both legs to it and the arc are free, and never next to another moved corner (so every leg has
+  // at most one moved end, checked against the other as it stays).
+  for (const std::size_t i : visit_arcs == VisitArcs::kThrough ? visits : std::span<const std::size_t>()) {
+    if (!interior(i) || role[i - 1] == kMoved || role[i + 1] == kMoved) continue;
     const Eigen::Vector3d viewpoint = path[i].position_enu_m;
     for (const double tol : {tolerance_m, 0.5 * tolerance_m}) {
       if (!(tol > guidance.corner_blend_tolerance_m)) break;
       // Moving the corner sharpens its turn, which deepens the arc: a few fixed-point steps (corner = viewpoint +
       // the depth of the arc at the corner) bring the arc's middle onto the viewpoint.
-      const Waypoint original = path[i];
       Eigen::Vector3d outward = Eigen::Vector3d::Zero();
       double depth = 0.0;
       for (int step = 0; step < 4; ++step) {
@@ -940,46 +959,58 @@ std::size_t widen_corner_arcs(const map::VoxelMap& map, const map::RobotBox& rob
         if (!(depth > 1e-3)) break;
         path[i].position_enu_m = viewpoint + depth * outward;
       }
-      Waypoint moved = path[i];
-      path[i] = original;
-      if (!(depth > 1e-3)) break;
-      if (!is_free(map::box_collision(map, moved.position_enu_m, robot)) ||
-          !is_free(map::segment_collision(map, path[i - 1].position_enu_m, moved.position_enu_m, robot)) ||
-          !is_free(map::segment_collision(map, moved.position_enu_m, path[i + 1].position_enu_m, robot))) {
-        continue;
+      const bool ok = depth > 1e-3 && is_free(map::box_collision(map, path[i].position_enu_m, robot)) &&
+                      is_free(map::segment_collision(map, path[i - 1].position_enu_m, path[i].position_enu_m, robot)) &&
+                      is_free(map::segment_collision(map, path[i].position_enu_m, path[i + 1].position_enu_m, robot)) &&
+                      half_width(i, tol) > own_half_width(i) + 1e-9 && arc_free(map, robot, guidance, path, i, tol);
+      if (ok) {
+        original[i] = viewpoint;
+        role[i] = kMoved;
+        path[i].blend_tolerance_m = tol;
+        break;
       }
-      path[i] = moved;
-      path[i].blend_tolerance_m = tol;
-      break;
+      path[i].position_enu_m = viewpoint;
+      if (!(depth > 1e-3)) break;
     }
   }
-  // Every corner: the widest arc (the tolerance a moved corner was moved for, else the full one, else half) whose
-  // sweep is free, after every corner has moved (a neighbour's move turns this corner's segments). A corner moved
-  // but now without its arc keeps guidance's own: its legs are checked, and the margin holds that arc.
+  // Every other corner: the widest arc (the full tolerance, else half) whose sweep is free and wider than the
+  // guidance's own; a viewpoint's under kChecked only if accept_visit agrees.
   for (std::size_t i = 1; i + 1 < path.size(); ++i) {
-    if (!interior(i) || (!role.empty() && role[i] == 1)) continue;
-    const double set = path[i].blend_tolerance_m;
+    if (!interior(i) || role[i] == kOwn || role[i] == kMoved) continue;
     path[i].blend_tolerance_m = 0.0;
-    const double own_b =
-        corner_blend_half_width(path[i - 1].position_enu_m, path[i].position_enu_m, path[i + 1].position_enu_m,
-                                guidance.corner_blend_m, guidance.corner_blend_tolerance_m);
-    const double first = set > 0.0 ? set : tolerance_m;
-    for (const double tol : {first, 0.5 * first}) {
+    const double own_b = own_half_width(i);
+    for (const double tol : {tolerance_m, 0.5 * tolerance_m}) {
       if (!(tol > guidance.corner_blend_tolerance_m)) break;
-      const double b = corner_blend_half_width(path[i - 1].position_enu_m, path[i].position_enu_m,
-                                               path[i + 1].position_enu_m, guidance.corner_blend_m, tol);
+      const double b = half_width(i, tol);
       if (!(b > own_b + 1e-9)) break;  // held by half a segment (or the blend's own size): nothing to gain
       if (!arc_free(map, robot, guidance, path, i, tol)) continue;
-      if (!role.empty() && role[i] == 2) {
+      if (role[i] == kAsk) {
         const CornerArc arc =
             corner_arc(path[i - 1].position_enu_m, path[i].position_enu_m, path[i + 1].position_enu_m, b);
         if (!accept_visit(i, arc.point(0.5))) continue;
       }
       path[i].blend_tolerance_m = tol;
-      ++widened;
       break;
     }
   }
+  // A moved corner turns its neighbours' segments: every widened arc is checked again on the final path; one that
+  // is no longer free goes back to guidance's own (a moved corner back to the viewpoint, whose legs were free
+  // before; that may turn its neighbours again, hence until nothing changes).
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (std::size_t i = 1; i + 1 < path.size(); ++i) {
+      const double tol = path[i].blend_tolerance_m;
+      if (!(tol > 0.0) || arc_free(map, robot, guidance, path, i, tol)) continue;
+      path[i].blend_tolerance_m = 0.0;
+      if (role[i] == kMoved) {
+        path[i].position_enu_m = original[i];
+        role[i] = kOwn;
+      }
+      changed = true;
+    }
+  }
+  std::size_t widened = 0;
+  for (const Waypoint& w : path) widened += w.blend_tolerance_m > 0.0 ? 1U : 0U;
   return widened;
 }
 
@@ -1289,7 +1320,12 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
         ++own;
         kept += gain_scratch_.visible_.contains(element_voxels_[e]) ? 1U : 0U;
       }
-      return static_cast<double>(kept) >= config_.corner_arc_visit_share * static_cast<double>(own);
+      if (static_cast<double>(kept) < config_.corner_arc_visit_share * static_cast<double>(own)) return false;
+      // Accepted: what the camera no longer sees from here is left to the other visits that see it (their own now).
+      for (const std::uint32_t e : gains_.set(static_cast<std::size_t>(vp))) {
+        if (seen_by[e] > 1 && !gain_scratch_.visible_.contains(element_voxels_[e])) --seen_by[e];
+      }
+      return true;
     };
     stats.arcs_widened = static_cast<std::uint32_t>(widen_corner_arcs(map, config_.robot, config_.order_guidance,
                                                                       config_.corner_arc_tolerance_m, plan.path,

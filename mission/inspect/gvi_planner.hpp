@@ -309,8 +309,8 @@ struct RelocationStats {
 /// visit: none own → the visit is dropped; else the active candidate (not already visited) whose set holds every own
 /// element and whose straight-line detour |prev c| + |c next| − |prev next| (|prev c| for the last) is the shortest,
 /// if shorter than the visit's own, takes its place. Every element the visits saw stays seen by some visit. Returns
-/// the new visiting sequence (the same order, swapped in place, dropped removed). Deterministic (ties: the lower
-/// index).
+/// the new visiting sequence (the same order, swapped in place, dropped removed; an entry that is not a viewpoint
+/// index is dropped). `stats` is overwritten. Deterministic (ties: the lower index).
 std::vector<std::int32_t> relocate_viewpoints(const CoverSets& sets, std::span<const Viewpoint> viewpoints,
                                               std::span<const std::uint8_t> active, std::span<const std::int32_t> tour,
                                               const Eigen::Vector3d& start, std::int32_t passes,
@@ -363,9 +363,11 @@ Path round_gvi_corners(const map::VoxelMap& map, const map::RobotBox& robot, std
 /// by half a segment gain nothing and are left. The arcs stay within their segments' halves, so checking each on
 /// its own is enough. Returns the number of corners widened.
 /// `visits` (the viewpoints' waypoint indices, GviPlan::visit_waypoints) with `visit_arcs`: kWiden treats them as
-/// any corner; kThrough first moves each out along its corner's bisector by the depth of its wider arc, so the arc's
-/// middle passes the viewpoint again (when the moved corner's box and both legs to it are free; the full tolerance,
-/// else half); kKeep leaves them guidance's own arc.
+/// any corner; kThrough moves each out along its corner's bisector by the depth of its wider arc, so the arc's
+/// middle passes the viewpoint again (when the moved corner's box, both legs to it and the arc are free, the full
+/// tolerance else half, and neither neighbour is moved), and leaves the others guidance's own arc; kKeep leaves
+/// them all guidance's own. At the end every widened arc is checked again on the final path (a moved corner turns
+/// its neighbours' segments): one no longer free goes back to guidance's own, a moved corner back to its viewpoint.
 /// kChecked asks `accept_visit(waypoint index, the wider arc's middle)` for each (kKeep without it).
 std::size_t widen_corner_arcs(const map::VoxelMap& map, const map::RobotBox& robot, const GuidanceConfig& guidance,
                               double tolerance_m, Path& path, std::span<const std::size_t> visits = {},

@@ -1,6 +1,7 @@
 #include "mission/guidance/path_follower.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -241,6 +242,9 @@ TEST(PathFollower, RefusesAPathLongerThanItsStorageOrNotFinite) {
   const Status s = f.set_path(bad, p);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.error().message.find("waypoint 1"), std::string::npos);
+  Path wide{at(1, 0), at(1, 1)};
+  wide[0].blend_tolerance_m = std::numeric_limits<double>::infinity();  // a corner's own arc tolerance, unbounded
+  EXPECT_FALSE(f.set_path(wide, p).ok());
 }
 
 TEST(PathFollower, EmptyPathHoldsTheCurrentPose) {

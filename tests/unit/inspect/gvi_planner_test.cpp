@@ -589,6 +589,15 @@ TEST(GviPlan, CornerArcsAreWidenedOnlyWhereTheWiderArcsSweepIsFree) {
   GviConfig c;
   c.corner_arc_tolerance_m = -0.1;
   EXPECT_FALSE(validate(c).ok());
+  // After corner cutting a viewpoint is two cut points: the viewpoint modes are refused with it.
+  c = GviConfig{};
+  c.corner_arc_tolerance_m = 0.1;
+  c.corner_cut_m = 0.1;
+  c.corner_arc_visits = VisitArcs::kKeep;
+  ASSERT_FALSE(validate(c).ok());
+  EXPECT_NE(validate(c).error().message.find("corner_arc_visits"), std::string::npos);
+  c.corner_arc_visits = VisitArcs::kWiden;
+  EXPECT_TRUE(validate(c).ok());
 }
 
 TEST(GviPlan, RelocationSwapsAVisitForANearerOneThatSeesItsOwnShareAndDropsOneLeftWithNone) {
@@ -619,6 +628,18 @@ TEST(GviPlan, RelocationSwapsAVisitForANearerOneThatSeesItsOwnShareAndDropsOneLe
   EXPECT_EQ(none.swapped + none.dropped, 0);
   active[2] = 1;
   EXPECT_EQ(relocate_viewpoints(sets, vps, active, tour, {-1, 0, 0}, 0, none), tour);
+  // An entry that is no viewpoint is dropped, never read; the stats are the last call's alone.
+  const std::vector<std::int32_t> bad{0, -1, 7, 1, 3};
+  RelocationStats again;
+  EXPECT_EQ(relocate_viewpoints(sets, vps, active, bad, {-1, 0, 0}, 2, again), (std::vector<std::int32_t>{0, 2}));
+  EXPECT_EQ(again.swapped, 1);
+  EXPECT_EQ(relocate_viewpoints(sets, vps, active, bad, {-1, 0, 0}, 2, again), (std::vector<std::int32_t>{0, 2}));
+  EXPECT_EQ(again.swapped, 1);
+  GviConfig both;
+  both.relocate_passes = 1;
+  both.prune_seen_from_path = true;
+  ASSERT_FALSE(validate(both).ok());
+  EXPECT_NE(validate(both).error().message.find("relocate_passes"), std::string::npos);
 }
 
 TEST(GviPlan, RelocatedPlansSeeWhatThePlainPlanSees) {
