@@ -650,7 +650,6 @@ std::vector<std::int32_t> relocate_viewpoints(const CoverSets& sets, std::span<c
   std::vector<std::uint32_t> count(sets.element_count, 0);  // visits that see each element
   std::vector<std::uint8_t> visited(n_sets, 0);
   for (const std::int32_t v : seq) {
-    if (v < 0 || static_cast<std::size_t>(v) >= n_sets) continue;
     visited[static_cast<std::size_t>(v)] = 1;
     for (const std::uint32_t e : sets.set(static_cast<std::size_t>(v))) ++count[e];
   }
@@ -675,10 +674,6 @@ std::vector<std::int32_t> relocate_viewpoints(const CoverSets& sets, std::span<c
     bool changed = false;
     for (std::size_t k = 0; k < seq.size();) {
       const std::int32_t v = seq[k];
-      if (v < 0 || static_cast<std::size_t>(v) >= n_sets) {
-        ++k;
-        continue;
-      }
       own.clear();
       for (const std::uint32_t e : sets.set(static_cast<std::size_t>(v))) {
         if (count[e] == 1) own.push_back(e);
