@@ -79,8 +79,12 @@ Status validate(const GviConfig& c) {
     return bad("min_horizontal_gradient", "in [0, 1]", c.min_horizontal_gradient);
   }
   if (c.yaws_per_point < 1) return bad("yaws_per_point", ">= 1", static_cast<double>(c.yaws_per_point));
-  if (!(c.boundary_layer_step_m > 0.0) || !std::isfinite(c.boundary_layer_step_m)) {
-    return bad("boundary_layer_step_m", "> 0", c.boundary_layer_step_m);
+  if (!(c.boundary_layer_step_m >= 0.001) || !std::isfinite(c.boundary_layer_step_m)) {
+    return bad("boundary_layer_step_m", ">= 0.001", c.boundary_layer_step_m);
+  }
+  if (!(c.boundary_layer_refine_m == 0.0 || c.boundary_layer_refine_m >= 1e-4) ||
+      !std::isfinite(c.boundary_layer_refine_m)) {
+    return bad("boundary_layer_refine_m", "0 or >= 0.0001", c.boundary_layer_refine_m);
   }
   if (!(c.gain_distance_margin_m >= 0.0 && c.gain_distance_margin_m < c.delta_max_m)) {
     return bad("gain_distance_margin_m", "in [0, delta_max_m)", c.gain_distance_margin_m);
@@ -153,6 +157,7 @@ GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
   c.delta_min_m = c.robot.half_extents_m().z() + 0.03;
   c.boundary_layers = true;
   c.boundary_layer_step_m = std::max(0.05, 0.5 * map_resolution_m);
+  c.boundary_layer_refine_m = 0.005;
   c.yaws_per_point = 4;
   c.grid_spacing_m = 0.35;
   c.gain_distance_margin_m = 0.5 * std::sqrt(3.0) * map_resolution_m;
@@ -226,6 +231,70 @@ void push_headings(const Viewpoint& vp, const GviConfig& config, ViewpointStats&
   }
 }
 
+/// The heights a boundary layer's walk tries, in its order (direction −1: down from Bⁱ's top, +1: up from its
+/// bottom): every `boundary_layer_step_m` from the start, and — for the ceiling layer, with
+/// `boundary_layer_refine_m` — also every height where the robot box's top lies 1 µm under a voxel face, and every
+/// height 1 µm farther than δ_min under a voxel centre. (The floor layer keeps the step's heights: its lowest point
+/// is not its best view — exp1 K1 lost 1.2 points of coverage with it refined too, session 13.) The box's verdict on
+/// the map changes only where its top crosses a voxel face (walking down), and the ESDF (distances to voxel centres)
+/// passes δ_min under a flat ceiling at the second: so a window narrower than the step (between a wall's longitudinal
+/// below and the ceiling's above, say) is not stepped over whichever of the two bounds it from above. (A window
+/// whose δ_min bound is a voxel off to the side falls between those heights and is found only if it holds one.)
+std::vector<double> layer_heights(const map::Aabb& box, double resolution_m, const GviConfig& config, int direction) {
+  const double step = config.boundary_layer_step_m;
+  const double lo = box.min_m.z();
+  const double hi = box.max_m.z();
+  std::vector<double> out;
+  const auto steps = static_cast<std::int64_t>(std::floor((hi - lo) / step + 1e-9));
+  for (std::int64_t k = 0; k <= steps; ++k)
+    out.push_back(direction < 0 ? hi - step * static_cast<double>(k) : lo + step * static_cast<double>(k));
+  if (config.boundary_layer_refine_m > 0.0 && resolution_m > 0.0 && direction < 0) {
+    const double hz = config.robot.half_extents_m().z();
+    // The centre with the box's top on a voxel face (k · res), and δ_min under a voxel centre ((k + ½) · res).
+    const double face_offset = -hz - 1e-6;
+    const double centre_offset = 0.5 * resolution_m - config.delta_min_m - 1e-6;
+    for (const double offset : {face_offset, centre_offset}) {
+      const auto first_key = static_cast<std::int64_t>(std::floor((lo - offset) / resolution_m));
+      const auto last_key = static_cast<std::int64_t>(std::ceil((hi - offset) / resolution_m));
+      for (std::int64_t k = first_key; k <= last_key; ++k) {
+        const double z = static_cast<double>(k) * resolution_m + offset;
+        if (z >= lo && z <= hi) out.push_back(z);
+      }
+    }
+  }
+  if (direction < 0) {
+    std::sort(out.begin(), out.end(), std::greater<>());
+  } else {
+    std::sort(out.begin(), out.end());
+  }
+  out.erase(std::unique(out.begin(), out.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }), out.end());
+  return out;
+}
+
+/// A boundary-layer point `kept`, the walk's next height after `rejected_z`, which line 1 refused: bisects
+/// between the two (the same xy) while they are more than `config.boundary_layer_refine_m` apart and keeps the
+/// point nearest `rejected_z` that line 1 keeps. Returns whether it moved.
+bool refine_layer_point(const map::VoxelMap& map, const map::Esdf& esdf, const Eigen::Vector2d& centre_xy,
+                        const GviConfig& config, double rejected_z, Viewpoint& kept) {
+  if (!(config.boundary_layer_refine_m > 0.0)) return false;
+  double good = kept.position_enu_m.z();
+  double bad = rejected_z;
+  bool moved = false;
+  Viewpoint vp;
+  for (int i = 0; i < 64 && std::abs(bad - good) > config.boundary_layer_refine_m; ++i) {
+    const double mid = 0.5 * (good + bad);
+    const Eigen::Vector3d p(kept.position_enu_m.x(), kept.position_enu_m.y(), mid);
+    if (judge_point(map, esdf, p, centre_xy, config, vp) == PointVerdict::kKept) {
+      kept = vp;
+      good = mid;
+      moved = true;
+    } else {
+      bad = mid;
+    }
+  }
+  return moved;
+}
+
 }  // namespace
 
 ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
@@ -271,26 +340,28 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
   // Boundary layers: per column, walk down from Bⁱ's top (up from its bottom) to the first point line 1 keeps.
   // Ceiling layer first, then the floor layer, each x fastest then y: a fixed order, so the plan is reproducible.
   const double step = config.boundary_layer_step_m;
-  const auto steps = static_cast<std::int32_t>(std::floor(size.z() / step + 1e-9));
   for (const int direction : {-1, +1}) {
+    const std::vector<double> heights = layer_heights(box, map.grid().resolution_m(), config, direction);
     for (std::int32_t y = 0; y < n[1]; ++y) {
       for (std::int32_t x = 0; x < n[0]; ++x) {
         const std::size_t col =
             static_cast<std::size_t>(x) + static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(y);
-        const double start_z = direction < 0 ? box.max_m.z() : box.min_m.z();
-        for (std::int32_t k = 0; k <= steps; ++k) {
-          const Eigen::Vector3d p(first.x() + s * x, first.y() + s * y, start_z + direction * step * k);
+        for (std::size_t k = 0; k < heights.size(); ++k) {
+          const Eigen::Vector3d p(first.x() + s * x, first.y() + s * y, heights[k]);
           // Stop where the grid already has a point within half a spacing (or the other layer's side is reached).
           if (direction < 0 && p.z() <= high_z[col] + 0.5 * s) break;
           if (direction > 0 && p.z() >= low_z[col] - 0.5 * s) break;
           ++stats.boundary_points_tried;
           if (judge_point(map, esdf, p, centre_xy, config, vp) != PointVerdict::kKept) continue;
+          if (direction < 0 && k > 0 && refine_layer_point(map, esdf, centre_xy, config, heights[k - 1], vp)) {
+            ++stats.boundary_points_refined;
+          }
           push_headings(vp, config, stats, out);
           ++stats.boundary_points;
           // A column with no grid point gets one layer point only, from the ceiling side.
           if (direction < 0) {
-            high_z[col] = std::max(high_z[col], p.z());
-            low_z[col] = std::min(low_z[col], p.z());
+            high_z[col] = std::max(high_z[col], vp.position_enu_m.z());
+            low_z[col] = std::min(low_z[col], vp.position_enu_m.z());
           }
           break;
         }
@@ -298,6 +369,7 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
     }
   }
   if (!config.boundary_layer_staggered) return stats;
+  const std::vector<double> ceiling_heights = layer_heights(box, map.grid().resolution_m(), config, -1);
   // The staggered ceiling layer: the same walk down from Bⁱ's top on the columns half a spacing off the grid in
   // x and y (the centres of the grid's cells), no lower than the highest point of the four columns around it —
   // ceiling plate between longitudinals is seen within δ_max only from close under it, and one layer point per
@@ -312,11 +384,14 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
           floor_z = std::max(floor_z, high_z[col]);
         }
       }
-      for (std::int32_t k = 0; k <= steps; ++k) {
-        const Eigen::Vector3d p(first.x() + s * (x + 0.5), first.y() + s * (y + 0.5), box.max_m.z() - step * k);
+      for (std::size_t k = 0; k < ceiling_heights.size(); ++k) {
+        const Eigen::Vector3d p(first.x() + s * (x + 0.5), first.y() + s * (y + 0.5), ceiling_heights[k]);
         if (p.z() < floor_z - 0.5 * step) break;  // the neighbours' own height is still the layer
         ++stats.boundary_points_tried;
         if (judge_point(map, esdf, p, centre_xy, config, vp) != PointVerdict::kKept) continue;
+        if (k > 0 && refine_layer_point(map, esdf, centre_xy, config, ceiling_heights[k - 1], vp)) {
+          ++stats.boundary_points_refined;
+        }
         push_headings(vp, config, stats, out);
         ++stats.boundary_points;
         break;

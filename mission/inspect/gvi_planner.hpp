@@ -77,7 +77,14 @@ struct GviConfig {
   /// puts its top layer anywhere in the last spacing under the highest free height (same for the upper faces
   /// of floor structure).
   bool boundary_layers = false;
-  double boundary_layer_step_m = 0.05;  ///< > 0: search step of the boundary layers (one voxel is plenty)
+  double boundary_layer_step_m = 0.05;  ///< ≥ 0.001: search step of the boundary layers
+  /// 0 or ≥ 0.0001: > 0 adds to the ceiling layer's walk the heights where the robot box's verdict on the map or
+  /// δ_min changes (its top on a voxel face; δ_min under a voxel centre), and a ceiling-layer point found after a
+  /// refused height is moved towards it by bisection until the two are this close: the highest point line 1 keeps,
+  /// also in a window narrower than the step, not the step's lattice under it, which lies at an arbitrary offset
+  /// from the ceiling (Bⁱ's top, from the prior). The floor layer keeps the step's points (its lowest point is not
+  /// its best view: measured). 0 = the step's points only.
+  double boundary_layer_refine_m = 0.0;
   /// With boundary_layers: also a ceiling layer on the columns half a spacing off the grid in x and y (the grid
   /// cells' centres), each point no lower than the highest point of the four columns around it.
   bool boundary_layer_staggered = false;
@@ -206,11 +213,12 @@ map::Aabb esdf_region(const map::Aabb& box, const GviConfig& config);
 
 struct ViewpointStats {
   std::uint32_t grid_points = 0;
-  std::uint32_t rejected_distance = 0;      ///< ESDF distance outside [δ_min, δ_max] (or outside the ESDF box)
-  std::uint32_t rejected_collision = 0;     ///< robot box not free (occupied, unknown or outside the map)
-  std::uint32_t fallback_yaw = 0;           ///< kept, heading from the fallback rule
-  std::uint32_t boundary_points_tried = 0;  ///< boundary-layer heights tested
-  std::uint32_t boundary_points = 0;        ///< boundary-layer points kept (each with yaws_per_point headings)
+  std::uint32_t rejected_distance = 0;        ///< ESDF distance outside [δ_min, δ_max] (or outside the ESDF box)
+  std::uint32_t rejected_collision = 0;       ///< robot box not free (occupied, unknown or outside the map)
+  std::uint32_t fallback_yaw = 0;             ///< kept, heading from the fallback rule
+  std::uint32_t boundary_points_tried = 0;    ///< boundary-layer heights tested
+  std::uint32_t boundary_points = 0;          ///< boundary-layer points kept (each with yaws_per_point headings)
+  std::uint32_t boundary_points_refined = 0;  ///< ... moved by boundary_layer_refine_m's bisection
 };
 
 /// Line 1. Appends to `out` (cleared first) the grid points of `box` — centred, `grid_spacing_m` apart, x fastest

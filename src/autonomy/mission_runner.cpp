@@ -77,6 +77,13 @@ mission::Path single_stop(const Eigen::Vector3d& position, double yaw_rad, doubl
 
 }  // namespace
 
+bool another_first_time_attempt(const MissionConfig& c, std::uint32_t made, bool homeward, double usable_s,
+                                double half_reserve_s, double time_home_s) {
+  if (made < c.known_manhole_first_time_attempts) return true;
+  if (!homeward || made >= c.known_manhole_first_time_attempts + c.return_home_extra_attempts) return false;
+  return usable_s + half_reserve_s >= time_home_s;  // false for NaN and for no route (+inf)
+}
+
 mission::GuidanceConfig flight_guidance(mission::GuidanceConfig base, const MissionConfig& c) {
   if (c.corner_blend_m > 0.0) {
     base.corner_blend_m = c.corner_blend_m;
@@ -695,14 +702,30 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
     double max_tracking_error_m = 0.0;
     // Each attempt that leaves the budget backs out first (traverse_detected), so trying again is safe.
     bool passed = false;
-    for (std::uint32_t k = 0; k < config_.known_manhole_first_time_attempts && !passed; ++k) {
+    const bool homeward = modes_.mode() == mission::Mode::kReturnHome;
+    const std::uint32_t attempts =
+        config_.known_manhole_first_time_attempts + (homeward ? config_.return_home_extra_attempts : 0U);
+    std::uint32_t made = 0;
+    for (; made < attempts && !passed; ++made) {
+      if (made >= config_.known_manhole_first_time_attempts) {
+        // Into half the reserve, no further: what is left above that must still cover the way home from here.
+        const sim::BatteryModel& battery = h_.simulator().battery();
+        const Homing e = homing_estimate();
+        const double half_reserve_s = 0.5 * battery.spec().reserve_fraction * battery.hover_endurance_s();
+        const double time_home_s = e.speed_mps > 0.0 ? e.route_m / e.speed_mps : kInf;
+        if (!another_first_time_attempt(config_, made, homeward, e.usable_s, half_reserve_s, time_home_s)) break;
+        emit("traversal_retry",
+             fmt("known manhole %s-%s on the way home: attempt %u (battery %.0f %%)", ids_[passage.from].c_str(),
+                 ids_[passage.to].c_str(), made + 1, 100.0 * battery.remaining_fraction()),
+             fmt("\"from\":\"%s\",\"to\":\"%s\",\"attempt\":%u,\"remaining_fraction\":%.4f", ids_[passage.from].c_str(),
+                 ids_[passage.to].c_str(), made + 1, battery.remaining_fraction()));
+      }
       passed = traverse_detected(axis, physical_, into, through, refined, max_tracking_error_m) ==
                mission::Event::kTraversed;
     }
     if (!passed) {
-      emit("flight_failed",
-           fmt("known manhole %s-%s: not passed as the first time either (%u attempts)", ids_[passage.from].c_str(),
-               ids_[passage.to].c_str(), config_.known_manhole_first_time_attempts));
+      emit("flight_failed", fmt("known manhole %s-%s: not passed as the first time either (%u attempts)",
+                                ids_[passage.from].c_str(), ids_[passage.to].c_str(), made));
       return false;
     }
     emit("manhole_flown",

@@ -151,6 +151,12 @@ struct MissionConfig {
   /// first), as the mode machine allows a new manhole (max_manhole_attempts). A 0.5 m manhole's 0.027 m budget
   /// is near the vehicle's own wander (≈ 0.03 m in the sim's disturbance): one attempt alone failed in odd_tank.
   std::uint32_t known_manhole_first_time_attempts = 3;
+  /// On the way home (return home): after those, up to this many more, each only while the battery above half its
+  /// reserve still covers the way home from there (homing_estimate). The known passages are the way home, and a robot
+  /// left in front of a manhole it failed is stranded: odd_tank (session 13) failed its 0.5 m manhole three times at
+  /// the reserve, 0.027–0.030 m off the axis against a 0.025 m budget, and ended not home with a third of the pack
+  /// left.
+  std::uint32_t return_home_extra_attempts = 5;
 
   std::uint32_t max_battery_swaps = 24;  ///< sorties after the first (0 = one sortie); one that moves no
                                          ///< compartment on ends the mission
@@ -168,6 +174,13 @@ mission::GuidanceConfig flight_guidance(mission::GuidanceConfig base, const Miss
 /// The guidance GVI flights are flown with: `base` with the corner arcs, the lateral and along-path acceleration,
 /// the lag limit and the arc speed mode of the mission's GVI settings. The planner's order refinement models the same.
 mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const MissionConfig& c);
+
+/// Whether a known manhole flown as the first time gets attempt number `made` + 1 (`made` made already): always within
+/// known_manhole_first_time_attempts; on the way home up to return_home_extra_attempts more, each only while the
+/// battery above half its reserve (`usable_s` above the reserve + `half_reserve_s`, hover seconds) still covers the
+/// way home from here (`time_home_s`; +inf without a route).
+[[nodiscard]] bool another_first_time_attempt(const MissionConfig& c, std::uint32_t made, bool homeward,
+                                              double usable_s, double half_reserve_s, double time_home_s);
 
 /// Everything the observer may be told, in order.
 struct MissionEvent {

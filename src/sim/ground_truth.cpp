@@ -16,8 +16,7 @@ namespace ballast::sim {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-constexpr float kSurfaceOffsetM = 0.002f;         // samples are tested 2 mm off the surface, in the free space
-constexpr std::uint64_t kInspectableVersion = 3;  // bump when the algorithm changes
+constexpr std::uint64_t kInspectableVersion = 4;  // bump when the algorithm changes
 constexpr char kCacheMagic[8] = {'B', 'L', 'S', 'T', 'I', 'N', 'S', '1'};
 
 bool in_tank(const Scenario& s, const Eigen::Vector3d& p) {
@@ -191,7 +190,8 @@ std::uint64_t inspectable_key(const Scenario& s, const WorldGeometry& geometry, 
   h.add_value(samples.hash());
   for (double v : {s.mission.delta_max_m, s.mission.max_flight_height_m, s.camera.pitch_up_deg, s.camera.vfov_deg,
                    s.ground_truth.pose_grid_m, s.ground_truth.pose_clearance_m, s.vehicle.box_size_m.x(),
-                   s.vehicle.box_size_m.y(), s.vehicle.box_size_m.z()}) {
+                   s.vehicle.box_size_m.y(), s.vehicle.box_size_m.z(), s.ground_truth.pose_yaw_step_deg,
+                   s.camera.hfov_deg, s.camera.mount_xyz_m.x(), s.camera.mount_xyz_m.y(), s.camera.mount_xyz_m.z()}) {
     h.add_value(v);
   }
   return h.value();
@@ -219,6 +219,103 @@ bool read_cache(const std::filesystem::path& file, std::uint64_t key, std::size_
 
 }  // namespace
 
+WitnessSearch::WitnessSearch(const Scenario& scenario, const RayScene& scene, const CollisionWorld& world)
+    : scene_(&scene),
+      camera_(scenario.camera),
+      delta_max_m_(scenario.mission.delta_max_m),
+      grid_m_(scenario.ground_truth.pose_grid_m) {
+  const Aabb bounds = scenario.bounds();
+  min_ = bounds.min;
+  for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, static_cast<int>(std::ceil(bounds.size()[k] / grid_m_)));
+  // The loader keeps the step at 0 or in [5, 90]; a spec built in code is held there too (a non-finite step is the
+  // default's 15°), so that the box classes fit a 64-bit mask (at most 36).
+  double yaw_step_deg = scenario.ground_truth.pose_yaw_step_deg;
+  if (!std::isfinite(yaw_step_deg)) yaw_step_deg = GroundTruthSpec{}.pose_yaw_step_deg;
+  headings_ = yaw_step_deg > 0;
+  if (headings_) yaw_step_deg = std::clamp(yaw_step_deg, 5.0, 90.0);
+  // An even count (the step rounded to divide 180°), so that a heading's box is also the one half a turn on.
+  const int yaw_count = headings_ ? 2 * std::max(1, static_cast<int>(std::lround(180.0 / yaw_step_deg))) : 0;
+  box_classes_ = headings_ ? yaw_count / 2 : 1;
+  std::vector<Eigen::Matrix3d> axes;
+  for (int j = 0; j < yaw_count; ++j) {
+    const double yaw = 2.0 * std::numbers::pi * j / yaw_count;
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    axes.push_back(r);
+    yaw_rad_.push_back(yaw);
+    mount_world_.push_back(r * camera_.body_to_camera.position);
+    world_to_camera_.push_back((r * camera_.body_to_camera.orientation.toRotationMatrix()).transpose());
+  }
+  mount_reach_m_ = headings_ ? camera_.body_to_camera.position.norm() : 0.0;
+
+  valid_.assign(
+      static_cast<std::size_t>(dims_.x()) * static_cast<std::size_t>(dims_.y()) * static_cast<std::size_t>(dims_.z()),
+      0);
+  const double search = std::max(scenario.ground_truth.pose_clearance_m, 1e-3);
+  const Eigen::Vector3d half = 0.5 * scenario.vehicle.box_size_m;
+  OrientedBox any_heading;  // holds the box at every heading: clear here, clear at all of them
+  any_heading.half_size = Eigen::Vector3d(half.head<2>().norm(), half.head<2>().norm(), half.z());
+  OrientedBox box;
+  box.half_size = half;
+  const std::uint64_t all_classes = (std::uint64_t{1} << box_classes_) - 1;  // at most 36 classes (step ≥ 5°)
+  for (int z = 0; z < dims_.z(); ++z) {
+    for (int y = 0; y < dims_.y(); ++y) {
+      for (int x = 0; x < dims_.x(); ++x) {
+        const Eigen::Vector3i cell(x, y, z);
+        const Eigen::Vector3d c = centre(cell);
+        if (c.z() > scenario.mission.max_flight_height_m || !scenario.compartment_at(c)) continue;
+        std::uint64_t mask = 0;
+        if (!headings_) {
+          box.centre = c;
+          mask = world.nearest(box, search).distance_m < search ? 0 : 1;
+        } else {
+          any_heading.centre = c;
+          if (world.nearest(any_heading, search).distance_m >= search) {
+            mask = all_classes;
+          } else {
+            box.centre = c;
+            for (int j = 0; j < box_classes_; ++j) {
+              box.axes = axes[static_cast<std::size_t>(j)];
+              if (world.nearest(box, search).distance_m >= search) mask |= std::uint64_t{1} << j;
+            }
+          }
+        }
+        valid_[index(cell)] = mask;
+        candidate_poses_ += mask != 0 ? 1U : 0U;
+      }
+    }
+  }
+  // Offsets to try, nearest first: a sample is usually seen from the closest valid pose. The camera sits on its
+  // mount, so a pose a little beyond δ_max may still hold it within δ_max.
+  const double reach_m = delta_max_m_ + mount_reach_m_;
+  const int reach = static_cast<int>(std::ceil(reach_m / grid_m_)) + 1;
+  for (int dz = -reach; dz <= reach; ++dz)
+    for (int dy = -reach; dy <= reach; ++dy)
+      for (int dx = -reach; dx <= reach; ++dx) {
+        if (std::sqrt(dx * dx + dy * dy + dz * dz) * grid_m_ <= reach_m + grid_m_) offsets_.emplace_back(dx, dy, dz);
+      }
+  std::stable_sort(offsets_.begin(), offsets_.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return a.squaredNorm() < b.squaredNorm();
+  });
+}
+
+bool WitnessSearch::sees(const Eigen::Vector3d& q, const Eigen::Vector3d& n, bool two_sided,
+                         const Eigen::Vector3d& camera_m, const Eigen::Matrix3d* world_to_camera) const {
+  const Eigen::Vector3d d = q - camera_m;  // camera -> sample
+  const double dist = d.norm();
+  if (dist > delta_max_m_ || dist < 1e-6) return false;
+  if (!two_sided && n.dot(d) >= 0) return false;  // the face looks away from this pose
+  if (world_to_camera != nullptr) {
+    if (!camera_.in_frustum(*world_to_camera * d)) return false;
+  } else {
+    const double elevation = std::atan2(d.z(), d.head<2>().norm());
+    if (elevation < camera_.pitch_up_rad - camera_.half_vfov_rad ||
+        elevation > camera_.pitch_up_rad + camera_.half_vfov_rad) {
+      return false;
+    }
+  }
+  return !scene_->occluded(camera_m.cast<float>(), (d / dist).cast<float>(), static_cast<float>(dist) - 0.001f);
+}
+
 Result<InspectableSet> inspectable_set(const Scenario& scenario, const WorldGeometry& geometry,
                                        const SurfaceSamples& samples, const RayScene& scene,
                                        const CollisionWorld& world, const std::filesystem::path& cache_dir) {
@@ -234,77 +331,12 @@ Result<InspectableSet> inspectable_set(const Scenario& scenario, const WorldGeom
     }
   }
 
-  // Candidate camera positions: centres of a grid, inside a compartment, under the cap, with the
-  // (axis-aligned) robot box clear of the world by pose_clearance_m.
-  const double g = scenario.ground_truth.pose_grid_m;
-  const Aabb bounds = scenario.bounds();
-  Eigen::Vector3i dims;
-  for (int k = 0; k < 3; ++k) dims[k] = std::max(1, static_cast<int>(std::ceil(bounds.size()[k] / g)));
-  auto index = [&](int x, int y, int z) {
-    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(dims.y()) + static_cast<std::size_t>(y)) *
-               static_cast<std::size_t>(dims.x()) +
-           static_cast<std::size_t>(x);
-  };
-  auto centre = [&](int x, int y, int z) {
-    return Eigen::Vector3d(bounds.min.x() + (x + 0.5) * g, bounds.min.y() + (y + 0.5) * g,
-                           bounds.min.z() + (z + 0.5) * g);
-  };
-  std::vector<std::uint8_t> valid(index(dims.x() - 1, dims.y() - 1, dims.z() - 1) + 1, 0);
-  OrientedBox box;
-  box.half_size = 0.5 * scenario.vehicle.box_size_m;
-  const double clearance = scenario.ground_truth.pose_clearance_m;
-  for (int z = 0; z < dims.z(); ++z) {
-    for (int y = 0; y < dims.y(); ++y) {
-      for (int x = 0; x < dims.x(); ++x) {
-        const Eigen::Vector3d c = centre(x, y, z);
-        if (c.z() > scenario.mission.max_flight_height_m || !scenario.compartment_at(c)) continue;
-        box.centre = c;
-        const double search = std::max(clearance, 1e-3);
-        if (world.nearest(box, search).distance_m < search) continue;
-        valid[index(x, y, z)] = 1;
-        ++result.candidate_poses;
-      }
-    }
-  }
-  // Offsets to try, nearest first: a sample is usually seen from the closest valid pose.
-  const double delta_max = scenario.mission.delta_max_m;
-  const int reach = static_cast<int>(std::ceil(delta_max / g)) + 1;
-  std::vector<Eigen::Vector3i> offsets;
-  for (int dz = -reach; dz <= reach; ++dz)
-    for (int dy = -reach; dy <= reach; ++dy)
-      for (int dx = -reach; dx <= reach; ++dx) {
-        if (std::sqrt(dx * dx + dy * dy + dz * dz) * g <= delta_max + g) offsets.emplace_back(dx, dy, dz);
-      }
-  std::stable_sort(offsets.begin(), offsets.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
-    return a.squaredNorm() < b.squaredNorm();
-  });
-
-  const CameraModel camera(scenario.camera);
-  const double el_min = camera.pitch_up_rad - camera.half_vfov_rad;
-  const double el_max = camera.pitch_up_rad + camera.half_vfov_rad;
+  const WitnessSearch search(scenario, scene, world);
+  result.candidate_poses = search.candidate_poses();
   result.inspectable.assign(samples.size(), 0);
   const auto& all = samples.samples();
   for (std::size_t i = 0; i < all.size(); ++i) {
-    const SurfaceSample& s = all[i];
-    const Eigen::Vector3d n = s.normal.cast<double>();
-    const Eigen::Vector3d q = s.position_m.cast<double>() + static_cast<double>(kSurfaceOffsetM) * n;
-    Eigen::Vector3i cell;
-    for (int k = 0; k < 3; ++k) cell[k] = static_cast<int>(std::floor((q[k] - bounds.min[k]) / g));
-    for (const Eigen::Vector3i& off : offsets) {
-      const Eigen::Vector3i c = cell + off;
-      if ((c.array() < 0).any() || (c.array() >= dims.array()).any()) continue;
-      if (valid[index(c.x(), c.y(), c.z())] == 0) continue;
-      const Eigen::Vector3d p = centre(c.x(), c.y(), c.z());
-      const Eigen::Vector3d d = q - p;  // camera -> sample
-      const double dist = d.norm();
-      if (dist > delta_max || dist < 1e-6) continue;
-      if (!s.two_sided && n.dot(d) >= 0) continue;  // the face looks away from this pose
-      const double elevation = std::atan2(d.z(), d.head<2>().norm());
-      if (elevation < el_min || elevation > el_max) continue;
-      if (scene.occluded(p.cast<float>(), (d / dist).cast<float>(), static_cast<float>(dist) - 0.001f)) continue;
-      result.inspectable[i] = 1;
-      break;
-    }
+    result.inspectable[i] = search.for_each_witness(all[i], [](const Witness&) { return false; }) ? 1 : 0;
   }
 
   if (!cache_dir.empty()) {

@@ -3,14 +3,17 @@
 //  - surface samples of every label at a known density on the true faces (faces hidden inside other
 //    pieces or outside the tank are dropped, so a sample is a bit of surface a camera could look at);
 //  - the *inspectable* set: a sample is inspectable when some collision-free pose under the height
-//    cap sees it within δ_max, unoccluded, inside the camera's vertical field of view (the yaw is
-//    free). Computed once per scenario and cached in a file keyed by a hash of the world and the
-//    parameters;
+//    cap, at some heading, sees it within δ_max, unoccluded, inside the camera's frustum — the robot box
+//    turned to that heading and the camera on its mount (WitnessSearch; before session 13 the yaw was
+//    free with the box axis-aligned, `ground_truth.pose_yaw_step_deg: 0`). Computed once per scenario and
+//    cached in a file keyed by a hash of the world and the parameters;
 //  - the camera coverage actually flown: which samples the camera saw within δ_max (frustum and
 //    occlusion against the true triangles), with the smallest viewing distance.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -23,6 +26,9 @@
 #include "sim/scenario.hpp"
 
 namespace ballast::sim {
+
+/// Samples are tested this far off their surface, on its free side (the ray must not start inside the face).
+inline constexpr float kSurfaceOffsetM = 0.002f;
 
 struct SurfaceSample {
   Eigen::Vector3f position_m = Eigen::Vector3f::Zero();
@@ -84,6 +90,88 @@ struct CameraModel {
            std::abs(d_camera.z()) <= d_camera.x() * tan_half_v;
   }
 };
+
+/// One way the ground truth sees a sample: a candidate pose of the robot's centre, the heading, and the camera.
+struct Witness {
+  Eigen::Vector3d body_m = Eigen::Vector3d::Zero();
+  double yaw_rad = 0;  ///< NaN with ground_truth.pose_yaw_step_deg 0 (the yaw free)
+  Eigen::Vector3d camera_m = Eigen::Vector3d::Zero();
+};
+
+/// The inspectable set's search: its candidate poses (a `pose_grid_m` lattice over the scenario's bounds, inside a
+/// compartment, the robot centre under the cap, the robot box `pose_clearance_m` clear of the world — turned to
+/// each heading `pose_yaw_step_deg` apart, or axis-aligned with step 0) and its test of a sample from them (within
+/// δ_max, facing it, unoccluded, inside the camera's frustum on its mount at that heading — or, with step 0, the
+/// camera at the body origin with only the vertical field checked). Shared with diagnostics that ask from where
+/// the ground truth sees a sample. Building it costs one clearance query per pose and box class.
+class WitnessSearch {
+ public:
+  WitnessSearch(const Scenario& scenario, const RayScene& scene, const CollisionWorld& world);
+  [[nodiscard]] std::size_t candidate_poses() const { return candidate_poses_; }
+  /// Calls fn(const Witness&) for the views that see `s` — the nearest pose first, its headings in order — until fn
+  /// returns false. Returns whether any view sees it.
+  template <class Fn>
+  bool for_each_witness(const SurfaceSample& s, Fn&& fn) const;
+
+ private:
+  [[nodiscard]] std::size_t index(const Eigen::Vector3i& c) const {
+    return (static_cast<std::size_t>(c.z()) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(c.y())) *
+               static_cast<std::size_t>(dims_.x()) +
+           static_cast<std::size_t>(c.x());
+  }
+  [[nodiscard]] Eigen::Vector3d centre(const Eigen::Vector3i& c) const {
+    return min_ + grid_m_ * (c.cast<double>() + Eigen::Vector3d::Constant(0.5));
+  }
+  [[nodiscard]] bool sees(const Eigen::Vector3d& q, const Eigen::Vector3d& n, bool two_sided,
+                          const Eigen::Vector3d& camera_m, const Eigen::Matrix3d* world_to_camera) const;
+
+  const RayScene* scene_;
+  CameraModel camera_;
+  double delta_max_m_;
+  double grid_m_;
+  Eigen::Vector3d min_;
+  Eigen::Vector3i dims_;
+  bool headings_;
+  int box_classes_;  ///< a heading's box is the same as the heading's half a turn on: masks per heading mod this
+  double mount_reach_m_;
+  std::vector<std::uint64_t> valid_;      ///< per pose: the box classes clear (bit j), 0 = not a candidate
+  std::vector<Eigen::Vector3i> offsets_;  ///< pose offsets within reach, nearest first
+  std::vector<double> yaw_rad_;
+  std::vector<Eigen::Vector3d> mount_world_;      ///< per heading: camera position − body centre
+  std::vector<Eigen::Matrix3d> world_to_camera_;  ///< per heading
+  std::size_t candidate_poses_ = 0;
+};
+
+template <class Fn>
+bool WitnessSearch::for_each_witness(const SurfaceSample& s, Fn&& fn) const {
+  const Eigen::Vector3d n = s.normal.cast<double>();
+  const Eigen::Vector3d q = s.position_m.cast<double>() + static_cast<double>(kSurfaceOffsetM) * n;
+  Eigen::Vector3i cell;
+  for (int k = 0; k < 3; ++k) cell[k] = static_cast<int>(std::floor((q[k] - min_[k]) / grid_m_));
+  bool any = false;
+  for (const Eigen::Vector3i& off : offsets_) {
+    const Eigen::Vector3i c = cell + off;
+    if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) continue;
+    const std::uint64_t mask = valid_[index(c)];
+    if (mask == 0) continue;
+    const Eigen::Vector3d p = centre(c);
+    if (!headings_) {
+      if (!sees(q, n, s.two_sided, p, nullptr)) continue;
+      any = true;
+      if (!fn(Witness{p, std::numeric_limits<double>::quiet_NaN(), p})) return true;
+      continue;
+    }
+    if ((q - p).norm() > delta_max_m_ + mount_reach_m_) continue;
+    for (std::size_t j = 0; j < yaw_rad_.size(); ++j) {
+      if (((mask >> (j % static_cast<std::size_t>(box_classes_))) & 1U) == 0) continue;
+      const Eigen::Vector3d cam = p + mount_world_[j];
+      if (!sees(q, n, s.two_sided, cam, &world_to_camera_[j])) continue;
+      any = true;
+      if (!fn(Witness{p, yaw_rad_[j], cam})) return true;
+    }
+  }
+  return any;
+}
 
 struct InspectableSet {
   std::vector<std::uint8_t> inspectable;  ///< per sample, 1 = inspectable

@@ -527,6 +527,10 @@ struct Loader {
     g.sample_density_per_m2 = sec->optional<double>("sample_density_per_m2", g.sample_density_per_m2, {1, 10000});
     g.pose_grid_m = sec->optional<double>("pose_grid_m", g.pose_grid_m, {0.05, 2});
     g.pose_clearance_m = sec->optional<double>("pose_clearance_m", g.pose_clearance_m, {0, 2});
+    g.pose_yaw_step_deg = sec->optional<double>("pose_yaw_step_deg", g.pose_yaw_step_deg, {0, 90});
+    if (g.pose_yaw_step_deg > 0 && g.pose_yaw_step_deg < 5) {
+      sec->fail("pose_yaw_step_deg", "must be 0 (the yaw free, the box axis-aligned) or in [5, 90] degrees");
+    }
   }
 
   void read_all() {

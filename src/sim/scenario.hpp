@@ -258,6 +258,12 @@ struct GroundTruthSpec {
   double sample_density_per_m2 = 100;  ///< surface samples per m² of every label
   double pose_grid_m = 0.25;           ///< candidate camera poses for the inspectable set
   double pose_clearance_m = 0.1;       ///< candidate poses keep this much clearance to the world
+  /// Headings tried at every candidate pose, this far apart: the robot box turned to the heading must keep
+  /// pose_clearance_m, and the camera on its mount at that heading must see the sample in its frustum (the camera
+  /// is fixed to the body). 0 = the definition before session 13: the yaw free, the box axis-aligned and the camera
+  /// at the body origin, looking at the sample with only its vertical field checked (optimistic: it counts views
+  /// the turned body could not take).
+  double pose_yaw_step_deg = 15;
 };
 
 struct Scenario {

@@ -60,6 +60,31 @@ const Variant kVariants[] = {
        c.stop_at_viewpoints = true;
      }},
     {"mission", "the recommended configuration", [](mission::GviConfig&) {}},
+    {"margin_half", "mission with half the turning box's margin across and in height (a measure, not safe)",
+     [](mission::GviConfig& c) {
+       c.robot.size_m.z() -= c.robot.margin_m;
+       c.robot.margin_m *= 0.5;
+     }},
+    {"height_margin_half", "mission with half the turning box's margin in height only (a measure)",
+     [](mission::GviConfig& c) { c.robot.size_m.z() -= c.robot.margin_m; }},
+    {"across_margin_half", "mission with half the turning box's margin across only (a measure)",
+     [](mission::GviConfig& c) {
+       c.robot.size_m.z() += c.robot.margin_m;
+       c.robot.margin_m *= 0.5;
+     }},
+    {"layer_step_0.01", "mission with the boundary layers searched every 0.01 m",
+     [](mission::GviConfig& c) { c.boundary_layer_step_m = 0.01; }},
+    {"refine_0.001", "mission with the boundary layers refined to 0.001 m",
+     [](mission::GviConfig& c) { c.boundary_layer_refine_m = 0.001; }},
+    {"no_refine", "mission with the boundary layers on the step's lattice (boundary_layer_refine_m 0)",
+     [](mission::GviConfig& c) { c.boundary_layer_refine_m = 0.0; }},
+    {"square_box", "mission with the axis-aligned box (the body not turned; a measure, not safe)",
+     [](mission::GviConfig& c) {
+       const double side = std::sqrt(0.5) * c.robot.size_m.x();
+       c.robot.size_m.x() = side;
+       c.robot.size_m.y() = side;
+     }},
+    {"grid_0.25", "mission on a 0.25 m grid", [](mission::GviConfig& c) { c.grid_spacing_m = 0.25; }},
     {"rounded", "mission with corners rounded 0.1 m back (2 passes) where 0.2 m beyond is free, 0.6 rad/s caps",
      [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.2, 0.6); }},
     {"no_boundary", "mission without the boundary layers", [](mission::GviConfig& c) { c.boundary_layers = false; }},
@@ -202,6 +227,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double corner_blend = mission::GuidanceConfig{}.corner_blend_m;
   double blend_tolerance = mission::GuidanceConfig{}.corner_blend_tolerance_m;
   double max_lag = mission::GuidanceConfig{}.max_lag_m;
+  double speed = 0.0;           // 0: the scenario's nominal speed
+  double height_margin = -1.0;  // < 0: the mission's (the robot box's whole margin above and below)
   bool arc_in_space = mission::GuidanceConfig{}.arc_speed_in_space;
   std::vector<std::string> wanted;
   // A value that is not a finite number is refused by name (std::stod would throw out of the bench).
@@ -244,6 +271,10 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
         bad_value = "--arc-speed '" + mode + "' is neither space nor parameter";
       }
       arc_in_space = mode == "space";
+    } else if (a == "--height-margin" && has_value) {
+      height_margin = number(a, args[++i]);
+    } else if (a == "--speed" && has_value) {
+      speed = number(a, args[++i]);
     } else if (a == "--max-lag" && has_value) {
       max_lag = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
@@ -251,7 +282,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     } else {
       return fail("unknown or incomplete argument '" + a +
                   "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K "
-                  "--max-accel A --lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --arc-speed "
+                  "--max-accel A --lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --speed V "
+                  "--height-margin M --arc-speed "
                   "space|parameter --variant NAME)");
     }
   }
@@ -290,13 +322,17 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     guidance.corner_blend_m = corner_blend;
     guidance.corner_blend_tolerance_m = blend_tolerance;
     guidance.max_lag_m = max_lag;
+    if (speed > 0.0) guidance.nominal_speed_mps = speed;
     guidance.arc_speed_in_space = arc_in_space;
     if (Status g = harness.set_guidance(guidance); !g.ok()) return fail(g.error().message);
     mission::GviConfig config = test::gvi::mission_config(harness);
     config.order_guidance = guidance;  // what flies the path (for the variants that refine the order by it)
     v.apply(config);
+    if (height_margin >= 0.0) {  // the planning box's margin above and below the body, in place of the mission's
+      config.robot.size_m.z() = harness.robot_box().size_m.z() + 2.0 * (height_margin - config.robot.margin_m);
+    }
     const test::gvi::Inspection r = test::gvi::inspect(harness, *index, config, passes);
-    test::gvi::print(harness, compartment, r);
+    test::gvi::print(harness, compartment, r, *index, &config.robot);
     double path_m = 0.0;
     double flight_s = 0.0;
     std::uint32_t selected = 0;

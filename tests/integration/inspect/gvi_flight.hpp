@@ -5,11 +5,11 @@
 // No GoogleTest here: results are returned, the callers assert or print them.
 //
 // Ground truth (src/sim/ground_truth.hpp): a surface sample is *inspectable* when some pose of a 0.25 m grid
-// (inside a compartment, under the scenario's height cap, the axis-aligned robot box 0.1 m clear of the world)
-// sees it within δ_max, unoccluded, with the elevation of the ray inside the camera's vertical field of view
-// (yaw free). The coverage here is restricted to one compartment: V_C samples whose free side (2 mm off the
-// face along its normal) lies in the compartment's interior, inspectable, and seen by the real camera frustum
-// (85° × 64°, 10 frames/s, true triangles for occlusion) within δ_max.
+// (inside a compartment, under the scenario's height cap) at some heading (every 15°) — the robot box turned to it
+// 0.1 m clear of the world — has the sample in its camera's frustum (on its mount) within δ_max, unoccluded. The
+// coverage here is restricted to one compartment: V_C samples whose free side (2 mm off the face along its normal) lies
+// in the compartment's interior, inspectable, and seen by the real camera frustum (85° × 64°, 10 frames/s, true
+// triangles for occlusion) within δ_max.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -24,6 +24,8 @@
 #include "autonomy/mission_runner.hpp"
 #include "mission/explore/path_ops.hpp"
 #include "mission/inspect/gvi_planner.hpp"
+#include "mission/map/queries.hpp"
+#include "mission/map/ray.hpp"
 #include "sim/ground_truth.hpp"
 #include "sim/scenario.hpp"
 #include "sitl/harness.hpp"
@@ -87,6 +89,75 @@ inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t comp
     }
   }
   return c;
+}
+
+/// Why the planner did not cover what it missed (a diagnostic for the bench, BALLAST_GVI_WITNESS=1): for every
+/// missed inspectable V_C sample of the compartment, the ground truth's *witnesses* (sim::WitnessSearch: the
+/// candidate poses and headings from which it sees the sample) are checked against the robot's map, as the planner
+/// would: [0] no witness (not inspectable after all: cannot happen), [1] every witness puts the planner's box
+/// (`robot`, at the body centre) in collision, unknown or outside on the map, and the bare box too (the map's
+/// voxels, not the margin), [2] ... the planner's box but not the bare box (the margin), [3] a witness where the box
+/// is free but the ray on the map from its camera to the sample's voxel meets another occupied voxel first (the map
+/// hides it), [4] a witness where the box is free and that ray reaches the voxel first (the candidates, headings or
+/// the selection missed it). Area m², split by what the map holds at the sample (Coverage::missed_by_map_m2's
+/// classes). The best class over the witnesses counts.
+struct WitnessBreakdown {
+  std::array<std::array<double, 5>, 3> area_m2{};
+};
+
+inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t compartment, const map::RobotBox& robot) {
+  const sim::Simulator& sim = h.simulator();
+  const sim::Scenario& sc = sim.scenario();
+  const map::VoxelMap& map = h.map();
+  const double delta_max = sc.mission.delta_max_m;
+  const sim::Aabb& interior = sc.compartments[compartment].interior;
+  const auto& samples = sim.samples().samples();
+  const auto& inspectable = sim.inspectable().inspectable;
+  const auto& seen = sim.seen_distance_m();
+  const sim::WitnessSearch search(sc, sim.ray_scene(), sim.collision_world());
+  map::RobotBox bare = robot;
+  bare.margin_m = 0.0;
+  WitnessBreakdown out;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const sim::SurfaceSample& s = samples[i];
+    if (!s.in_vc || inspectable[i] == 0 || std::isfinite(seen[i])) continue;
+    const Eigen::Vector3d q = (s.position_m + sim::kSurfaceOffsetM * s.normal).cast<double>();
+    if (!interior.contains(q)) continue;
+    const Eigen::Vector3d behind = (s.position_m - 0.005F * s.normal).cast<double>();
+    map::Index3 target_cell;
+    std::size_t k = 0;
+    map::VoxelIndex target = 0;
+    const bool in_map = map.grid().index_of(behind, &target_cell);
+    if (in_map) {
+      target = map.grid().linear(target_cell);
+      if (map.occupancy(target) == map::Occupancy::kOccupied) k = map.view_distance_m(target) <= delta_max ? 2 : 1;
+    }
+    int best = 0;
+    search.for_each_witness(s, [&](const sim::Witness& w) {
+      int cls = 1;
+      if (map::box_collision(map, w.body_m, robot) == map::CollisionStatus::kFree) {
+        cls = 3;
+        bool reached = false;
+        if (in_map) {
+          const map::GridRay ray =
+              map::make_grid_ray(map.grid().to_grid(w.camera_m), map.grid().to_grid(behind), &map.grid().dims());
+          map::walk_grid_ray(ray, [&](const map::Index3& v) {
+            const map::VoxelIndex li = map.grid().linear(v);
+            if (map.occupancy(li) != map::Occupancy::kOccupied) return true;
+            reached = li == target;
+            return false;
+          });
+        }
+        if (reached) cls = 4;
+      } else if (map::box_collision(map, w.body_m, bare) == map::CollisionStatus::kFree) {
+        cls = 2;
+      }
+      best = std::max(best, cls);
+      return best < 4;
+    });
+    out.area_m2[k][static_cast<std::size_t>(best)] += static_cast<double>(s.area_m2);
+  }
+  return out;
 }
 
 inline std::string missed_by_label(const Coverage& c) {
@@ -288,7 +359,8 @@ inline std::string p_free_note(const Inspection& r) {
   return note;
 }
 
-inline void print(const sitl::Harness& h, const std::string& compartment, const Inspection& r) {
+inline void print(const sitl::Harness& h, const std::string& compartment, const Inspection& r,
+                  std::size_t witness_compartment = 0, const map::RobotBox* witness_robot = nullptr) {
   std::printf("[ gvi ] %s %s: coverage of the inspectable V_C after the survey %.2f %% (%.2f m2 inspectable)\n",
               h.scenario().name.c_str(), compartment.c_str(), 100.0 * r.before.ratio(), r.before.inspectable_m2);
   for (std::size_t i = 0; i < r.passes.size(); ++i) {
@@ -312,6 +384,16 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
         a.missed_by_map_m2[0], a.missed_by_map_m2[1], a.missed_by_map_m2[2], a.known_unseen_by_height_m2[0],
         a.known_unseen_by_height_m2[1], a.known_unseen_by_height_m2[2], a.missed_by_facing_m2[0],
         a.missed_by_facing_m2[1], a.missed_by_facing_m2[2]);
+    if (i + 1 == r.passes.size() && std::getenv("BALLAST_GVI_WITNESS") != nullptr && witness_robot != nullptr) {
+      const WitnessBreakdown w = witness_breakdown(h, witness_compartment, *witness_robot);
+      static const char* const kMap[3] = {"not occupied", "occupied unseen", "occupied and seen"};
+      for (std::size_t m = 0; m < 3; ++m) {
+        std::printf(
+            "[ gvi ]     witnesses, %s: none %.3f, map box blocked %.3f, margin blocked %.3f, map ray hidden %.3f, "
+            "reachable %.3f\n",
+            kMap[m], w.area_m2[m][0], w.area_m2[m][1], w.area_m2[m][2], w.area_m2[m][3], w.area_m2[m][4]);
+      }
+    }
   }
   std::printf("[ gvi ]   total: %zu passes, path %.1f m, GVI flight %.1f s, coverage %.2f %%, collisions %zu\n",
               r.passes.size(), r.path_m(), r.flight_s(), 100.0 * r.final_coverage().ratio(), r.collisions);

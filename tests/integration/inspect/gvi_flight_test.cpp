@@ -114,8 +114,9 @@ TEST(GviFlight, Exp1CompartmentUnderA3mCapCoversWhatTheCapAllows) {
   expect_clean_passes(r);
   for (const Pass& p : r.passes) EXPECT_LE(p.max_waypoint_z_m, 3.0);
   EXPECT_GT(r.final_coverage().inspectable_m2, 40.0);
-  // Measured 90.5 % in one pass, 165.4 s of flight with the mission's GVI guidance (sharp corners: 89.7 %,
-  // 182 s; docs/planning.md); the issue asks ≥ 99 %.
+  // Measured 88.5 % in one pass, 156.6 s of flight with the mission's GVI guidance (session 13; the ground truth now
+  // counts what the camera on its mount, 0.12 m forward, reaches under the cap: session 12's planner measured 90.2 %
+  // under the old definition, 88.7 % under this one; docs/planning.md); the issue asks ≥ 99 %.
   EXPECT_GE(r.final_coverage().ratio(), 0.88);
   EXPECT_LE(r.flight_s(), 182.0);
 }

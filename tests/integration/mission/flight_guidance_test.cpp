@@ -74,5 +74,30 @@ TEST(MissionGuidance, AClimbingCornerOfAVePathIsFlownWithinThePlannersMargin) {
   EXPECT_GT(sharp.farthest_m, arcs.farthest_m + 0.03);
 }
 
+TEST(MissionRetries, AKnownManholeOnTheWayHomeIsTriedAgainWhileTheBatteryCoversTheWayHome) {
+  MissionConfig c;
+  c.known_manhole_first_time_attempts = 3;
+  c.return_home_extra_attempts = 5;
+  constexpr double kHalfReserve = 60.0;
+  // The first three, always: on the way out or home, with the battery as low as it gets.
+  for (std::uint32_t made = 0; made < 3; ++made) {
+    EXPECT_TRUE(another_first_time_attempt(c, made, false, -100.0, kHalfReserve, 1e9));
+    EXPECT_TRUE(another_first_time_attempt(c, made, true, -100.0, kHalfReserve, 1e9));
+  }
+  // On the way out, no more.
+  EXPECT_FALSE(another_first_time_attempt(c, 3, false, 500.0, kHalfReserve, 10.0));
+  // On the way home, five more while what is above half the reserve covers the way home.
+  for (std::uint32_t made = 3; made < 8; ++made) {
+    EXPECT_TRUE(another_first_time_attempt(c, made, true, 20.0, kHalfReserve, 80.0)) << made;  // 20 + 60 ≥ 80
+    EXPECT_FALSE(another_first_time_attempt(c, made, true, 19.0, kHalfReserve, 80.0)) << made;
+  }
+  EXPECT_FALSE(another_first_time_attempt(c, 8, true, 500.0, kHalfReserve, 10.0)) << "five more, no more";
+  // No route home, or no estimate: no more either.
+  EXPECT_FALSE(another_first_time_attempt(c, 3, true, 500.0, kHalfReserve, std::numeric_limits<double>::infinity()));
+  EXPECT_FALSE(another_first_time_attempt(c, 3, true, std::numeric_limits<double>::quiet_NaN(), kHalfReserve, 10.0));
+  c.return_home_extra_attempts = 0;
+  EXPECT_FALSE(another_first_time_attempt(c, 3, true, 500.0, kHalfReserve, 10.0));
+}
+
 }  // namespace
 }  // namespace ballast::autonomy

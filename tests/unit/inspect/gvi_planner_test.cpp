@@ -187,6 +187,102 @@ TEST(GviViewpoints, BoundaryLayersPutAViewpointJustUnderTheCeilingAndAboveTheFlo
   EXPECT_LE(bottom, bottom_limit + c.boundary_layer_step_m + kRes);
 }
 
+TEST(GviViewpoints, TheRefinedBoundaryLayerFindsAWindowNarrowerThanItsStep) {
+  // A shelf over the whole room, its top face at 2.5 m, 0.5 m under the ceiling: the robot box (0.22 m half
+  // height with its margin) fits between the two only with its centre in [2.72, 2.78] — 6 cm, less than the 13 cm
+  // step, whose heights from Bⁱ's top (3.2 m) are 2.81 and 2.68 there.
+  test::map_scene::BoxWorld world = room_world();
+  world.obstacles.push_back({{0.0, 0.0, 2.3}, {4.0, 4.0, 2.5}});
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, world);
+  GviConfig c = test::room_gvi_config();
+  c.delta_min_m = 0.25;
+  c.grid_spacing_m = 0.6;
+  c.boundary_layers = true;
+  c.boundary_layer_step_m = 0.13;
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  auto keeps = [&](const Eigen::Vector3d& p) {  // line 1's rules
+    const map::Esdf::Sample d = esdf.sample(p);
+    return d.valid && d.distance_m >= c.delta_min_m && d.distance_m <= c.delta_max_m &&
+           map::box_collision(m, p, c.robot) == map::CollisionStatus::kFree;
+  };
+  auto above_shelf = [](const std::vector<Viewpoint>& vps) {
+    std::vector<Viewpoint> out;
+    for (const Viewpoint& vp : vps) {
+      if (vp.position_enu_m.z() > 2.5) out.push_back(vp);
+    }
+    return out;
+  };
+  std::vector<Viewpoint> stepped;
+  generate_viewpoints(m, esdf, box, c, stepped);
+  EXPECT_TRUE(above_shelf(stepped).empty()) << "the step's heights both miss the window";
+  c.boundary_layer_refine_m = 0.005;
+  std::vector<Viewpoint> refined;
+  generate_viewpoints(m, esdf, box, c, refined);
+  const std::vector<Viewpoint> top = above_shelf(refined);
+  ASSERT_FALSE(top.empty());
+  for (const Viewpoint& vp : top) {
+    const Eigen::Vector3d& p = vp.position_enu_m;
+    EXPECT_TRUE(keeps(p)) << p.transpose();
+    // The highest height line 1 keeps in this column, by a 1 mm scan: the layer is within the refinement of it.
+    double highest = -1.0;
+    for (double z = box.max_m.z(); z > 2.5; z -= 0.001) {
+      if (keeps({p.x(), p.y(), z})) {
+        highest = z;
+        break;
+      }
+    }
+    ASSERT_GT(highest, 2.5) << p.transpose();
+    EXPECT_GE(p.z(), highest - c.boundary_layer_refine_m - 1e-3) << p.transpose();
+  }
+}
+
+TEST(GviViewpoints, TheRefinedLayerFindsAWindowThatDeltaMinBoundsBetweenVoxelFaces) {
+  // At 0.05 m voxels with δ_min = the box's half height (0.2 m) + 0.03 m, the mission's rule: under a flat ceiling at
+  // 3.0 m (its voxels' centres at 3.025 m) δ_min, not the box, bounds the layer from above (2.795 m). A block beside
+  // and under the columns x ≥ 1.7 m (from x 1.95 m, 1.0 to 2.53 m high: the voxels with their centre in it reach 2.55
+  // m; the grid keeps points under it, so the floor layer stays down there) bounds it from below where the box overlaps
+  // it (2.75 m). The window [2.75, 2.795] m holds none of the heights where the box's top meets a voxel face
+  // (2.80, 2.75 − 1 µm) nor the step's (2.81, 2.68 m); δ_min's own height (2.795 − 1 µm) is in it.
+  constexpr double kFine = 0.05;
+  test::map_scene::BoxWorld world = room_world();
+  world.obstacles.push_back({{1.95, 0.0, 1.0}, {4.0, 4.0, 2.53}});
+  map::VoxelMap m = make_map(room_config(kFine));
+  paint_world(m, world);
+  GviConfig c = test::room_gvi_config();
+  c.robot.size_m.z() = 2.0 * (0.2 - c.robot.margin_m);
+  c.delta_min_m = c.robot.half_extents_m().z() + 0.03;
+  c.grid_spacing_m = 0.6;
+  c.boundary_layers = true;
+  c.boundary_layer_step_m = 0.13;
+  const map::Aabb box = inspection_box(kRoom, c);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  auto over_the_block = [&](const std::vector<Viewpoint>& vps) {
+    std::vector<Eigen::Vector3d> out;
+    for (const Viewpoint& vp : vps) {
+      const Eigen::Vector3d& p = vp.position_enu_m;
+      if (p.x() + c.robot.half_extents_m().x() > 1.95 && p.z() > 2.6) out.push_back(p);
+    }
+    return out;
+  };
+  std::vector<Viewpoint> stepped;
+  generate_viewpoints(m, esdf, box, c, stepped);
+  for (const Eigen::Vector3d& p : over_the_block(stepped)) ADD_FAILURE() << "the step found " << p.transpose();
+  c.boundary_layer_refine_m = 0.005;
+  std::vector<Viewpoint> refined;
+  generate_viewpoints(m, esdf, box, c, refined);
+  const std::vector<Eigen::Vector3d> found = over_the_block(refined);
+  ASSERT_FALSE(found.empty()) << "the window holds a layer point";
+  const double limit = 3.0 + 0.5 * kFine - c.delta_min_m;
+  for (const Eigen::Vector3d& p : found) {
+    EXPECT_EQ(map::box_collision(m, p, c.robot), map::CollisionStatus::kFree) << p.transpose();
+    EXPECT_GE(esdf.sample(p).distance_m, c.delta_min_m) << p.transpose();
+    EXPECT_LE(p.z(), limit + 1e-6) << p.transpose();
+    EXPECT_GE(p.z(), limit - c.boundary_layer_refine_m - 1e-6) << p.transpose();
+  }
+}
+
 TEST(GviViewpoints, TheStaggeredCeilingLayerAddsPointsAtTheCellCentresAtTheLayersHeight) {
   map::VoxelMap m = make_map(room_config(kRes));
   paint_world(m, room_world());

@@ -1,6 +1,10 @@
 #include "sim/ground_truth.hpp"
 
+#include <cmath>
 #include <fstream>
+#include <numbers>
+
+#include <Eigen/Geometry>
 
 #include <gtest/gtest.h>
 
@@ -86,6 +90,73 @@ TEST(Inspectable, RespectsTheHeightCapAndDeltaMax) {
   EXPECT_GT(r.inspectable_share(), 0.3);
   EXPECT_LT(r.inspectable_share(), 0.9);  // the ceiling (3 m up) is out of reach
   EXPECT_EQ(r.true_coverage(), 0.0);      // nothing flown yet
+}
+
+TEST(Inspectable, EveryWitnessHoldsTheTurnedBoxClearWithTheCameraOnItsMount) {
+  World w(test::empty_box_yaml());
+  Scenario sc = w.scenario;
+  sc.vehicle.box_size_m = {0.5, 0.3, 0.24};  // oblong: a heading's box is not the one a quarter turn on
+  const WitnessSearch search(sc, *w.scene, *w.collision);
+  const CameraModel camera(sc.camera);
+  const double clearance = sc.ground_truth.pose_clearance_m;
+  const Eigen::Vector3d half = 0.5 * sc.vehicle.box_size_m;
+  OrientedBox any_heading;  // the box at every heading: not clear near a wall, where only some headings fit
+  any_heading.half_size = Eigen::Vector3d(half.head<2>().norm(), half.head<2>().norm(), half.z());
+  std::size_t witnesses = 0;
+  std::size_t turned_only = 0;  // witnesses at poses where some heading's box would touch
+  const auto& samples = w.samples.samples();
+  for (std::size_t i = 0; i < samples.size(); i += 37) {
+    const SurfaceSample& s = samples[i];
+    const Eigen::Vector3d q = (s.position_m + kSurfaceOffsetM * s.normal).cast<double>();
+    search.for_each_witness(s, [&](const Witness& wit) {
+      ++witnesses;
+      EXPECT_TRUE(std::isfinite(wit.yaw_rad));
+      const double steps = wit.yaw_rad / (sc.ground_truth.pose_yaw_step_deg * std::numbers::pi / 180.0);
+      EXPECT_NEAR(steps, std::round(steps), 1e-9) << "a heading of the 15° set";
+      const Eigen::Matrix3d r = Eigen::AngleAxisd(wit.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      OrientedBox box;
+      box.centre = wit.body_m;
+      box.axes = r;
+      box.half_size = half;
+      EXPECT_GE(w.collision->nearest(box, clearance).distance_m, clearance) << wit.body_m.transpose();
+      any_heading.centre = wit.body_m;
+      if (w.collision->nearest(any_heading, clearance).distance_m < clearance) ++turned_only;
+      // The camera as the simulator puts it (the body pose composed with the mount).
+      Pose body;
+      body.position = wit.body_m;
+      body.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(wit.yaw_rad, Eigen::Vector3d::UnitZ()));
+      const Pose cam = body.compose(camera.body_to_camera);
+      EXPECT_LT((wit.camera_m - cam.position).norm(), 1e-9);
+      const Eigen::Vector3d d = q - cam.position;
+      EXPECT_LE(d.norm(), sc.mission.delta_max_m + 1e-9);
+      EXPECT_TRUE(camera.in_frustum(cam.orientation.toRotationMatrix().transpose() * d));
+      EXPECT_FALSE(w.scene->occluded(wit.camera_m.cast<float>(), d.normalized().cast<float>(),
+                                     static_cast<float>(d.norm()) - 0.001f));
+      return witnesses % 5 != 0;  // a few per sample
+    });
+  }
+  EXPECT_GT(witnesses, 500U);
+  EXPECT_GT(turned_only, 0U) << "some witnesses stand where only some headings fit";
+
+  // The definition before session 13: the yaw free, the box axis-aligned, the camera at the body origin.
+  World legacy(test::empty_box_yaml("ground_truth: {pose_yaw_step_deg: 0}\n"));
+  const WitnessSearch old(legacy.scenario, *legacy.scene, *legacy.collision);
+  std::size_t legacy_witnesses = 0;
+  for (std::size_t i = 0; i < legacy.samples.size() && legacy_witnesses < 100; i += 37) {
+    old.for_each_witness(legacy.samples.samples()[i], [&](const Witness& wit) {
+      ++legacy_witnesses;
+      EXPECT_TRUE(std::isnan(wit.yaw_rad));
+      EXPECT_EQ(wit.camera_m, wit.body_m);
+      return false;
+    });
+  }
+  EXPECT_EQ(legacy_witnesses, 100U);
+}
+
+TEST(Inspectable, AYawStepBelowFiveDegreesIsRefused) {
+  auto s = parse_scenario(test::empty_box_yaml("ground_truth: {pose_yaw_step_deg: 2}\n"), "test.yaml");
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("pose_yaw_step_deg"), std::string::npos) << s.error().message;
 }
 
 TEST(Inspectable, IsCachedByContentAndSurvivesACorruptCache) {
