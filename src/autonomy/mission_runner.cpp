@@ -971,6 +971,7 @@ mission::Event MissionRunner::inspect() {
   map::SurfaceFilter vc;
   if (!h_.scenario().mission.inspect_floor) {
     vc.exclude_z_band(prior.min_m.z() - 10.0, prior.min_m.z() + 1.5 * h_.map().grid().resolution_m());
+    vc.keep_risers(config_.gvi_keep_risers);
   }
   // Where GVI plans again when the robot's spot does not serve: the compartment's middle, under the cap.
   const auto centre = [&]() {

@@ -87,6 +87,11 @@ struct MissionConfig {
   /// (session 10, docs/mission.md) 2 flies each of sim18 and exp1–exp3 4–7 % faster than session 9's build, with
   /// every closest approach ≥ 0.052 m.
   double gvi_lateral_accel_mps2 = 2.0;
+  /// V_C for GVI keeps the floor band's voxels with structure standing on them (map::SurfaceFilter::keep_risers):
+  /// the floor plate is not inspected (mission.inspect_floor false), the roots of the floor's longitudinals, webs and
+  /// brackets are. Session 13, one pass of K1 each: sim18 94.25 → 94.74 %, exp1 88.49 → 91.19 %, exp3 90.10 →
+  /// 91.03 %, for 2–11 s more flight (docs/planning.md).
+  bool gvi_keep_risers = true;
   /// GuidanceConfig::max_accel_mps2 on GVI flights: the reference's acceleration and braking along the path
   /// (fed forward). A GVI leg is ≈ 0.7 m between corners, so it never reaches cruise speed and this, not the
   /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). Measured at 2 (session 7, sim18 at

@@ -201,11 +201,12 @@ inline void use_mission_gvi_guidance(sitl::Harness& h) {
 }
 
 /// V_C in the robot's map: every occupied voxel but the floor's (mission.inspect_floor false), the floor being
-/// where the blueprint puts it.
+/// where the blueprint puts it, with what stands on it kept as the mission keeps it (MissionConfig::gvi_keep_risers).
 inline map::SurfaceFilter vc_filter(const sitl::Harness& h, const map::Aabb& prior) {
   map::SurfaceFilter f;
   if (!h.scenario().mission.inspect_floor) {
     f.exclude_z_band(prior.min_m.z() - 10.0, prior.min_m.z() + 1.5 * h.map().grid().resolution_m());
+    f.keep_risers(autonomy::MissionConfig{}.gvi_keep_risers);  // as the mission plans
   }
   return f;
 }

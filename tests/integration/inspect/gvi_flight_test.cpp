@@ -59,15 +59,15 @@ TEST(GviFlight, Sim18CompartmentIsCoveredWithinDeltaMaxWithoutCollision) {
   print(harness, "K1", r);
   expect_clean_passes(r);
   EXPECT_GT(r.final_coverage().inspectable_m2, 30.0);  // the compartment's walls, ceiling and structure
-  // Issue 7 asks for ≥ 99 % within ≤ 45 s of flight; measured with the mission's GVI guidance (corner arcs,
-  // session 6): 91.6 % after the first pass, 92.7 % after the residual pass, 212.7 s of flight (sharp corners:
-  // 92.9 %, 264.2 s; docs/planning.md "GVI: measured" has the analysis of both gaps). These bounds guard what is
-  // achieved.
+  // Issue 7 asks for ≥ 99 % within ≤ 45 s of flight; measured with the mission's GVI settings (session 13: the
+  // ceiling layer's narrow windows, the floor's risers): 95.3 % after the first pass, 96.2 % after the residual pass,
+  // 233.3 s of flight (session 6: 91.6 %, 92.7 %, 212.7 s; docs/planning.md "GVI: measured" has the analysis of
+  // both gaps). These bounds guard what is achieved.
   ASSERT_EQ(r.passes.size(), 2U);
   EXPECT_GT(r.passes[1].after.ratio(), r.passes[0].after.ratio());        // the residual pass adds coverage
   EXPECT_LT(r.passes[1].stats.selected, r.passes[0].stats.selected / 2);  // ... planning only the residual
-  EXPECT_GE(r.final_coverage().ratio(), 0.92);
-  EXPECT_LE(r.flight_s(), 235.0);
+  EXPECT_GE(r.final_coverage().ratio(), 0.95);
+  EXPECT_LE(r.flight_s(), 245.0);
 }
 
 // exp1 under the trials' 3 m height cap, in a 5 m tall compartment. The ground truth's inspectable set is made
@@ -114,10 +114,11 @@ TEST(GviFlight, Exp1CompartmentUnderA3mCapCoversWhatTheCapAllows) {
   expect_clean_passes(r);
   for (const Pass& p : r.passes) EXPECT_LE(p.max_waypoint_z_m, 3.0);
   EXPECT_GT(r.final_coverage().inspectable_m2, 40.0);
-  // Measured 88.5 % in one pass, 156.6 s of flight with the mission's GVI guidance (session 13; the ground truth now
-  // counts what the camera on its mount, 0.12 m forward, reaches under the cap: session 12's planner measured 90.2 %
-  // under the old definition, 88.7 % under this one; docs/planning.md); the issue asks ≥ 99 %.
-  EXPECT_GE(r.final_coverage().ratio(), 0.88);
+  // Measured 91.2 % in one pass, 167.4 s of flight with the mission's GVI guidance and V_C (session 13: the floor's
+  // risers kept; 88.5 % without them. The ground truth now counts what the camera on its mount, 0.12 m forward,
+  // reaches under the cap: session 12's planner measured 90.2 % under the old definition, 88.7 % under this one;
+  // docs/planning.md); the issue asks ≥ 99 %.
+  EXPECT_GE(r.final_coverage().ratio(), 0.90);
   EXPECT_LE(r.flight_s(), 182.0);
 }
 
