@@ -162,7 +162,8 @@ VeStatus VolumetricExplorer::iterate(map::VoxelMap& map, const VeRequest& reques
   graph_.clear();
   table_.clear();  // built from this iteration's map in build_graph()
   const Eigen::Vector3d start = request.robot_pose_world.position;
-  if (!start.allFinite() || !request.compartment_world.valid() || std::isnan(request.max_height_m)) {
+  if (!start.allFinite() || !request.compartment_world.valid() || std::isnan(request.max_height_m) ||
+      !std::isfinite(request.min_gain_m3)) {
     return VeStatus::kInvalidRequest;
   }
   map::CollisionStatus at_start = map::box_collision(map, start, robot_);
@@ -187,7 +188,8 @@ VeStatus VolumetricExplorer::iterate(map::VoxelMap& map, const VeRequest& reques
   if (built != VeStatus::kPath) return built;
   tree_.run(graph_, 0);
   compute_gains(map);
-  const double min_gain_voxels = config_.min_gain_m3 / voxel_volume_m3_;
+  const double min_gain_m3 = request.min_gain_m3 < 0.0 ? config_.min_gain_m3 : request.min_gain_m3;
+  const double min_gain_voxels = min_gain_m3 / voxel_volume_m3_;
   if (!(stats_.max_vertex_gain_voxels > min_gain_voxels)) return VeStatus::kExplored;
   score_paths(request);
   if (stats_.best_vertex == kNoVertex) {

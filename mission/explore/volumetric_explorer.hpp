@@ -95,6 +95,9 @@ struct VeRequest {
   /// Current exploration direction (e.g. the direction of the last path flown); zero = none (Z = 0).
   Eigen::Vector3d exploration_direction_world = Eigen::Vector3d::Zero();
   std::uint64_t iteration = 0;  ///< seeds the sampler together with VeConfig::seed
+  /// Γ_VE,min of this request as a volume (m³): < 0 (the default) takes VeConfig::min_gain_m3. The mission
+  /// lowers it for its first look inside a compartment its neighbours' scans have mostly mapped already.
+  double min_gain_m3 = -1.0;
 };
 
 enum class VeStatus : std::uint8_t {

@@ -33,6 +33,9 @@ Status validate(const GuidanceConfig& c) {
   if (!positive(c.max_yaw_rate_radps)) return Error{"guidance.max_yaw_rate_radps must be > 0"};
   if (!positive(c.max_lead_m)) return Error{"guidance.max_lead_m must be > 0"};
   if (!std::isfinite(c.max_lag_m) || c.max_lag_m < 0.0) return Error{"guidance.max_lag_m must be >= 0"};
+  if (!std::isfinite(c.cross_track_gain_per_s) || c.cross_track_gain_per_s < 0.0) {
+    return Error{"guidance.cross_track_gain_per_s must be >= 0"};
+  }
   if (!positive(c.arrival_tolerance_m)) return Error{"guidance.arrival_tolerance_m must be > 0"};
   if (!positive(c.yaw_tolerance_rad)) return Error{"guidance.yaw_tolerance_rad must be > 0"};
   if (c.max_waypoints < 2) return Error{"guidance.max_waypoints must be >= 2"};
@@ -383,6 +386,11 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
   const double speed = k * v;
   sp.position_enu_m = ref.position;
   sp.velocity_enu_mps = ref.tangent * speed;
+  if (config_.cross_track_gain_per_s > 0.0) {
+    Eigen::Vector3d across = ref.position - vehicle_pose_enu.position;
+    across -= ref.tangent * ref.tangent.dot(across);
+    sp.velocity_enu_mps += config_.cross_track_gain_per_s * across;
+  }
   sp.acceleration_enu_mps2 = ref.tangent * (k * accel_mps2) + ref.curvature * (speed * speed);
   sp.yaw_rad = yaw_rad_;
   sp.yaw_rate_radps = yaw_rate();

@@ -58,6 +58,11 @@ struct GuidanceConfig {
   /// √(a·R)/k on the path parameter and k·v in space on the arc, a step down by k where the arc begins and up
   /// where it ends (k = 0.79 for a right angle, 0.18 for 166°), which the vehicle overshoots.
   bool arc_speed_in_space = true;
+  /// >= 0 (1/s): the vehicle's offset across the path, fed forward as velocity towards the path at this rate
+  /// (0 = off). The autopilot's position loop adds its own gain (PX4's MPC_XY_P 0.95/s), so the offset across is
+  /// corrected at their sum and along the path as before. For the flights that need centimetres (a manhole's
+  /// through path); the lateral wander in the simulator's disturbance is ≈ 1/(gain · MPC_XY_VEL_P_ACC).
+  double cross_track_gain_per_s = 0.0;
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
   double yaw_tolerance_rad = 0.08;    ///< > 0: a stop's yaw counts as reached within this
   std::size_t max_waypoints = 8192;   ///< > 0: capacity of the path storage (set_path refuses longer paths)

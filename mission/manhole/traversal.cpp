@@ -194,11 +194,14 @@ AxisError axis_error(const OpeningCandidate& opening, double through_yaw_rad, co
   return e;
 }
 
-bool outside_clearance_budget(const AxisError& e, const TraversalParams& params) {
+bool in_wall_zone(const AxisError& e, const TraversalParams& params) {
   const double half_length = 0.5 * params.robot.length_m;
-  const bool in_check_zone =
-      e.along_m >= -(half_length + params.check_ahead_m) && e.along_m <= half_length + params.clear_behind_m;
-  return in_check_zone && (std::abs(e.lateral_m) > e.lateral_budget_m || std::abs(e.vertical_m) > e.vertical_budget_m);
+  return e.along_m >= -(half_length + params.check_ahead_m) && e.along_m <= half_length + params.clear_behind_m;
+}
+
+bool outside_clearance_budget(const AxisError& e, const TraversalParams& params) {
+  return in_wall_zone(e, params) &&
+         (std::abs(e.lateral_m) > e.lateral_budget_m || std::abs(e.vertical_m) > e.vertical_budget_m);
 }
 
 std::size_t back_out_legs(const Eigen::Vector3d& centre_enu, const Eigen::Vector3d& normal_enu,

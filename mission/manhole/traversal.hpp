@@ -115,8 +115,10 @@ struct AxisError {
 AxisError axis_error(const OpeningCandidate& opening, double through_yaw_rad, const Pose& robot_enu,
                      const TraversalParams& params);
 
-/// The through phase's rule: the robot is in the wall's zone (from check_ahead_m before its front reaches the
-/// wall until its rear is clear_behind_m past it) and off the axis by more than the clearance budget.
+/// The robot is in the wall's zone: from check_ahead_m before its front reaches the wall until its rear is
+/// clear_behind_m past it.
+bool in_wall_zone(const AxisError& error, const TraversalParams& params);
+/// The through phase's rule: in the wall's zone and off the axis by more than the clearance budget.
 bool outside_clearance_budget(const AxisError& error, const TraversalParams& params);
 
 class ManholeTraversal {

@@ -139,6 +139,7 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
     }
   }
   r->compartment_seconds_.assign(r->priors_.size(), 0.0);
+  r->looked_inside_.assign(r->priors_.size(), 0);
   r->home_ = harness.pose().position;
   const auto start = r->compartment_containing(r->home_);
   if (!start) return Error{"mission: the start position is in no compartment of the blueprint"};
@@ -729,10 +730,12 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
       return false;
     }
     emit("manhole_flown",
-         fmt("through the known manhole into %s, re-detected, max tracking error %.3f m", ids_[into].c_str(),
-             max_tracking_error_m),
-         fmt("\"into\":\"%s\",\"redetected\":true,\"max_tracking_error_m\":%.4f", ids_[into].c_str(),
-             max_tracking_error_m));
+         fmt("through the known manhole into %s, re-detected, max tracking error %.3f m, in the wall's zone "
+             "up to %.3f m off the axis across and %.3f m up",
+             ids_[into].c_str(), max_tracking_error_m, through_offset_m_[0], through_offset_m_[1]),
+         fmt("\"into\":\"%s\",\"redetected\":true,\"max_tracking_error_m\":%.4f,\"max_lateral_m\":%.4f,"
+             "\"max_vertical_m\":%.4f",
+             ids_[into].c_str(), max_tracking_error_m, through_offset_m_[0], through_offset_m_[1]));
     return true;
   };
   mission::TraversalParams budget = config_.traversal;
@@ -764,8 +767,13 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   // once more at the first traversal's speed, then as the first time.
   const double through_yaw = w.back().yaw_rad;
   mission::AxisError off;
+  through_offset_m_ = {0.0, 0.0};
   const sitl::FlightMonitor monitor = [&](TimeNs, const Pose& pose) {
     off = mission::axis_error(axis, through_yaw, pose, budget);
+    if (mission::in_wall_zone(off, budget)) {
+      through_offset_m_[0] = std::max(through_offset_m_[0], std::abs(off.lateral_m));
+      through_offset_m_[1] = std::max(through_offset_m_[1], std::abs(off.vertical_m));
+    }
     return !mission::outside_clearance_budget(off, budget);
   };
   const char* ids_from = ids_[passage.from].c_str();
@@ -774,7 +782,7 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   for (int attempt = 0; attempt < 2; ++attempt) {
     const mission::Path align = single_stop(w.front().position_enu, w.front().yaw_rad, 0.3);
     if (h_.fly(align, seconds_to_ns(10.0)).outcome != sitl::FlightOutcome::kCompleted) return false;
-    r = h_.fly(to_path(attempt == 0 ? w : slow), seconds_to_ns(config_.traverse_timeout_s), monitor);
+    r = fly_through(to_path(attempt == 0 ? w : slow), seconds_to_ns(config_.traverse_timeout_s), monitor);
     if (r.outcome != sitl::FlightOutcome::kAborted) break;
     emit("known_manhole_aborted",
          fmt("%s-%s, attempt %d: %.3f m across and %.3f m up off the known axis (budget %.3f / %.3f m); backing out",
@@ -791,7 +799,8 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
     back.push_back({here, through_yaw, config_.traversal.back_out_speed_mps});
     for (std::size_t k = 0; k < n_legs; ++k)
       back.push_back({legs[k], through_yaw, config_.traversal.back_out_speed_mps});
-    if (h_.fly(to_path(back), seconds_to_ns(config_.traverse_timeout_s)).outcome != sitl::FlightOutcome::kCompleted) {
+    if (fly_through(to_path(back), seconds_to_ns(config_.traverse_timeout_s)).outcome !=
+        sitl::FlightOutcome::kCompleted) {
       break;
     }
   }
@@ -804,8 +813,11 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   }
   physical_ = reverse ? passage.from : passage.to;
   global_->add_position(h_.map(), h_.pose().position);
-  emit("manhole_flown", fmt("through the known manhole into %s", ids_[physical_].c_str()),
-       fmt("\"into\":\"%s\"", ids_[physical_].c_str()));
+  emit("manhole_flown",
+       fmt("through the known manhole into %s, in the wall's zone up to %.3f m off the axis across and %.3f m up",
+           ids_[physical_].c_str(), through_offset_m_[0], through_offset_m_[1]),
+       fmt("\"into\":\"%s\",\"max_lateral_m\":%.4f,\"max_vertical_m\":%.4f", ids_[physical_].c_str(),
+           through_offset_m_[0], through_offset_m_[1]));
   return true;
 }
 
@@ -911,6 +923,8 @@ mission::Event MissionRunner::explore() {
   std::uint32_t no_sample = 0;
   mission::VeStatus last = mission::VeStatus::kInvalidRequest;
   std::uint32_t iterations = 0;
+  const bool first_look = looked_inside_[c] == 0;
+  looked_inside_[c] = 1;
   for (; iterations < config_.ve_max_iterations; ++iterations) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     if (ns_to_seconds(h_.now_ns() - start_ns) > config_.ve_max_seconds) break;
@@ -921,6 +935,9 @@ mission::Event MissionRunner::explore() {
     request.max_height_m = max_height_m_;
     request.exploration_direction_world = direction;
     request.iteration = ve_iteration_++;
+    if (first_look && iterations == 0 && std::isfinite(config_.ve_first_look_min_gain_m3)) {
+      request.min_gain_m3 = config_.ve_first_look_min_gain_m3;
+    }
     last = explorer_->iterate(h_.map(), request);
     if (!global_->has_home()) global_->add_position(h_.map(), h_.pose().position);
     if (last == mission::VeStatus::kExplored) break;
@@ -949,11 +966,14 @@ mission::Event MissionRunner::explore() {
   }
   compartment_seconds_[c] += ns_to_seconds(h_.now_ns() - start_ns);
   const bool explored = last == mission::VeStatus::kExplored;
+  // The last iteration's largest Γ_VE, as a volume: what "explored" was judged on (VeConfig::min_gain_m3).
+  const double res = h_.map().grid().resolution_m();
+  const double last_gain_m3 = explorer_->stats().max_vertex_gain_voxels * res * res * res;
   emit(explored ? "explored" : "explore_stalled",
-       fmt("%s: %s after %u iterations, %.1f s", ids_[c].c_str(), mission::to_string(last), iterations,
-           ns_to_seconds(h_.now_ns() - start_ns)),
-       fmt("\"compartment\":\"%s\",\"status\":\"%s\",\"iterations\":%u,\"seconds\":%.2f", ids_[c].c_str(),
-           mission::to_string(last), iterations, ns_to_seconds(h_.now_ns() - start_ns)));
+       fmt("%s: %s after %u iterations, %.1f s (largest gain %.3f m3)", ids_[c].c_str(), mission::to_string(last),
+           iterations, ns_to_seconds(h_.now_ns() - start_ns), last_gain_m3),
+       fmt("\"compartment\":\"%s\",\"status\":\"%s\",\"iterations\":%u,\"seconds\":%.2f,\"max_gain_m3\":%.4f",
+           ids_[c].c_str(), mission::to_string(last), iterations, ns_to_seconds(h_.now_ns() - start_ns), last_gain_m3));
   return explored ? mission::Event::kExplored : mission::Event::kExploreStalled;
 }
 
@@ -1243,10 +1263,24 @@ mission::Event MissionRunner::traverse_manhole() {
   passage.to = target;
   passages_.push_back(std::move(passage));
   emit("manhole_traversed",
-       fmt("%s -> %s, max tracking error %.3f m", ids_[from].c_str(), ids_[target].c_str(), max_tracking_error_m),
-       fmt("\"from\":\"%s\",\"to\":\"%s\",\"max_tracking_error_m\":%.4f", ids_[from].c_str(), ids_[target].c_str(),
-           max_tracking_error_m));
+       fmt("%s -> %s, max tracking error %.3f m, in the wall's zone up to %.3f m off the axis across and %.3f m up",
+           ids_[from].c_str(), ids_[target].c_str(), max_tracking_error_m, through_offset_m_[0], through_offset_m_[1]),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"max_tracking_error_m\":%.4f,\"max_lateral_m\":%.4f,\"max_vertical_m\":%.4f",
+           ids_[from].c_str(), ids_[target].c_str(), max_tracking_error_m, through_offset_m_[0], through_offset_m_[1]));
   return mission::Event::kTraversed;
+}
+
+sitl::FlightResult MissionRunner::fly_through(std::span<const mission::Waypoint> path, TimeNs timeout_ns,
+                                              const sitl::FlightMonitor& monitor) {
+  const mission::GuidanceConfig own = h_.guidance();
+  mission::GuidanceConfig precise = own;
+  precise.cross_track_gain_per_s = config_.traverse_cross_track_gain_per_s;
+  if (Status g = h_.set_guidance(precise); !g.ok()) {
+    emit("guidance_config_refused", "manhole cross-track gain: " + g.error().message);
+  }
+  const sitl::FlightResult r = h_.fly(path, timeout_ns, monitor);
+  (void)h_.set_guidance(own);  // the config it had: valid
+  return r;
 }
 
 mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate& opening, std::size_t from,
@@ -1262,7 +1296,7 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
              ids_[from].c_str(), ids_[target].c_str(), what, mission::to_string(t.abort_reason()),
              t.last_error().lateral_m, t.last_error().vertical_m));
     const auto back = t.back_out_path();
-    if (!back.empty()) h_.fly(to_path(back), seconds_to_ns(config_.traverse_timeout_s));
+    if (!back.empty()) fly_through(to_path(back), seconds_to_ns(config_.traverse_timeout_s));
     return mission::Event::kTraversalAborted;
   };
   if (t.phase() == mission::TraversalPhase::kAborted) return aborted("begin");
@@ -1295,11 +1329,16 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
   if (t.phase() != mission::TraversalPhase::kThrough) return aborted("align");
   // Through, with the clearance budget checked on every guidance tick.
   through.assign(t.through_path().begin(), t.through_path().end());
-  const sitl::FlightMonitor monitor = [&t](TimeNs now, const Pose& pose) {
+  through_offset_m_ = {0.0, 0.0};
+  const sitl::FlightMonitor monitor = [&](TimeNs now, const Pose& pose) {
     const mission::TraversalPhase phase = t.update(now, pose);
+    if (mission::in_wall_zone(t.last_error(), config_.traversal)) {
+      through_offset_m_[0] = std::max(through_offset_m_[0], std::abs(t.last_error().lateral_m));
+      through_offset_m_[1] = std::max(through_offset_m_[1], std::abs(t.last_error().vertical_m));
+    }
     return phase == mission::TraversalPhase::kThrough || phase == mission::TraversalPhase::kDone;
   };
-  const sitl::FlightResult r = h_.fly(to_path(through), seconds_to_ns(config_.traverse_timeout_s), monitor);
+  const sitl::FlightResult r = fly_through(to_path(through), seconds_to_ns(config_.traverse_timeout_s), monitor);
   if (r.outcome == sitl::FlightOutcome::kCollision) {
     emit("collision", fmt("in the manhole %s -> %s", ids_[from].c_str(), ids_[target].c_str()));
     return mission::Event::kTraversalAborted;
@@ -1358,6 +1397,7 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   step_clears_ = step_clears;
   passages_ = std::move(passages);
   compartment_seconds_ = std::move(compartment_seconds);
+  for (std::size_t c = 0; c < priors_.size(); ++c) looked_inside_[c] = compartment_seconds_[c] > 0.0 ? 1 : 0;
   sortie_ = sorties;
   flight_ns_ = mission_time_ns;
   restored_ = true;

@@ -52,6 +52,14 @@ struct MissionConfig {
   double ve_max_seconds = 120.0;              ///< simulated time per compartment for VE
   double ve_flight_timeout_s = 30.0;          ///< per VE path
   std::uint32_t ve_max_no_sample_hovers = 3;  ///< hovers (0.5 s) when VE finds no feasible sample
+  /// Γ_VE,min (m³) of VE's first iteration in a compartment (its first look inside, once per run; a later
+  /// sortie's return to a compartment explored before keeps ve.min_gain_m3); < 0 = ve.min_gain_m3.
+  /// A compartment its neighbours' scans have mostly mapped through the manholes can look explored on entry
+  /// while its webs and bays still hide part of its surface, and GVI then plans on that map: sim18 K11 showed
+  /// 0.092 m³ on entry (Γ_VE,min 0.1), was planned on 20186 coverable voxels (its neighbours on 23000–25000)
+  /// and reached 87.6 % (the others 92.7–95.6 %). One VE flight from inside (≈ 2.5 s) maps it; every first
+  /// entry in sim18 but that one showed far more than 0.1 m³ anyway.
+  double ve_first_look_min_gain_m3 = 0.02;
 
   /// Robot, camera, δ_max, the cap and the speed come from the harness; then, unless `gvi_as_given`,
   /// mission::with_mission_settings() (docs/planning.md, GVI "Parameters").
@@ -124,6 +132,9 @@ struct MissionConfig {
   mission::ManholeDetectorParams detector;
   mission::ManholeTrackerParams tracker;
   mission::TraversalParams traversal;
+  /// Guidance's cross_track_gain_per_s on a manhole's through path and the back-out from it (first time and
+  /// known axis); every other flight keeps guidance's own (0).
+  double traverse_cross_track_gain_per_s = 1.0;
   double view_distance_m = 1.75;  ///< viewing point in front of the expected wall
   double view_height_m = 1.2;     ///< above the compartment's prior floor (capped)
   double detect_seconds = 2.0;    ///< hover per viewing point while the detector confirms
@@ -327,6 +338,9 @@ class MissionRunner {
   /// opening re-confirmed from there, alignment on the refined axis, the slow centred path through with the
   /// clearance budget on every tick; on an abort the robot backs out. Fills `through` and `opening_out` (the
   /// refined opening) and returns kTraversed with the robot in `to`, else kTraversalAborted.
+  /// h_.fly with guidance's cross-track gain (MissionConfig::traverse_cross_track_gain_per_s) for this flight only.
+  sitl::FlightResult fly_through(std::span<const mission::Waypoint> path, TimeNs timeout_ns,
+                                 const sitl::FlightMonitor& monitor = {});
   mission::Event traverse_detected(const mission::OpeningCandidate& opening, std::size_t from, std::size_t to,
                                    std::vector<mission::TraversalWaypoint>& through,
                                    mission::OpeningCandidate& opening_out, double& max_tracking_error_m);
@@ -391,6 +405,11 @@ class MissionRunner {
   std::vector<std::uint8_t> neighbours_reopened_;
   std::size_t reopened_ = 0;  ///< compartments reopened (progress_score counts them as the give-up they undid)
   std::vector<double> compartment_seconds_;
+  /// [c]: VE has run in compartment c (its first look done: MissionConfig::ve_first_look_min_gain_m3). A resumed
+  /// run takes every compartment with time spent in it as looked into.
+  std::vector<std::uint8_t> looked_inside_;
+  /// The last through flight's largest |offset| from the manhole's axis, across and up (m), for its event.
+  std::array<double, 2> through_offset_m_{};
   std::vector<double> graph_m_, straight_m_;  // next_query()'s answers
   std::size_t physical_ = 0;                  ///< the compartment the robot is in
   double max_height_m_ = 0.0;

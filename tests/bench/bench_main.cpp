@@ -1,6 +1,8 @@
 // ballast-bench: runs one benchmark suite and prints JSON lines (see bench_registry.hpp).
 #include <algorithm>
+#include <exception>
 #include <iostream>
+#include <stdexcept>
 
 #include "bench/bench_registry.hpp"
 
@@ -43,7 +45,15 @@ int main(int argc, char** argv) {
     return 0;
   }
   for (const auto& s : ballast::bench::suites()) {
-    if (s.name == first) return s.run(std::vector<std::string>(argv + 2, argv + argc));
+    if (s.name != first) continue;
+    try {
+      return s.run(std::vector<std::string>(argv + 2, argv + argc));
+    } catch (const std::invalid_argument& e) {  // std::stod and friends on an argument that is not a number
+      std::cerr << "ballast-bench " << first << ": an argument is not a number (" << e.what() << "; try --help)\n";
+    } catch (const std::out_of_range& e) {
+      std::cerr << "ballast-bench " << first << ": an argument is out of range (" << e.what() << "; try --help)\n";
+    }
+    return 2;
   }
   std::cerr << "ballast-bench: unknown suite or option '" << first << "' (try --help)\n";
   return 2;

@@ -81,11 +81,21 @@ int fail(const std::string& message) {
   return 1;
 }
 
+constexpr const char* kUsage = "--scenario NAME --compartment ID --resolution M --repeat N --threads N";
+
 int run_gvi_bench(const std::vector<std::string>& args) {
   Options o;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
+    if (a == "--help" || a == "-h") {
+      std::cout
+          << "ballast-bench gvi [" << kUsage
+          << "]\n"
+             "  plans GVI (Algorithm 1) on one explored compartment and prints a gvi_plan JSON line: viewpoints,\n"
+             "  selected, path_m, ms, and nn_path_m (the nearest-neighbour order of the same selection)\n";
+      return 0;
+    }
     if (a == "--scenario" && has_value) {
       o.scenario = args[++i];
     } else if (a == "--compartment" && has_value) {
@@ -97,8 +107,7 @@ int run_gvi_bench(const std::vector<std::string>& args) {
     } else if (a == "--threads" && has_value) {
       o.threads = std::clamp(std::stoi(args[++i]), 1, 16);
     } else {
-      return fail("unknown or incomplete argument '" + a +
-                  "' (use --scenario NAME --compartment ID --resolution M --repeat N --threads N)");
+      return fail("unknown or incomplete argument '" + a + "' (use " + kUsage + ")");
     }
   }
 

@@ -85,6 +85,8 @@ const Variant kVariants[] = {
        c.robot.size_m.y() = side;
      }},
     {"grid_0.25", "mission on a 0.25 m grid", [](mission::GviConfig& c) { c.grid_spacing_m = 0.25; }},
+    {"faces", "mission with gains by voxel face (gains_by_face)",
+     [](mission::GviConfig& c) { c.gains_by_face = true; }},
     {"rounded", "mission with corners rounded 0.1 m back (2 passes) where 0.2 m beyond is free, 0.6 rad/s caps",
      [](mission::GviConfig& c) { rounded(c, 0.1, 2, 0.2, 0.6); }},
     {"no_boundary", "mission without the boundary layers", [](mission::GviConfig& c) { c.boundary_layers = false; }},
@@ -227,6 +229,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double corner_blend = mission::GuidanceConfig{}.corner_blend_m;
   double blend_tolerance = mission::GuidanceConfig{}.corner_blend_tolerance_m;
   double max_lag = mission::GuidanceConfig{}.max_lag_m;
+  double cross_track_gain = mission::GuidanceConfig{}.cross_track_gain_per_s;
   double speed = 0.0;           // 0: the scenario's nominal speed
   double height_margin = -1.0;  // < 0: the mission's (the robot box's whole margin above and below)
   bool arc_in_space = mission::GuidanceConfig{}.arc_speed_in_space;
@@ -242,9 +245,24 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     }
     return v;
   };
+  static const std::string kUsage =
+      "--scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K --max-accel A "
+      "--lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --cross-track-gain K --speed V "
+      "--height-margin M --arc-speed space|parameter --variant NAME";
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "ballast-bench gvi_flight [%s]\n"
+          "  surveys one compartment, plans GVI on the robot's map per variant (--variant, repeatable; all\n"
+          "  when none), flies each in the lockstep simulator and prints a gvi_flight JSON line per variant\n"
+          "  (coverage of the ground truth's inspectable V_C, flight_s, path_m, closest_m, ...).\n"
+          "  BALLAST_GVI_WITNESS=1 also prints where the ground truth sees each missed sample from.\nVariants:\n",
+          kUsage.c_str());
+      for (const Variant& v : kVariants) std::printf("  %-22s %s\n", v.name, v.summary);
+      return 0;
+    }
     if (a == "--scenario" && has_value) {
       scenario_name = args[++i];
     } else if (a == "--compartment" && has_value) {
@@ -277,14 +295,12 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       speed = number(a, args[++i]);
     } else if (a == "--max-lag" && has_value) {
       max_lag = number(a, args[++i]);
+    } else if (a == "--cross-track-gain" && has_value) {
+      cross_track_gain = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
-      return fail("unknown or incomplete argument '" + a +
-                  "' (use --scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K "
-                  "--max-accel A --lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --speed V "
-                  "--height-margin M --arc-speed "
-                  "space|parameter --variant NAME)");
+      return fail("unknown or incomplete argument '" + a + "' (use " + kUsage + ")");
     }
   }
   if (!bad_value.empty()) return fail(bad_value);
@@ -322,6 +338,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     guidance.corner_blend_m = corner_blend;
     guidance.corner_blend_tolerance_m = blend_tolerance;
     guidance.max_lag_m = max_lag;
+    guidance.cross_track_gain_per_s = cross_track_gain;
     if (speed > 0.0) guidance.nominal_speed_mps = speed;
     guidance.arc_speed_in_space = arc_in_space;
     if (Status g = harness.set_guidance(guidance); !g.ok()) return fail(g.error().message);
@@ -357,13 +374,14 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
                     "\"mean_cross_m\":%.3f,\"closest_m\":%.3f,\"arcs_widened\":%u,\"relocated\":%d,"
                     "\"corner_sharpness\":%.1f,"
                     "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f,\"max_"
-                    "lag\":%.2f,\"arc_speed\":\"%s\"}",
+                    "lag\":%.2f,\"cross_track_gain\":%.2f,\"arc_speed\":\"%s\"}",
                     scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
                     flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
                     pass.flight_model_s, pass.tsp_flight_model_s, max_track_m, max_cross_m,
                     pass.flight.mean_cross_track_m, harness.simulator().min_clearance_m(), pass.stats.arcs_widened,
                     pass.stats.relocation.swapped + pass.stats.relocation.dropped, corner_sharpness, max_accel,
-                    lateral_accel, corner_blend, blend_tolerance, max_lag, arc_in_space ? "space" : "parameter");
+                    lateral_accel, corner_blend, blend_tolerance, max_lag, cross_track_gain,
+                    arc_in_space ? "space" : "parameter");
       std::cout << line << "\n" << std::flush;
     }
   }

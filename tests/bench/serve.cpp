@@ -31,13 +31,20 @@ double thread_cpu_s() {
 int run(const std::vector<std::string>& args) {
   double seconds = 3.0;
   std::string name = "sim18";
-  for (std::size_t i = 0; i + 1 < args.size(); i += 2) {
-    if (args[i] == "--seconds") {
-      seconds = std::stod(args[i + 1]);
-    } else if (args[i] == "--scenario") {
-      name = args[i + 1];
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const bool has_value = i + 1 < args.size();
+    if (args[i] == "--help" || args[i] == "-h") {
+      std::cout << "ballast-bench serve [--seconds S] [--scenario NAME|FILE]\n"
+                   "  runs ballast-sim serve's loop (every wire) for S simulated seconds and prints its speed against\n"
+                   "  real time\n";
+      return 0;
+    }
+    if (args[i] == "--seconds" && has_value) {
+      seconds = std::stod(args[++i]);
+    } else if (args[i] == "--scenario" && has_value) {
+      name = args[++i];
     } else {
-      std::cerr << "serve: unknown option " << args[i] << "\n";
+      std::cerr << "ballast-bench serve: unknown or incomplete option '" << args[i] << "' (try --help)\n";
       return 2;
     }
   }

@@ -65,6 +65,13 @@ int run_tsp_bench(const std::vector<std::string>& args) {
   double budget_scale = 1.0;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const bool has_value = i + 1 < args.size();
+    if (args[i] == "--help" || args[i] == "-h") {
+      std::cout
+          << "ballast-bench tsp [--seed S] [--only NAME] [--budget-scale F]\n"
+             "  solves every TSPLIB instance in ../shared/data/tsplib (or one, --only) and prints a tsp JSON line\n"
+             "  per instance against its published optimum (OPTIMA.txt)\n";
+      return 0;
+    }
     if (args[i] == "--seed" && has_value) {
       seed = std::stoull(args[++i]);
     } else if (args[i] == "--only" && has_value) {

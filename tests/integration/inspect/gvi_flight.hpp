@@ -103,6 +103,9 @@ inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t comp
 /// classes). The best class over the witnesses counts.
 struct WitnessBreakdown {
   std::array<std::array<double, 5>, 3> area_m2{};
+  /// Of the map-ray-hidden area, by the nearest blocking voxel over the witnesses: its Chebyshev distance to the
+  /// target voxel 1, 2, 3 or more.
+  std::array<double, 3> hidden_by_blocker_m2{};
 };
 
 inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t compartment, const map::RobotBox& robot) {
@@ -133,6 +136,7 @@ inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t co
       if (map.occupancy(target) == map::Occupancy::kOccupied) k = map.view_distance_m(target) <= delta_max ? 2 : 1;
     }
     int best = 0;
+    std::int32_t nearest_blocker = std::numeric_limits<std::int32_t>::max();
     search.for_each_witness(s, [&](const sim::Witness& w) {
       int cls = 1;
       if (map::box_collision(map, w.body_m, robot) == map::CollisionStatus::kFree) {
@@ -145,6 +149,11 @@ inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t co
             const map::VoxelIndex li = map.grid().linear(v);
             if (map.occupancy(li) != map::Occupancy::kOccupied) return true;
             reached = li == target;
+            if (!reached) {
+              const std::int32_t d = std::max(
+                  {std::abs(v.x - target_cell.x), std::abs(v.y - target_cell.y), std::abs(v.z - target_cell.z)});
+              nearest_blocker = std::min(nearest_blocker, d);
+            }
             return false;
           });
         }
@@ -156,6 +165,10 @@ inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t co
       return best < 4;
     });
     out.area_m2[k][static_cast<std::size_t>(best)] += static_cast<double>(s.area_m2);
+    if (best == 3 && k > 0) {
+      out.hidden_by_blocker_m2[static_cast<std::size_t>(std::min(nearest_blocker, 3) - 1)] +=
+          static_cast<double>(s.area_m2);
+    }
   }
   return out;
 }
@@ -394,6 +407,10 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
             "reachable %.3f\n",
             kMap[m], w.area_m2[m][0], w.area_m2[m][1], w.area_m2[m][2], w.area_m2[m][3], w.area_m2[m][4]);
       }
+      std::printf(
+          "[ gvi ]     map ray hidden (occupied), by the nearest blocker's distance in voxels: 1 %.3f, 2 %.3f, "
+          "3+ %.3f\n",
+          w.hidden_by_blocker_m2[0], w.hidden_by_blocker_m2[1], w.hidden_by_blocker_m2[2]);
     }
   }
   std::printf("[ gvi ]   total: %zu passes, path %.1f m, GVI flight %.1f s, coverage %.2f %%, collisions %zu\n",

@@ -34,6 +34,7 @@ class Collect final : public MissionObserver {
     kinds.push_back(e.kind);
     if (e.kind == "flight_failed") failed_flights.push_back(e.json);
     if (e.kind == "manhole_flown") flown.push_back(e.json);
+    if (e.kind == "explored") explored.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode, std::int32_t) override { digest.add(now, pose); }
@@ -44,6 +45,7 @@ class Collect final : public MissionObserver {
   std::vector<std::string> kinds;
   std::vector<std::string> failed_flights;  ///< the JSON fields of each flight_failed event
   std::vector<std::string> flown;           ///< ... and of each manhole_flown event
+  std::vector<std::string> explored;        ///< ... and of each explored event
   TrajectoryDigest digest;
 };
 
@@ -108,6 +110,25 @@ TEST(MissionSitl, AFailedFlightLogsTheRouteItFlew) {
   const std::string body = json.substr(route + 9);
   EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), '[')), waypoints) << json;
   EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), ',')), 3 * waypoints - 1) << json;
+}
+
+TEST(MissionSitl, TheFirstLookInsideACompartmentFliesVeEvenWhereItLooksExplored) {
+  // Γ_VE,min so high that no iteration ever finds more: the compartment looks explored on arrival. The first
+  // look's own minimum (MissionConfig::ve_first_look_min_gain_m3) still flies one VE path from inside; without
+  // it VE flies none. The mission's clock stops it soon after.
+  const sim::Scenario s = load("two_rooms.yaml");
+  MissionConfig config;
+  config.ve.min_gain_m3 = 1e6;
+  config.max_mission_seconds = 15.0;
+  const auto first_explored = [](const Flown& f) {
+    return f.events.explored.empty() ? std::string() : f.events.explored.front();
+  };
+  const Flown looked = fly(s, config);
+  config.ve_first_look_min_gain_m3 = -1.0;
+  const Flown not_looked = fly(s, config);
+  EXPECT_EQ(looked.collisions + not_looked.collisions, 0U);
+  EXPECT_NE(first_explored(looked).find("\"iterations\":1,"), std::string::npos) << first_explored(looked);
+  EXPECT_NE(first_explored(not_looked).find("\"iterations\":0,"), std::string::npos) << first_explored(not_looked);
 }
 
 TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndHome) {

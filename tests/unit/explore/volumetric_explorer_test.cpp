@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -202,6 +203,36 @@ TEST_F(ExploreRoom, AFullyKnownRoomIsExploredWithEveryGainZero) {
   EXPECT_GT(explorer.stats().vertices, 100U);
   EXPECT_EQ(explorer.stats().max_vertex_gain_voxels, 0.0);
   EXPECT_TRUE(explorer.path().empty());
+}
+
+TEST_F(ExploreRoom, ARequestsOwnMinimumGainDecidesExplored) {
+  // One scan from the start: the pillar's shadow is still unknown. The same map and samples (the same iteration
+  // index) are judged against the request's Γ_VE,min when it gives one, against the config's otherwise.
+  const Vector3d start(1.0, 1.75, 1.2);
+  scanner_.scan(map_, world_, start);
+  VeRequest request;
+  request.robot_pose_world = Pose::from_position_yaw(start, 0.0);
+  request.compartment_world = world_.room;
+  VolumetricExplorer by_config = make_explorer(VeConfig{});
+  ASSERT_EQ(by_config.iterate(map_, request), VeStatus::kPath);
+  const double r = map_.grid().resolution_m();
+  const double largest_m3 = by_config.stats().max_vertex_gain_voxels * r * r * r;
+  ASSERT_GT(largest_m3, VeConfig{}.min_gain_m3);
+  request.min_gain_m3 = 1.000001 * largest_m3;
+  EXPECT_EQ(by_config.iterate(map_, request), VeStatus::kExplored);
+  request.min_gain_m3 = 0.5 * largest_m3;
+  EXPECT_EQ(by_config.iterate(map_, request), VeStatus::kPath);
+  VeConfig high;
+  high.min_gain_m3 = 2.0 * largest_m3;
+  VolumetricExplorer by_request = make_explorer(high);
+  request.min_gain_m3 = -1.0;
+  EXPECT_EQ(by_request.iterate(map_, request), VeStatus::kExplored);
+  request.min_gain_m3 = 0.0;
+  EXPECT_EQ(by_request.iterate(map_, request), VeStatus::kPath);
+  request.min_gain_m3 = std::nan("");
+  EXPECT_EQ(by_request.iterate(map_, request), VeStatus::kInvalidRequest);
+  request.min_gain_m3 = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(by_request.iterate(map_, request), VeStatus::kInvalidRequest);
 }
 
 TEST_F(ExploreRoom, RefusesAStartInCollision) {

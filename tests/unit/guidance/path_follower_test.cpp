@@ -75,6 +75,63 @@ TEST(PathFollower, FliesAStraightLineAtTheNominalSpeedAndStopsAtTheEnd) {
   EXPECT_LT((v.pose.position - Eigen::Vector3d(10, 0, 1)).norm(), config.arrival_tolerance_m);
 }
 
+TEST(PathFollower, ACrossTrackGainFeedsTheOffsetAcrossThePathForwardAndLeavesTheSpeedAlongIt) {
+  // A straight path along x from (0, 0, 1); the vehicle is set beside it, 0.1 m across and 0.05 m up, each step.
+  const auto velocity_beside = [](double gain) {
+    GuidanceConfig config;
+    config.cross_track_gain_per_s = gain;
+    PathFollower f(config);
+    Pose pose;
+    pose.position = {0, 0, 1};
+    EXPECT_TRUE(f.set_path(Path{at(10, 0)}, pose).ok());
+    GuidanceSetpoint sp;
+    for (TimeNs t = 0; t <= 3 * kNsPerS; t += 20 * kNsPerMs) {
+      sp = f.update(t, pose);
+      pose.position = sp.position_enu_m + Eigen::Vector3d(0.0, 0.1, 0.05);
+    }
+    return sp.velocity_enu_mps;
+  };
+  const Eigen::Vector3d plain = velocity_beside(0.0);
+  const Eigen::Vector3d stiff = velocity_beside(1.5);
+  EXPECT_NEAR(plain.x(), 1.0, 1e-9);  // at cruise after 3 s
+  EXPECT_NEAR(plain.y(), 0.0, 1e-12);
+  EXPECT_NEAR(plain.z(), 0.0, 1e-12);
+  EXPECT_NEAR(stiff.x(), plain.x(), 1e-9);  // along: as without
+  EXPECT_NEAR(stiff.y(), -0.15, 1e-9);      // across: 1.5/s × 0.1 m back towards the path
+  EXPECT_NEAR(stiff.z(), -0.075, 1e-9);
+
+  GuidanceConfig bad;
+  bad.cross_track_gain_per_s = -0.1;
+  EXPECT_FALSE(validate(bad).ok());
+  bad.cross_track_gain_per_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(validate(bad).ok());
+}
+
+TEST(PathFollower, ACrossTrackGainHoldsAVehicleInASteadyCrossWindCloserToThePath) {
+  // The test vehicle tracks its setpoint at 4/s; a steady push of 0.2 m/s across leaves it ≈ 0.2/4 m beside the
+  // path without the gain and ≈ 0.2/(4 + 2) m with 2/s.
+  const auto offset_in_wind = [](double gain) {
+    GuidanceConfig config;
+    config.cross_track_gain_per_s = gain;
+    PathFollower f(config);
+    Vehicle v;
+    v.pose.position = {0, 0, 1};
+    EXPECT_TRUE(f.set_path(Path{at(20, 0)}, v.pose).ok());
+    double offset = 0.0;
+    for (TimeNs t = 0; t <= 12 * kNsPerS; t += 20 * kNsPerMs) {
+      const GuidanceSetpoint sp = f.update(t, v.pose);
+      v.step(sp, 0.02);
+      v.pose.position.y() += 0.2 * 0.02;
+      if (t >= 8 * kNsPerS) offset = std::max(offset, std::abs(v.pose.position.y()));
+    }
+    return offset;
+  };
+  const double plain = offset_in_wind(0.0);
+  const double stiff = offset_in_wind(2.0);
+  EXPECT_NEAR(plain, 0.05, 0.005);
+  EXPECT_NEAR(stiff, 0.2 / 6.0, 0.005);
+}
+
 TEST(PathFollower, StopsAtARightAngleCornerAndSlowsForAShallowOne) {
   GuidanceConfig config;
   PathFollower f(config);

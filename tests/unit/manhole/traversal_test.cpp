@@ -301,6 +301,9 @@ TEST(ClearanceBudget, AKnownAxisFlownEitherWayIsCheckedOnlyInTheWallsZone) {
   EXPECT_FALSE(outside_clearance_budget(axis_error(o, yaw, on_axis(o, -1.5, 0.3), p), p))
       << "well in front of the wall: not yet in its zone";
   EXPECT_FALSE(outside_clearance_budget(axis_error(o, yaw, on_axis(o, 0.6, 0.3), p), p)) << "through and clear";
+  EXPECT_TRUE(in_wall_zone(centred, p));
+  EXPECT_FALSE(in_wall_zone(axis_error(o, yaw, on_axis(o, -1.5), p), p));
+  EXPECT_FALSE(in_wall_zone(axis_error(o, yaw, on_axis(o, 0.6), p), p));
   // Backwards (the way home): the opening's normal reversed, the heading turned round. A pose 0.2 m on the
   // far side is 0.2 m in front of the wall in that direction, and 0.09 m across is out of the budget there too.
   OpeningCandidate back = o;
