@@ -133,8 +133,11 @@ struct MissionConfig {
   mission::ManholeTrackerParams tracker;
   mission::TraversalParams traversal;
   /// Guidance's cross_track_gain_per_s on a manhole's through path and the back-out from it (first time and
-  /// known axis); every other flight keeps guidance's own (0).
-  double traverse_cross_track_gain_per_s = 1.0;
+  /// known axis); every other flight keeps guidance's own (0). odd_tank (0.5 m manholes, 0.025 m budget a side),
+  /// session 14: 0 → 1 → 2 /s, traversal aborts 4 → 1 → 0, the flights' largest offset across 0.033 → 0.027 →
+  /// 0.021 m on average. With PX4's default MPC_XY_P 0.95 and MPC_XY_VEL_P_ACC 1.8 the loop across is then damped
+  /// at ζ ≈ 0.4 (0.6 alone): check it in the hardware-in-the-loop tests before flying the board with it.
+  double traverse_cross_track_gain_per_s = 2.0;
   double view_distance_m = 1.75;  ///< viewing point in front of the expected wall
   double view_height_m = 1.2;     ///< above the compartment's prior floor (capped)
   double detect_seconds = 2.0;    ///< hover per viewing point while the detector confirms
