@@ -66,7 +66,7 @@ struct VeConfig {
   // ── volume gain ──
   double gain_margin_m = 0.3;            ///< ≥ 0: gain counts unknown voxels in the prior inflated by this
   double gain_cluster_radius_m = 0.5;    ///< ≥ 0: vertices this close to an evaluated vertex share its gain
-  double min_gain_m3 = 0.1;              ///< ≥ 0: Γ_VE,min as a volume; "explored" when no vertex has more
+  double min_gain_m3 = 0.05;             ///< ≥ 0: Γ_VE,min as a volume; "explored" when no vertex has more
   std::size_t max_gain_voxels = 200000;  ///< > 0: capacity of the unique-voxel set of one gain query
   // ── exploration gain Λ_VE ──
   double zeta = 0.1;         ///< ≥ 0: weight of the direction similarity Z (GBPlanner aerial: 0.1)

@@ -61,7 +61,7 @@ struct GuidanceConfig {
   /// >= 0 (1/s): the vehicle's offset across the path, fed forward as velocity towards the path at this rate
   /// (0 = off). The autopilot's position loop adds its own gain (PX4's MPC_XY_P 0.95/s), so the offset across is
   /// corrected at their sum and along the path as before. For the flights that need centimetres (a manhole's
-  /// through path); the lateral wander in the simulator's disturbance is ≈ 1/(gain · MPC_XY_VEL_P_ACC).
+  /// through path): a steady push leaves an offset ∝ 1/((MPC_XY_P + this) · MPC_XY_VEL_P_ACC).
   double cross_track_gain_per_s = 0.0;
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
   double yaw_tolerance_rad = 0.08;    ///< > 0: a stop's yaw counts as reached within this
