@@ -923,8 +923,9 @@ mission::Event MissionRunner::explore() {
   std::uint32_t no_sample = 0;
   mission::VeStatus last = mission::VeStatus::kInvalidRequest;
   std::uint32_t iterations = 0;
-  const bool first_look = looked_inside_[c] == 0;
-  looked_inside_[c] = 1;
+  // The first look lasts until VE has judged this compartment once (a path to fly, or explored), so a hover for
+  // want of a sample or a battery reserve before any iteration does not use it up.
+  bool first_look = looked_inside_[c] == 0;
   for (; iterations < config_.ve_max_iterations; ++iterations) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     if (ns_to_seconds(h_.now_ns() - start_ns) > config_.ve_max_seconds) break;
@@ -935,10 +936,14 @@ mission::Event MissionRunner::explore() {
     request.max_height_m = max_height_m_;
     request.exploration_direction_world = direction;
     request.iteration = ve_iteration_++;
-    if (first_look && iterations == 0 && std::isfinite(config_.ve_first_look_min_gain_m3)) {
+    if (first_look && std::isfinite(config_.ve_first_look_min_gain_m3)) {
       request.min_gain_m3 = config_.ve_first_look_min_gain_m3;
     }
     last = explorer_->iterate(h_.map(), request);
+    if (last == mission::VeStatus::kPath || last == mission::VeStatus::kExplored) {
+      first_look = false;
+      looked_inside_[c] = 1;
+    }
     if (!global_->has_home()) global_->add_position(h_.map(), h_.pose().position);
     if (last == mission::VeStatus::kExplored) break;
     if (last == mission::VeStatus::kNoFeasibleSample && no_sample < config_.ve_max_no_sample_hovers) {

@@ -52,8 +52,9 @@ struct MissionConfig {
   double ve_max_seconds = 120.0;              ///< simulated time per compartment for VE
   double ve_flight_timeout_s = 30.0;          ///< per VE path
   std::uint32_t ve_max_no_sample_hovers = 3;  ///< hovers (0.5 s) when VE finds no feasible sample
-  /// Γ_VE,min (m³) of VE's first iteration in a compartment (its first look inside, once per run; a later
-  /// sortie's return to a compartment explored before keeps ve.min_gain_m3); < 0 = ve.min_gain_m3.
+  /// Γ_VE,min (m³) of VE in a compartment until it has judged it once, a path or explored (its first look
+  /// inside, once per run; a later sortie's return to a compartment explored before keeps ve.min_gain_m3);
+  /// < 0 = ve.min_gain_m3.
   /// A compartment its neighbours' scans have mostly mapped through the manholes can look explored on entry
   /// while its webs and bays still hide part of its surface, and GVI then plans on that map: sim18 K11 showed
   /// 0.092 m³ on entry (Γ_VE,min 0.1), was planned on 20186 coverable voxels (its neighbours on 23000–25000)
@@ -408,8 +409,9 @@ class MissionRunner {
   std::vector<std::uint8_t> neighbours_reopened_;
   std::size_t reopened_ = 0;  ///< compartments reopened (progress_score counts them as the give-up they undid)
   std::vector<double> compartment_seconds_;
-  /// [c]: VE has run in compartment c (its first look done: MissionConfig::ve_first_look_min_gain_m3). A resumed
-  /// run takes every compartment with time spent in it as looked into.
+  /// [c]: VE has judged compartment c once, a path or explored (its first look done:
+  /// MissionConfig::ve_first_look_min_gain_m3). A resumed run takes every compartment with time spent in it as
+  /// looked into.
   std::vector<std::uint8_t> looked_inside_;
   /// The last through flight's largest |offset| from the manhole's axis, across and up (m), for its event.
   std::array<double, 2> through_offset_m_{};

@@ -317,7 +317,9 @@ TEST(PathFollower, EmptyPathHoldsTheCurrentPose) {
 TEST(PathFollower, UpdatesWithoutAllocating) {
   GuidanceConfig blended;
   blended.corner_blend_m = 0.3;
-  for (const GuidanceConfig& config : {GuidanceConfig{}, blended}) {
+  GuidanceConfig stiff;  // a manhole's through flight
+  stiff.cross_track_gain_per_s = 2.0;
+  for (const GuidanceConfig& config : {GuidanceConfig{}, blended, stiff}) {
     PathFollower f(config);
     Vehicle v;
     const Path path{at(3, 0), at(3, 3), at(0, 3)};
