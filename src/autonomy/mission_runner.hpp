@@ -59,7 +59,8 @@ struct MissionConfig {
   /// while its webs and bays still hide part of its surface, and GVI then plans on that map: sim18 K11 showed
   /// 0.092 m³ on entry (Γ_VE,min 0.1), was planned on 20186 coverable voxels (its neighbours on 23000–25000)
   /// and reached 87.6 % (the others 92.7–95.6 %); K18 showed 0.087 m³. One VE flight from inside (≈ 2.5 s)
-  /// maps it: K11 92.3 %.
+  /// maps it: K11 92.3 %. Since ve.min_gain_m3 is 0.05 sim18 flies the same without it: a guard for a compartment
+  /// that shows less on entry.
   double ve_first_look_min_gain_m3 = 0.02;
 
   /// Robot, camera, δ_max, the cap and the speed come from the harness; then, unless `gvi_as_given`,
