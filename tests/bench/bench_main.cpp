@@ -1,6 +1,5 @@
 // ballast-bench: runs one benchmark suite and prints JSON lines (see bench_registry.hpp).
 #include <algorithm>
-#include <exception>
 #include <iostream>
 #include <stdexcept>
 

@@ -104,8 +104,8 @@ inline Coverage compartment_coverage(const sim::Simulator& sim, std::size_t comp
 struct WitnessBreakdown {
   std::array<std::array<double, 5>, 3> area_m2{};
   /// Of the map-ray-hidden area, by the nearest blocking voxel over the witnesses: its Chebyshev distance to the
-  /// target voxel 1, 2, 3 or more.
-  std::array<double, 3> hidden_by_blocker_m2{};
+  /// target voxel 1, 2, 3 or more; [3]: no witness's ray met an occupied voxel (it left the map first).
+  std::array<double, 4> hidden_by_blocker_m2{};
 };
 
 inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t compartment, const map::RobotBox& robot) {
@@ -166,7 +166,8 @@ inline WitnessBreakdown witness_breakdown(const sitl::Harness& h, std::size_t co
     });
     out.area_m2[k][static_cast<std::size_t>(best)] += static_cast<double>(s.area_m2);
     if (best == 3 && k > 0) {
-      out.hidden_by_blocker_m2[static_cast<std::size_t>(std::min(nearest_blocker, 3) - 1)] +=
+      const bool blocked = nearest_blocker != std::numeric_limits<std::int32_t>::max();
+      out.hidden_by_blocker_m2[blocked ? static_cast<std::size_t>(std::min(nearest_blocker, 3) - 1) : 3U] +=
           static_cast<double>(s.area_m2);
     }
   }
@@ -409,8 +410,8 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
       }
       std::printf(
           "[ gvi ]     map ray hidden (occupied), by the nearest blocker's distance in voxels: 1 %.3f, 2 %.3f, "
-          "3+ %.3f\n",
-          w.hidden_by_blocker_m2[0], w.hidden_by_blocker_m2[1], w.hidden_by_blocker_m2[2]);
+          "3+ %.3f, no blocker %.3f\n",
+          w.hidden_by_blocker_m2[0], w.hidden_by_blocker_m2[1], w.hidden_by_blocker_m2[2], w.hidden_by_blocker_m2[3]);
     }
   }
   std::printf("[ gvi ]   total: %zu passes, path %.1f m, GVI flight %.1f s, coverage %.2f %%, collisions %zu\n",
