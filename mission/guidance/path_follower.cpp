@@ -36,6 +36,9 @@ Status validate(const GuidanceConfig& c) {
   if (!std::isfinite(c.cross_track_gain_per_s) || c.cross_track_gain_per_s < 0.0) {
     return Error{"guidance.cross_track_gain_per_s must be >= 0"};
   }
+  if (!std::isfinite(c.stop_accel_mps2) || c.stop_accel_mps2 < 0.0) {
+    return Error{"guidance.stop_accel_mps2 must be >= 0"};
+  }
   if (!positive(c.arrival_tolerance_m)) return Error{"guidance.arrival_tolerance_m must be > 0"};
   if (!positive(c.yaw_tolerance_rad)) return Error{"guidance.yaw_tolerance_rad must be > 0"};
   if (c.max_waypoints < 2) return Error{"guidance.max_waypoints must be >= 2"};
@@ -48,6 +51,7 @@ PathFollower::PathFollower(const GuidanceConfig& config) : config_(config) {
   s_at_.resize(config_.max_waypoints + 1);
   v_limit_.resize(config_.max_waypoints + 1);
   blend_m_.resize(config_.max_waypoints + 1);
+  to_stop_m_.resize(config_.max_waypoints + 1);
 }
 
 namespace {
@@ -200,6 +204,13 @@ Status PathFollower::set_path(std::span<const Waypoint> path, const Pose& vehicl
     v_limit_[i] =
         std::min(v_limit_[i], std::sqrt(v_limit_[i + 1] * v_limit_[i + 1] + 2.0 * config_.max_accel_mps2 * d));
   }
+  // Braking into a stop at stop_accel_mps2 where that is gentler: each limit no more than that braking allows over
+  // the path left to the next stop.
+  to_stop_m_[count_ - 1] = 0.0;
+  for (std::size_t i = count_ - 1; i-- > 0;) {
+    to_stop_m_[i] = v_limit_[i] <= 0.0 ? 0.0 : to_stop_m_[i + 1] + (s_at_[i + 1] - s_at_[i]);
+    if (gentle_stops()) v_limit_[i] = std::min(v_limit_[i], std::sqrt(2.0 * config_.stop_accel_mps2 * to_stop_m_[i]));
+  }
   v_limit_[0] = 0.0;
   segment_ = 0;
   s_m_ = 0.0;
@@ -342,6 +353,10 @@ GuidanceSetpoint PathFollower::update(TimeNs now_ns, const Pose& vehicle_pose_en
     segment_limit = std::min(segment_limit, v_limit_[segment_]);
   }
   double v = std::min({v_mps_ + config_.max_accel_mps2 * dt_s, segment_limit, brake_limit});
+  if (gentle_stops()) {
+    const double to_stop_m = std::max(0.0, s_next + to_stop_m_[next] - s_m_);
+    v = std::min(v, std::sqrt(2.0 * config_.stop_accel_mps2 * to_stop_m));
+  }
   if (tracking_error_m_ > config_.max_lead_m) v = 0.0;  // wait for the vehicle
   const double accel_mps2 =
       dt_s > 0.0 ? std::clamp((v - v_mps_) / dt_s, -config_.max_accel_mps2, config_.max_accel_mps2) : 0.0;

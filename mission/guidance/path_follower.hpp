@@ -63,6 +63,12 @@ struct GuidanceConfig {
   /// corrected at their sum and along the path as before. For the flights that need centimetres (a manhole's
   /// through path): a steady push leaves an offset ∝ 1/((MPC_XY_P + this) · MPC_XY_VEL_P_ACC).
   double cross_track_gain_per_s = 0.0;
+  /// >= 0 (m/s²): the reference brakes into a stop (a waypoint whose limit is 0: a stop, the path's end, a sharp
+  /// corner flown at 0) at no more than this, and at max_accel_mps2 everywhere else (0 = max_accel_mps2 there too).
+  /// The vehicle trails a braking reference and runs past the stop by about its lag; at a stop the planner's box
+  /// is often as close to structure as its margin allows (a turn in place beside a wall), so a flight that may
+  /// accelerate harder between its viewpoints can still come to rest as gently as before.
+  double stop_accel_mps2 = 0.0;
   double arrival_tolerance_m = 0.12;  ///< > 0: a stop (and the end) counts as reached within this distance
   double yaw_tolerance_rad = 0.08;    ///< > 0: a stop's yaw counts as reached within this
   std::size_t max_waypoints = 8192;   ///< > 0: capacity of the path storage (set_path refuses longer paths)
@@ -135,6 +141,10 @@ class PathFollower {
 
  private:
   [[nodiscard]] double speed_limit_at(std::size_t waypoint) const;
+  /// Braking into stops gentler than max_accel_mps2 (GuidanceConfig::stop_accel_mps2).
+  [[nodiscard]] bool gentle_stops() const {
+    return config_.stop_accel_mps2 > 0.0 && config_.stop_accel_mps2 < config_.max_accel_mps2;
+  }
   [[nodiscard]] Eigen::Vector3d point_at(double s_m) const;
   /// The corner arc at waypoint i (its half-width b along the path; 0 = none) for the current path.
   [[nodiscard]] double blend_half_width(std::size_t i) const;
@@ -149,10 +159,11 @@ class PathFollower {
   [[nodiscard]] Reference reference_at(double s_m) const;
 
   GuidanceConfig config_;
-  std::vector<Waypoint> path_;   // capacity max_waypoints
-  std::vector<double> s_at_;     // arc length at each waypoint
-  std::vector<double> v_limit_;  // speed limit at each waypoint after the backward braking pass
-  std::vector<double> blend_m_;  // half-width of the corner arc at each waypoint (0 = a sharp corner)
+  std::vector<Waypoint> path_;     // capacity max_waypoints
+  std::vector<double> s_at_;       // arc length at each waypoint
+  std::vector<double> v_limit_;    // speed limit at each waypoint after the backward braking pass
+  std::vector<double> blend_m_;    // half-width of the corner arc at each waypoint (0 = a sharp corner)
+  std::vector<double> to_stop_m_;  // path length from each waypoint to the next one whose limit is 0
   std::size_t count_ = 0;
   std::size_t segment_ = 0;  // the reference is on [segment_, segment_ + 1]
   double s_m_ = 0.0;

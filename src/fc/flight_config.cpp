@@ -234,6 +234,10 @@ Result<FlightConfig> parse_flight_config(const config::Document& document) {
         g->optional<double>("corner_blend_m", mission::GuidanceConfig{}.corner_blend_m, Range{0.0, 2.0});
     c.guidance.corner_blend_tolerance_m = g->optional<double>(
         "corner_blend_tolerance_m", mission::GuidanceConfig{}.corner_blend_tolerance_m, Range{0.001, 0.5});
+    c.guidance.cross_track_gain_per_s = g->optional<double>(
+        "cross_track_gain_per_s", mission::GuidanceConfig{}.cross_track_gain_per_s, Range{0.0, 10.0});
+    c.guidance.stop_accel_mps2 =
+        g->optional<double>("stop_accel_mps2", mission::GuidanceConfig{}.stop_accel_mps2, Range{0.0, 10.0});
     c.guidance.max_lead_m = g->optional<double>("max_lead_m", 0.6, Range{0.05, 10.0});
     c.guidance.arrival_tolerance_m = g->optional<double>("arrival_tolerance_m", 0.12, Range{0.01, 2.0});
     c.guidance.max_waypoints =

@@ -10,7 +10,8 @@
 //   build/bin/ballast-bench gvi_flight [--scenario sim18] [--compartment K1] [--resolution 0.1]
 //                                      [--columns 512] [--passes 2] [--corner-sharpness 4] [--max-accel 1]
 //                                      [--lateral-accel 1] [--corner-blend 0] [--blend-tolerance 0.02]
-//                                      [--max-lag 0] [--arc-speed space|parameter] [--variant NAME]...
+//                                      [--max-lag 0] [--cross-track-gain 0] [--stop-accel 0]
+//                                      [--max-yaw-rate 0.8] [--arc-speed space|parameter] [--variant NAME]...
 #include "integration/inspect/gvi_flight.hpp"
 
 #include <algorithm>
@@ -230,6 +231,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double blend_tolerance = mission::GuidanceConfig{}.corner_blend_tolerance_m;
   double max_lag = mission::GuidanceConfig{}.max_lag_m;
   double cross_track_gain = mission::GuidanceConfig{}.cross_track_gain_per_s;
+  double max_yaw_rate = 0.0;  // 0: guidance's own, and the plan's legs for the variant's rate
+  double stop_accel = mission::GuidanceConfig{}.stop_accel_mps2;
   double speed = 0.0;           // 0: the scenario's nominal speed
   double height_margin = -1.0;  // < 0: the mission's (the robot box's whole margin above and below)
   bool arc_in_space = mission::GuidanceConfig{}.arc_speed_in_space;
@@ -247,8 +250,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   };
   static const std::string kUsage =
       "--scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K --max-accel A "
-      "--lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --cross-track-gain K --speed V "
-      "--height-margin M --arc-speed space|parameter --variant NAME";
+      "--lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --cross-track-gain K --stop-accel A "
+      "--max-yaw-rate W --speed V --height-margin M --arc-speed space|parameter --variant NAME";
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
@@ -297,6 +300,10 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       max_lag = number(a, args[++i]);
     } else if (a == "--cross-track-gain" && has_value) {
       cross_track_gain = number(a, args[++i]);
+    } else if (a == "--stop-accel" && has_value) {
+      stop_accel = number(a, args[++i]);
+    } else if (a == "--max-yaw-rate" && has_value) {
+      max_yaw_rate = number(a, args[++i]);
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
@@ -339,12 +346,17 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     guidance.corner_blend_tolerance_m = blend_tolerance;
     guidance.max_lag_m = max_lag;
     guidance.cross_track_gain_per_s = cross_track_gain;
+    guidance.stop_accel_mps2 = stop_accel;
+    const double default_yaw_rate = guidance.max_yaw_rate_radps;
+    if (max_yaw_rate > 0.0) guidance.max_yaw_rate_radps = max_yaw_rate;
     if (speed > 0.0) guidance.nominal_speed_mps = speed;
     guidance.arc_speed_in_space = arc_in_space;
     if (Status g = harness.set_guidance(guidance); !g.ok()) return fail(g.error().message);
     mission::GviConfig config = test::gvi::mission_config(harness);
     config.order_guidance = guidance;  // what flies the path (for the variants that refine the order by it)
     v.apply(config);
+    // The plan's legs keep the variant's share of guidance's rate (the mission plans 0.7 for guidance's 0.8).
+    if (max_yaw_rate > 0.0) config.yaw_rate_radps *= max_yaw_rate / default_yaw_rate;
     if (height_margin >= 0.0) {  // the planning box's margin above and below the body, in place of the mission's
       config.robot.size_m.z() = harness.robot_box().size_m.z() + 2.0 * (height_margin - config.robot.margin_m);
     }
@@ -366,22 +378,23 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       max_track_m = std::max(max_track_m, pass.flight.max_tracking_error_m);
       max_cross_m = std::max(max_cross_m, pass.flight.max_cross_track_m);
       char line[1280];
-      std::snprintf(line, sizeof line,
-                    "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
-                    "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
-                    "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
-                    "\"turn_rad\":%.1f,\"model_s\":%.1f,\"tsp_model_s\":%.1f,\"max_track_m\":%.3f,\"max_cross_m\":%.3f,"
-                    "\"mean_cross_m\":%.3f,\"closest_m\":%.3f,\"arcs_widened\":%u,\"relocated\":%d,"
-                    "\"corner_sharpness\":%.1f,"
-                    "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f,\"max_"
-                    "lag\":%.2f,\"cross_track_gain\":%.2f,\"arc_speed\":\"%s\"}",
-                    scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m,
-                    flight_s, pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad,
-                    pass.flight_model_s, pass.tsp_flight_model_s, max_track_m, max_cross_m,
-                    pass.flight.mean_cross_track_m, harness.simulator().min_clearance_m(), pass.stats.arcs_widened,
-                    pass.stats.relocation.swapped + pass.stats.relocation.dropped, corner_sharpness, max_accel,
-                    lateral_accel, corner_blend, blend_tolerance, max_lag, cross_track_gain,
-                    arc_in_space ? "space" : "parameter");
+      std::snprintf(
+          line, sizeof line,
+          "{\"bench\":\"gvi_flight\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"resolution_m\":%.3f,"
+          "\"variant\":\"%s\",\"passes\":%zu,\"selected\":%u,\"stops\":%zu,\"path_m\":%.2f,"
+          "\"flight_s\":%.1f,\"coverage\":%.4f,\"collisions\":%zu,\"plan_ms\":%.0f,\"tsp_cost\":%.1f,"
+          "\"turn_rad\":%.1f,\"model_s\":%.1f,\"tsp_model_s\":%.1f,\"max_track_m\":%.3f,\"max_cross_m\":%.3f,"
+          "\"mean_cross_m\":%.3f,\"closest_m\":%.3f,\"arcs_widened\":%u,\"relocated\":%d,"
+          "\"corner_sharpness\":%.1f,"
+          "\"max_accel\":%.1f,\"lateral_accel\":%.1f,\"corner_blend\":%.2f,\"blend_tolerance\":%.3f,\"max_"
+          "lag\":%.2f,\"cross_track_gain\":%.2f,\"stop_accel\":%.2f,\"max_yaw_rate\":%.2f,\"arc_speed\":\"%s\"}",
+          scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m, flight_s,
+          pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad, pass.flight_model_s,
+          pass.tsp_flight_model_s, max_track_m, max_cross_m, pass.flight.mean_cross_track_m,
+          harness.simulator().min_clearance_m(), pass.stats.arcs_widened,
+          pass.stats.relocation.swapped + pass.stats.relocation.dropped, corner_sharpness, max_accel, lateral_accel,
+          corner_blend, blend_tolerance, max_lag, cross_track_gain, stop_accel, guidance.max_yaw_rate_radps,
+          arc_in_space ? "space" : "parameter");
       std::cout << line << "\n" << std::flush;
     }
   }

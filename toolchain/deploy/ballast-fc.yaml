@@ -83,6 +83,11 @@ guidance:
   # planners' margin (docs/mission.md, session 10).
   corner_blend_m: 0.3
   corner_blend_tolerance_m: 0.04
+  # The vehicle's offset across the path fed forward as velocity back onto it (1/s; PX4's MPC_XY_P adds its own).
+  # 0 = off. The mission's manhole through flights and GVI flights use 2: check the damping in HIL first.
+  cross_track_gain_per_s: 0.0
+  # Braking into a stop (a waypoint the path must halt at) at no more than this (m/s²); 0 = max_accel_mps2.
+  stop_accel_mps2: 0.0
   max_waypoints: 8192
 
 # path_file: /var/lib/ballast/path.yaml   # waypoints: [{position_enu_m: [x, y, z], yaw_rad, stop, dwell_s}]

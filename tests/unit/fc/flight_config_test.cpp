@@ -79,6 +79,22 @@ TEST(FlightConfig, InstalledDefaultIsValidAndSchedulesEveryEnabledTask) {
   EXPECT_DOUBLE_EQ(c->guidance.corner_blend_tolerance_m, 0.04);
 }
 
+TEST(FlightConfig, ReadsTheGuidanceCrossTrackGainAndStopBraking) {
+  auto c = parse(base_config() +
+                 "guidance:\n  max_accel_mps2: 2.0\n  cross_track_gain_per_s: 2.0\n  stop_accel_mps2: 1.0\n");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_DOUBLE_EQ(c->guidance.max_accel_mps2, 2.0);
+  EXPECT_DOUBLE_EQ(c->guidance.cross_track_gain_per_s, 2.0);
+  EXPECT_DOUBLE_EQ(c->guidance.stop_accel_mps2, 1.0);
+  auto off = parse(base_config() + "guidance:\n  nominal_speed_mps: 1.0\n");
+  ASSERT_TRUE(off.ok()) << off.error().message;
+  EXPECT_DOUBLE_EQ(off->guidance.cross_track_gain_per_s, 0.0);  // off unless asked for
+  EXPECT_DOUBLE_EQ(off->guidance.stop_accel_mps2, 0.0);
+  auto bad = parse(base_config() + "guidance:\n  stop_accel_mps2: -1\n");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_THAT(bad.error().message, HasSubstr("guidance.stop_accel_mps2"));
+}
+
 TEST(FlightConfig, ReadsTheUdpAutopilotAndTheMount) {
   auto c = parse(replace(base_config(), "  lidar_port: 0\n",
                          "  lidar_port: 0\n  body_to_lidar: {translation_m: [0.1, 0, 0.2], rpy_deg: [0, 0, 90]}\n"));

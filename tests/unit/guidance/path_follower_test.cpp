@@ -132,6 +132,109 @@ TEST(PathFollower, ACrossTrackGainHoldsAVehicleInASteadyCrossWindCloserToThePath
   EXPECT_NEAR(stiff, 0.2 / 6.0, 0.005);
 }
 
+// The reference's acceleration along its direction of travel, as fed forward, while it moves at ≥ 0.1 m/s (its last
+// step onto a stop drops the last few cm/s at once, whatever the limit; 0 while it holds there).
+double along_path_accel(const GuidanceSetpoint& sp) {
+  const double speed = sp.velocity_enu_mps.norm();
+  return speed >= 0.1 ? sp.acceleration_enu_mps2.dot(sp.velocity_enu_mps / speed) : 0.0;
+}
+
+TEST(PathFollower, StopsAreBrakedIntoAtTheStopAccelerationAndEverythingElseAtTheFullOne) {
+  // A straight run to a stop at (4, 0), on through a fly-through 30° corner at (7, 0) to the end at (9, 1.2),
+  // flown with the reference's own setpoints as the vehicle (the reference's speed profile alone).
+  struct Profile {
+    double max_accel = 0.0;                // largest speed gain per second
+    double brake_into_stop = 0.0;          // hardest braking within 1.5 m before the stop
+    double brake_elsewhere = 0.0;          // hardest braking anywhere else
+    double speed_at_stop_minus_0_2 = 0.0;  // the reference's speed 0.2 m before the stop
+    TimeNs duration_ns = 0;
+  };
+  const auto profile = [](double stop_accel) {
+    GuidanceConfig config;
+    config.max_accel_mps2 = 2.0;
+    config.stop_accel_mps2 = stop_accel;
+    config.corner_sharpness = 0.0;  // the 30° corner flown at full speed: the braking there is the end's
+    PathFollower f(config);
+    Pose pose;
+    pose.position = {0, 0, 1};
+    Waypoint stop = at(4, 0);
+    stop.stop = true;
+    EXPECT_TRUE(f.set_path(Path{stop, at(7, 0), at(9, 1.2)}, pose).ok());
+    Profile p;
+    constexpr TimeNs kStep = 10 * kNsPerMs;
+    for (TimeNs t = 0; t <= 30 * kNsPerS && !f.finished(); t += kStep) {
+      const GuidanceSetpoint sp = f.update(t, pose);
+      const double speed = sp.velocity_enu_mps.norm();
+      const double change = along_path_accel(sp);
+      const double x = sp.position_enu_m.x();
+      p.max_accel = std::max(p.max_accel, change);
+      if (x > 2.5 && x < 4.0 && std::abs(sp.position_enu_m.y()) < 1e-9) {
+        p.brake_into_stop = std::max(p.brake_into_stop, -change);
+      } else if (x > 4.0) {
+        p.brake_elsewhere = std::max(p.brake_elsewhere, -change);
+      }
+      if (x <= 3.8) p.speed_at_stop_minus_0_2 = speed;
+      pose.position = sp.position_enu_m;
+      pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(sp.yaw_rad, Eigen::Vector3d::UnitZ()));
+      p.duration_ns = t;
+    }
+    EXPECT_TRUE(f.finished());
+    return p;
+  };
+  const Profile full = profile(0.0);
+  const Profile gentle = profile(1.0);
+  EXPECT_NEAR(full.max_accel, 2.0, 1e-6);
+  EXPECT_NEAR(gentle.max_accel, 2.0, 1e-6);  // still accelerates at the full 2 m/s²
+  EXPECT_GT(full.brake_into_stop, 1.5);      // brakes into the stop at 2 m/s²
+  EXPECT_LE(gentle.brake_into_stop, 1.05);   // the 10 ms steps brake up to 3 % past the limit
+  EXPECT_GT(gentle.brake_into_stop, 0.9);
+  // Braking for the path's end, after the stop, is into a stop too; a stop_accel at or above max_accel changes
+  // nothing.
+  EXPECT_LE(gentle.brake_elsewhere, 1.05);
+  EXPECT_GT(full.brake_elsewhere, 1.5);
+  // 0.2 m before the stop: √(2 · a · 0.2) at most.
+  EXPECT_LE(gentle.speed_at_stop_minus_0_2, std::sqrt(2.0 * 1.0 * 0.2) + 0.03);
+  EXPECT_GT(full.speed_at_stop_minus_0_2, std::sqrt(2.0 * 1.0 * 0.2) + 0.1);
+  EXPECT_GT(gentle.duration_ns, full.duration_ns);
+  const Profile same = profile(2.0);
+  EXPECT_EQ(same.duration_ns, full.duration_ns);
+  EXPECT_DOUBLE_EQ(same.brake_into_stop, full.brake_into_stop);
+
+  GuidanceConfig bad;
+  bad.stop_accel_mps2 = -0.5;
+  const Status negative = validate(bad);
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.error().message.find("stop_accel_mps2"), std::string::npos);
+  bad.stop_accel_mps2 = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(validate(bad).ok());
+}
+
+TEST(PathFollower, GentleStopsBrakeOnlyForStopsNotForASlowCornerBetween) {
+  // A sharp-ruled corner flown slowly (not a stop) at (3, 0), the end at (3, 3): the braking into the corner is at
+  // the full 2 m/s², into the end at 1 m/s².
+  GuidanceConfig config;
+  config.max_accel_mps2 = 2.0;
+  config.stop_accel_mps2 = 1.0;
+  config.corner_sharpness = 1.0;  // 60°: cos = 0.5 → the corner at 0.5 m/s
+  PathFollower f(config);
+  Pose pose;
+  pose.position = {0, 0, 1};
+  ASSERT_TRUE(f.set_path(Path{at(3, 0), at(3 + 1.5, 1.5 * std::sqrt(3.0))}, pose).ok());
+  double brake_before_corner = 0.0;
+  double brake_after_corner = 0.0;
+  for (TimeNs t = 0; t <= 30 * kNsPerS && !f.finished(); t += 10 * kNsPerMs) {
+    const GuidanceSetpoint sp = f.update(t, pose);
+    double& brake = sp.position_enu_m.y() < 1e-9 ? brake_before_corner : brake_after_corner;  // up to the corner
+    brake = std::max(brake, -along_path_accel(sp));
+    pose.position = sp.position_enu_m;
+    pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(sp.yaw_rad, Eigen::Vector3d::UnitZ()));
+  }
+  ASSERT_TRUE(f.finished());
+  EXPECT_GT(brake_before_corner, 1.5);
+  EXPECT_LE(brake_after_corner, 1.05);
+  EXPECT_GT(brake_after_corner, 0.9);
+}
+
 TEST(PathFollower, StopsAtARightAngleCornerAndSlowsForAShallowOne) {
   GuidanceConfig config;
   PathFollower f(config);
@@ -319,7 +422,11 @@ TEST(PathFollower, UpdatesWithoutAllocating) {
   blended.corner_blend_m = 0.3;
   GuidanceConfig stiff;  // a manhole's through flight
   stiff.cross_track_gain_per_s = 2.0;
-  for (const GuidanceConfig& config : {GuidanceConfig{}, blended, stiff}) {
+  GuidanceConfig gvi = blended;  // a GVI flight: braking into stops gentler than elsewhere
+  gvi.max_accel_mps2 = 2.0;
+  gvi.stop_accel_mps2 = 1.0;
+  gvi.cross_track_gain_per_s = 2.0;
+  for (const GuidanceConfig& config : {GuidanceConfig{}, blended, stiff, gvi}) {
     PathFollower f(config);
     Vehicle v;
     const Path path{at(3, 0), at(3, 3), at(0, 3)};
