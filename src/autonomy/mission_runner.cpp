@@ -97,6 +97,8 @@ mission::GuidanceConfig gvi_guidance(mission::GuidanceConfig base, const Mission
   base.corner_blend_tolerance_m = c.gvi_corner_blend_tolerance_m;
   base.max_lateral_accel_mps2 = c.gvi_lateral_accel_mps2;
   if (c.gvi_max_accel_mps2 > 0.0) base.max_accel_mps2 = c.gvi_max_accel_mps2;
+  base.cross_track_gain_per_s = c.gvi_cross_track_gain_per_s;
+  base.stop_accel_mps2 = c.gvi_stop_accel_mps2;
   base.max_lag_m = c.gvi_max_lag_m;
   base.arc_speed_in_space = c.gvi_arc_speed_in_space;
   return base;

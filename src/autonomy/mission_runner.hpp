@@ -104,12 +104,23 @@ struct MissionConfig {
   bool gvi_keep_risers = true;
   /// GuidanceConfig::max_accel_mps2 on GVI flights: the reference's acceleration and braking along the path
   /// (fed forward). A GVI leg is ≈ 0.7 m between corners, so it never reaches cruise speed and this, not the
-  /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). Measured at 2 (session 7, sim18 at
-  /// 0.1 m): a GVI flight touched a web frame in K10 at 0.74 m/s (docs/mission.md). Again at 2 in session 10 on
-  /// the arcs at their speed in space: 5–8 % less mission time than without, but GVI flights passed 0.025 m
-  /// (exp1) and 0.037 m (exp2) from stiffeners and the largest cross-track in the bench grew 0.101 → 0.138 m, so
-  /// it stays off.
-  double gvi_max_accel_mps2 = 0.0;
+  /// speed, sets most of the flight's time. 0 = guidance's own (1 m/s²). At 2 alone it was refused twice: a GVI
+  /// flight touched a web frame (session 7), and GVI flights passed 0.025 m (exp1) and 0.037 m (exp2) from
+  /// stiffeners with the bench's largest cross-track 0.101 → 0.138 m (session 10). Adopted in session 15 with the
+  /// two fields below, which hold the vehicle closer to its path than 1 m/s² without them did (docs/mission.md,
+  /// session 15): the five missions 3–9 % shorter, every closest approach in GVI 0.065–0.096 m (0.041–0.069 m
+  /// before).
+  double gvi_max_accel_mps2 = 2.0;
+  /// GuidanceConfig::cross_track_gain_per_s on GVI flights (the vehicle's offset across the path fed forward as
+  /// velocity back onto it; as on the manholes' through paths). 0 = guidance's own (none). sim18 K1 at 2 m/s²
+  /// (the gvi_flight bench): the largest offset across 0.078 → 0.061 m. The same HIL caveat as
+  /// traverse_cross_track_gain_per_s.
+  double gvi_cross_track_gain_per_s = 2.0;
+  /// GuidanceConfig::stop_accel_mps2 on GVI flights: braking into a stop at no more than this. 0 = guidance's own
+  /// (max_accel). A GVI path's stops are where a turn is made in place, often with the turning box as close to a
+  /// wall as its margin allows; braked at 2 m/s² the vehicle ran 0.03 m past one and its corner passed 0.024 m
+  /// from the plate (odd_tank, session 15; 0.073 m closest in GVI with this at 1).
+  double gvi_stop_accel_mps2 = 1.0;
   /// GuidanceConfig::max_lag_m on GVI flights: the reference moves on no further than this ahead of the vehicle
   /// along the path, so a vehicle trailing it does not cut inside the tour's corner arcs. 0 = off (measured: it
   /// takes the lag out of guidance's tracking error but not the vehicle's distance from its path).

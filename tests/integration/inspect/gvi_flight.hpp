@@ -196,21 +196,17 @@ inline mission::GviConfig mission_config(const sitl::Harness& h) {
   c.robot = h.robot_box();
   c.body_to_camera = h.body_to_camera();
   c.nominal_speed_mps = m.nominal_speed_mps;
-  return mission::with_mission_settings(c, h.map().grid().resolution_m());
+  c = mission::with_mission_settings(c, h.map().grid().resolution_m());
+  // The tour is refined for the guidance the mission flies it with (MissionRunner::create does the same; applied
+  // to the harness's guidance, which use_mission_gvi_guidance may have set already: the same fields, the same result).
+  c.order_guidance = autonomy::gvi_guidance(h.guidance(), autonomy::MissionConfig{});
+  return c;
 }
 
-/// Guidance as the mission flies GVI paths (autonomy::MissionConfig's gvi_corner_blend_m,
-/// gvi_corner_blend_tolerance_m, gvi_lateral_accel_mps2, gvi_max_lag_m, gvi_arc_speed_in_space), for the flights
-/// that follow: call after the survey.
+/// Guidance as the mission flies GVI paths (autonomy::gvi_guidance with MissionConfig's gvi_… fields: corner arcs,
+/// accelerations, cross-track gain, braking into stops), for the flights that follow: call after the survey.
 inline void use_mission_gvi_guidance(sitl::Harness& h) {
-  const autonomy::MissionConfig m;
-  mission::GuidanceConfig g = h.guidance();
-  g.corner_blend_m = m.gvi_corner_blend_m;
-  g.corner_blend_tolerance_m = m.gvi_corner_blend_tolerance_m;
-  g.max_lateral_accel_mps2 = m.gvi_lateral_accel_mps2;
-  g.max_lag_m = m.gvi_max_lag_m;
-  g.arc_speed_in_space = m.gvi_arc_speed_in_space;
-  const Status s = h.set_guidance(g);
+  const Status s = h.set_guidance(autonomy::gvi_guidance(h.guidance(), autonomy::MissionConfig{}));
   if (!s.ok()) std::fprintf(stderr, "[ gvi ] mission guidance refused: %s\n", s.error().message.c_str());
 }
 

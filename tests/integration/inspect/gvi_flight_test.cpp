@@ -59,15 +59,16 @@ TEST(GviFlight, Sim18CompartmentIsCoveredWithinDeltaMaxWithoutCollision) {
   print(harness, "K1", r);
   expect_clean_passes(r);
   EXPECT_GT(r.final_coverage().inspectable_m2, 30.0);  // the compartment's walls, ceiling and structure
-  // Issue 7 asks for ≥ 99 % within ≤ 45 s of flight; measured with the mission's GVI settings (session 13: the
-  // ceiling layer's narrow windows, the floor's risers): 95.3 % after the first pass, 96.2 % after the residual pass,
-  // 233.3 s of flight (session 6: 91.6 %, 92.7 %, 212.7 s; docs/planning.md "GVI: measured" has the analysis of
-  // both gaps). These bounds guard what is achieved.
+  // Issue 7 asks for ≥ 99 % within ≤ 45 s of flight; measured with the mission's GVI settings and guidance (session
+  // 15: 2 m/s² along the path with the cross-track gain and gentle stops): 94.97 % after the first pass, 96.18 %
+  // after the residual pass, 194.4 s of flight (session 13, at 1 m/s²: 95.3 %, 96.2 %, 233.3 s; session 6: 91.6 %,
+  // 92.7 %, 212.7 s; docs/planning.md "GVI: measured" has the analysis of both gaps). These bounds guard what is
+  // achieved.
   ASSERT_EQ(r.passes.size(), 2U);
   EXPECT_GT(r.passes[1].after.ratio(), r.passes[0].after.ratio());        // the residual pass adds coverage
   EXPECT_LT(r.passes[1].stats.selected, r.passes[0].stats.selected / 2);  // ... planning only the residual
   EXPECT_GE(r.final_coverage().ratio(), 0.95);
-  EXPECT_LE(r.flight_s(), 245.0);
+  EXPECT_LE(r.flight_s(), 215.0);
 }
 
 // exp1 under the trials' 3 m height cap, in a 5 m tall compartment. The ground truth's inspectable set is made
@@ -106,20 +107,21 @@ TEST(GviFlight, Exp1CompartmentUnderA3mCapCoversWhatTheCapAllows) {
 
   // K1 is x 0…5.5, y 0…4.2, z 0…5 m; the start is (1.0, 2.1, 1.2).
   survey(harness, polyline({{1.3, 1.3, 1.3}, {4.2, 1.3, 1.8}, {4.2, 2.9, 2.4}, {1.3, 2.9, 1.8}, {1.3, 2.1, 1.4}}));
+  use_mission_gvi_guidance(harness);
   mission::GviConfig config = mission_config(harness);
   ASSERT_EQ(config.max_height_m, 3.0);
-  use_mission_gvi_guidance(harness);
   const Inspection r = inspect(harness, k1, config, 1);
   print(harness, "K1", r);
   expect_clean_passes(r);
   for (const Pass& p : r.passes) EXPECT_LE(p.max_waypoint_z_m, 3.0);
   EXPECT_GT(r.final_coverage().inspectable_m2, 40.0);
-  // Measured 91.2 % in one pass, 167.4 s of flight with the mission's GVI guidance and V_C (session 13: the floor's
+  // Measured 90.64 % in one pass, 150.3 s of flight with the mission's GVI guidance and V_C (session 15: the
+  // guidance at 2 m/s² with the cross-track gain and gentle stops; session 13, at 1 m/s²: 91.2 %, 167.4 s, the floor's
   // risers kept; 88.5 % without them. The ground truth now counts what the camera on its mount, 0.12 m forward,
   // reaches under the cap: session 12's planner measured 90.2 % under the old definition, 88.7 % under this one;
   // docs/planning.md); the issue asks ≥ 99 %.
   EXPECT_GE(r.final_coverage().ratio(), 0.90);
-  EXPECT_LE(r.flight_s(), 182.0);
+  EXPECT_LE(r.flight_s(), 165.0);
 }
 
 }  // namespace
