@@ -32,8 +32,11 @@ struct TraversalParams {
   double approach_distance_m = 1.75;
   /// m, default 1.75. End of the through-path beyond the wall.
   double exit_distance_m = 1.75;
-  /// m/s, default 0.3. Speed along the through-path (slow against the 1.0 m/s nominal).
-  double through_speed_mps = 0.3;
+  /// m/s, default 0.4. Speed along the through-path (slow against the 1.0 m/s nominal). 0.3 until session 15:
+  /// with the mission's cross-track gain on the through flight the offset from the axis does not grow at 0.4
+  /// (odd_tank's 0.5 m manholes, in the wall's zone: 0.031 → 0.020 m largest, 0.018 → 0.014 m mean; sim18 0.030 →
+  /// 0.032 m, 0.015 m mean either way; docs/mission.md, session 15).
+  double through_speed_mps = 0.4;
   /// m/s, default 0.3. Speed of the back-out path.
   double back_out_speed_mps = 0.3;
   /// m, default 0.25. Spacing of the path waypoints.

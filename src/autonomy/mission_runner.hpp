@@ -163,7 +163,7 @@ struct MissionConfig {
   double new_manhole_cost_m = 10.0;
   double traverse_timeout_s = 60.0;
   /// m/s; > 0: speed through a manhole already flown (an earlier sortie's, or the way home), in place of the
-  /// traversal's through_speed_mps (0.3; 0 = that). The first traversal re-detected and centred the opening;
+  /// traversal's through_speed_mps (0.4; 0 = that). The first traversal re-detected and centred the opening;
   /// flown again, its axis is known. Measured on sim18 at 0.1 m (docs/mission.md): closest approach in the modes
   /// that fly known manholes (approach, traverse, return home) 0.049 m at 0.3 m/s, 0.057 at 0.6, 0.050 at 0.8
   /// (the detected axis's offset, not the speed, sets it); the mission 4240 → 3904 s at 0.6, 3837 s at 0.8.
