@@ -112,12 +112,12 @@ struct MissionConfig {
   /// before).
   double gvi_max_accel_mps2 = 2.0;
   /// GuidanceConfig::cross_track_gain_per_s on GVI flights (the vehicle's offset across the path fed forward as
-  /// velocity back onto it; as on the manholes' through paths). 0 = guidance's own (none). sim18 K1 at 2 m/s²
+  /// velocity back onto it; as on the manholes' through paths). 0 = off. sim18 K1 at 2 m/s²
   /// (the gvi_flight bench): the largest offset across 0.078 → 0.061 m. The same HIL caveat as
   /// traverse_cross_track_gain_per_s.
   double gvi_cross_track_gain_per_s = 2.0;
-  /// GuidanceConfig::stop_accel_mps2 on GVI flights: braking into a stop at no more than this. 0 = guidance's own
-  /// (max_accel). A GVI path's stops are where a turn is made in place, often with the turning box as close to a
+  /// GuidanceConfig::stop_accel_mps2 on GVI flights: braking into a stop at no more than this. 0 = at the GVI
+  /// flights' max_accel. A GVI path's stops are where a turn is made in place, often with the turning box as close to a
   /// wall as its margin allows; braked at 2 m/s² the vehicle ran 0.03 m past one and its corner passed 0.024 m
   /// from the plate (odd_tank, session 15; 0.073 m closest in GVI with this at 1).
   double gvi_stop_accel_mps2 = 1.0;
