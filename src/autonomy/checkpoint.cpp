@@ -1,9 +1,11 @@
 #include "autonomy/checkpoint.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -88,6 +90,51 @@ bool get(std::ifstream& in, T& v) {
     out.push_back(wall);
   }
   return true;
+}
+
+bool finite_vector(const Eigen::Vector3d& v) { return v.allFinite(); }
+bool unit_vector(const Eigen::Vector3d& v) { return v.allFinite() && std::abs(v.norm() - 1.0) < 1e-3; }
+
+/// What is wrong with the checkpoint's numbers (empty: nothing). The mission would otherwise size its map from a
+/// corrupt resolution or carry a negative clock.
+std::string implausible(const Checkpoint& c) {
+  if (!(c.resolution_m >= kMinMapResolutionM && c.resolution_m <= kMaxMapResolutionM)) {
+    char text[128];
+    std::snprintf(text, sizeof text, "resolution_m must be in [%.2f, %.2f] m, got %g", kMinMapResolutionM,
+                  kMaxMapResolutionM, c.resolution_m);
+    return text;
+  }
+  if (c.sortie < 1) return "sortie must be at least 1";
+  if (!std::isfinite(c.mission_time_s) || c.mission_time_s < 0.0) return "mission_time_s must be finite and >= 0";
+  if (!std::isfinite(c.path_length_m) || c.path_length_m < 0.0) return "path_length_m must be finite and >= 0";
+  if (c.states.empty()) return "states: no compartment";
+  if (c.compartment_seconds.size() != c.states.size()) {
+    return "compartment_seconds: " + std::to_string(c.compartment_seconds.size()) + " values for " +
+           std::to_string(c.states.size()) + " compartments";
+  }
+  for (const double t : c.compartment_seconds) {
+    if (!std::isfinite(t) || t < 0.0) return "compartment_seconds: each must be finite and >= 0";
+  }
+  return {};
+}
+
+std::string implausible(const Passage& p) {
+  if (p.from == p.to) return "from and to are the same compartment";
+  if (p.open) return {};  // a large opening flown as a transit: no opening, no through path
+  const mission::OpeningCandidate& o = p.opening;
+  if (!finite_vector(o.centre_enu)) return "centre must be finite";
+  if (!unit_vector(o.normal_enu) || !unit_vector(o.width_axis_enu)) return "normal and width_axis must be unit vectors";
+  if (!std::isfinite(o.width_m) || o.width_m <= 0.0 || !std::isfinite(o.height_m) || o.height_m <= 0.0) {
+    return "width_m and height_m must be finite and > 0";
+  }
+  if (p.through.size() < 2) return "through: a manhole's through path needs at least 2 waypoints";
+  for (const mission::TraversalWaypoint& w : p.through) {
+    if (!finite_vector(w.position_enu) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.speed_mps) ||
+        w.speed_mps < 0.0) {
+      return "through: each waypoint needs a finite position and yaw and a speed >= 0";
+    }
+  }
+  return {};
 }
 
 }  // namespace
@@ -201,6 +248,7 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       c.states.push_back(state);
     }
     c.compartment_seconds = j.at("compartment_seconds").get<std::vector<double>>();
+    if (std::string bad = implausible(c); !bad.empty()) return Error{state_file.string() + ": " + bad};
     if (!read_walls(j, c.states.size(), c.walls_without_manhole)) {
       return Error{state_file.string() + ": walls_without_manhole: expected [from, to] pairs of two different " +
                    "compartment indices below " + std::to_string(c.states.size())};
@@ -230,6 +278,9 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       for (const auto& w : q.at("through")) {
         p.through.push_back({v3(w), w.at(3).get<double>(), w.at(4).get<double>()});
       }
+      if (std::string bad = implausible(p); !bad.empty()) {
+        return Error{state_file.string() + ": passages[" + std::to_string(c.passages.size()) + "]: " + bad};
+      }
       c.passages.push_back(std::move(p));
     }
   } catch (const nlohmann::json::exception& e) {
@@ -257,7 +308,8 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       std::uint32_t v = 0;
       float lo = 0.0f;
       std::uint16_t view = 0, points = 0;
-      if (!get(m, v) || !get(m, lo) || !get(m, view) || !get(m, points) || v >= map->voxel_count()) {
+      if (!get(m, v) || !get(m, lo) || !get(m, view) || !get(m, points) || v >= map->voxel_count() ||
+          !std::isfinite(lo)) {
         return Error{f.string() + ": truncated or corrupt at voxel record " + std::to_string(k)};
       }
       map->set_log_odds(v, lo);
@@ -270,8 +322,16 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     std::ifstream s(f, std::ios::binary);
     char magic[8];
     std::uint64_t n = 0;
-    if (!s || !s.read(magic, 8) || std::memcmp(magic, kSeenMagic, 8) != 0 || !get(s, n) || n > (1ULL << 32)) {
+    if (!s || !s.read(magic, 8) || std::memcmp(magic, kSeenMagic, 8) != 0 || !get(s, n)) {
       return Error{f.string() + ": not a Ballast ground-truth checkpoint"};
+    }
+    // The count must be what the file holds: a corrupt one is not allowed to size the vector.
+    std::error_code ec;
+    const std::uintmax_t bytes = std::filesystem::file_size(f, ec);
+    const std::uintmax_t header = sizeof magic + sizeof n;
+    if (ec || bytes < header || n != (bytes - header) / sizeof(float) || (bytes - header) % sizeof(float) != 0) {
+      return Error{f.string() + ": holds " + (ec ? std::string("?") : std::to_string(bytes)) +
+                   " bytes, not the header and the " + std::to_string(n) + " distances it announces"};
     }
     seen->resize(n);
     if (!s.read(reinterpret_cast<char*>(seen->data()), static_cast<std::streamsize>(n * sizeof(float)))) {

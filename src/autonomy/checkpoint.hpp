@@ -20,6 +20,10 @@
 
 namespace ballast::autonomy {
 
+/// The map resolutions a mission runs at (ballast-mission's --res; a checkpoint's resolution_m is held to them too).
+inline constexpr double kMinMapResolutionM = 0.02;
+inline constexpr double kMaxMapResolutionM = 0.5;
+
 struct Checkpoint {
   std::string scenario;  ///< as given to --scenario (a built-in name or a file path)
   std::uint64_t seed = 0;

@@ -117,6 +117,10 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
              r.manholes_traversed, r.traversal_aborts, r.step_clears);
   out << "  \"returned_home\": " << (r.returned_home ? "true" : "false") << ",\n";
   out << fmt("  \"home_error_m\": %.3f,\n  \"sorties\": %u,\n", r.home_error_m, r.sorties);
+  const auto number_or_null = [](double v, const char* format) { return std::isfinite(v) ? fmt(format, v) : "null"; };
+  out << "  \"landing_battery_min\": " << number_or_null(r.min_landing_battery_fraction, "%.4f") << ",\n";
+  out << fmt("  \"homing_flights_measured\": %u,\n", r.homing_flights_measured);
+  out << "  \"homing_max_overrun_s\": " << number_or_null(r.homing_max_overrun_s, "%.1f") << ",\n";
   out << fmt("  \"collisions\": %zu,\n  \"min_clearance_m\": %.3f,\n", r.collisions, r.min_clearance_m);
   {
     const sim::ClosestApproach& c = r.closest;
@@ -249,6 +253,16 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
   }
   out << fmt("| home error | %.2f m |\n| wall time | %.1f s (%.1f× faster than real time) |\n", r.home_error_m,
              r.wall_time_s, r.speed_up);
+  if (std::isfinite(r.min_landing_battery_fraction)) {
+    out << fmt("| battery at landing | %.1f %% of the pack at the lowest", 100.0 * r.min_landing_battery_fraction);
+    if (r.homing_flights_measured > 0 && std::isfinite(r.homing_max_overrun_s)) {
+      out << fmt("; %u flight(s) home started by the battery, ", r.homing_flights_measured);
+      out << (r.homing_max_overrun_s >= 0.0
+                  ? fmt("the longest %.1f s over its estimate", r.homing_max_overrun_s)
+                  : fmt("every one shorter than its estimate, by %.1f s at the least", -r.homing_max_overrun_s));
+    }
+    out << " |\n";
+  }
   out << fmt("| map | %.3f m voxels, %.1f m² mapped V_C surface, %.1f m² inspectable (ground truth) |\n",
              r.map_resolution_m, m.mapped_surface_m2, r.inspectable_m2);
   out << fmt("| LiDAR scans | %llu integrated, %llu dropped |\n| camera frames | %llu |\n",

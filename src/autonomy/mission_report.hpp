@@ -40,6 +40,9 @@ struct MissionReport {
   bool returned_home = false;
   double home_error_m = 0.0;
   std::uint32_t sorties = 1;
+  double min_landing_battery_fraction = 0.0;  ///< NaN: no landing at home in this run
+  std::uint32_t homing_flights_measured = 0;  ///< flights home the battery started (this run)
+  double homing_max_overrun_s = 0.0;          ///< the longest over its estimate (s, < 0 = all shorter; NaN: none)
   std::size_t collisions = 0;
   double min_clearance_m = 0.0;
   /// Where and when min_clearance_m happened (this run's simulator) and the mode the robot was in then.

@@ -881,6 +881,7 @@ bool MissionRunner::battery_low() {
   const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s, e.margin_s);
   if (d.return_now) {
     battery_preempted_ = true;
+    note_homing_estimate(d.time_home_s);
     emit("battery_reserve",
          fmt("battery %.0f %%: %.0f s usable, %.0f s needed to fly home", 100.0 * e.remaining_fraction, e.usable_s,
              d.time_home_s),
@@ -896,6 +897,12 @@ bool MissionRunner::battery_low() {
   return battery_preempted_;
 }
 
+void MissionRunner::note_homing_estimate(double time_home_s) {
+  if (std::isfinite(homing_estimate_s_) || !std::isfinite(time_home_s)) return;  // the first turn home counts
+  homing_estimate_s_ = time_home_s;
+  homing_estimate_ns_ = h_.now_ns();
+}
+
 bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan) {
   if (!(config_.gvi_defer_model_factor > 0.0) || inspected_this_sortie_ == 0 || !(plan.order.flight_model_s > 0.0)) {
     return false;  // off, or this sortie has nothing else to show for itself: fly what it can
@@ -906,6 +913,7 @@ bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan
   const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
   if (!d.return_now) return false;
   battery_preempted_ = true;
+  note_homing_estimate(d.time_home_s);
   emit("gvi_deferred",
        fmt("%s: its GVI flight (≈ %.0f s) and the way home (%.0f s) do not fit the %.0f s usable: inspected whole "
            "on the next sortie",
@@ -1386,9 +1394,33 @@ mission::Event MissionRunner::land() {
     }
     z = next;
   }
+  const TimeNs arrived_ns = h_.now_ns();
   const Eigen::Vector3d ground(here.x(), here.y(), z);
   h_.fly(single_stop(ground, h_.pose().yaw_rad(), 0.3), seconds_to_ns(30.0));
   h_.hover(kNsPerS);
+  // What the battery checks kept in hand: the pack left, and how the way home compared with its estimate. Only a
+  // landing at home (as the report's returned_home judges it) counts; a fault or no way home lands where it is.
+  const sim::BatteryModel& battery = h_.simulator().battery();
+  const double left = battery.remaining_fraction();
+  const double above_reserve_s = (left - battery.spec().reserve_fraction) * battery.hover_endurance_s();
+  const double from_home_m = (h_.pose().position - home_).head<2>().norm();
+  const bool at_home = from_home_m <= 0.5;
+  if (at_home) min_landing_fraction_ = std::isnan(min_landing_fraction_) ? left : std::min(min_landing_fraction_, left);
+  std::string detail =
+      fmt("%sbattery %.1f %% (%.0f s of hover above the reserve)",
+          at_home ? "" : fmt("not at home (%.1f m from it): ", from_home_m).c_str(), 100.0 * left, above_reserve_s);
+  std::string json = fmt("\"at_home\":%s,\"remaining_fraction\":%.4f,\"above_reserve_s\":%.1f",
+                         at_home ? "true" : "false", left, above_reserve_s);
+  if (at_home && std::isfinite(homing_estimate_s_)) {
+    const double flown_s = ns_to_seconds(arrived_ns - homing_estimate_ns_);
+    const double overrun_s = flown_s - homing_estimate_s_;
+    homing_max_overrun_s_ = std::isnan(homing_max_overrun_s_) ? overrun_s : std::max(homing_max_overrun_s_, overrun_s);
+    ++homing_flights_measured_;
+    detail += fmt("; home in %.1f s, estimated %.1f s when the battery turned it home", flown_s, homing_estimate_s_);
+    json += fmt(",\"time_home_flown_s\":%.1f,\"time_home_estimated_s\":%.1f", flown_s, homing_estimate_s_);
+  }
+  homing_estimate_s_ = std::numeric_limits<double>::quiet_NaN();
+  emit("landed", detail, json);
   return mission::Event::kLanded;
 }
 
@@ -1583,6 +1615,9 @@ MissionOutcome MissionRunner::run() {
   out.home_error_m = (h_.pose().position - home_).head<2>().norm();
   out.returned_home = modes_.finished() && out.home_error_m <= 0.5;
   out.sorties = sortie_;
+  out.min_landing_battery_fraction = min_landing_fraction_;
+  out.homing_flights_measured = homing_flights_measured_;
+  out.homing_max_overrun_s = homing_max_overrun_s_;
   out.mission_time_ns = mission_time_ns();
   out.passages = passages_;
   out.compartment_seconds = compartment_seconds_;

@@ -25,6 +25,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -268,6 +269,14 @@ struct MissionOutcome {
   double home_error_m = 0.0;
   std::uint32_t sorties = 1;
   TimeNs mission_time_ns = 0;  ///< simulated flight time (sum over sorties)
+  /// The lowest share of the pack left at a landing at home (this run; NaN = no landing). The battery checks keep
+  /// it above the reserve fraction plus homing_margin_s of hover, unless the way home took longer than estimated.
+  double min_landing_battery_fraction = std::numeric_limits<double>::quiet_NaN();
+  /// Flights home that a battery check or a deferral started (this run), and the largest amount by which one took
+  /// longer than the time home estimated when it started (s; < 0: every estimate was long; NaN: none). What the
+  /// homing margin is there for: above it the robot would have landed under its reserve.
+  std::uint32_t homing_flights_measured = 0;
+  double homing_max_overrun_s = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> compartment_ids;
   std::vector<mission::CompartmentState> compartment_states;
   std::vector<Passage> passages;
@@ -386,6 +395,8 @@ class MissionRunner {
   /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
   /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_model_factor).
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
+  /// Keeps the sortie's first estimate of the time home made when the battery turned the robot home.
+  void note_homing_estimate(double time_home_s);
   void emit(const std::string& kind, const std::string& detail, const std::string& json = {});
   void progress();
   void record_transition(const mission::Transition& t);
@@ -441,6 +452,13 @@ class MissionRunner {
   TimeNs sortie_start_ns_ = 0;
   bool time_limit_hit_ = false;
   bool battery_preempted_ = false;
+  /// The time home estimated when the battery check or a deferral turned the robot home, and when (NaN: not
+  /// turned home by the battery this sortie); land() compares it with the flight.
+  double homing_estimate_s_ = std::numeric_limits<double>::quiet_NaN();
+  TimeNs homing_estimate_ns_ = 0;
+  double min_landing_fraction_ = std::numeric_limits<double>::quiet_NaN();
+  std::uint32_t homing_flights_measured_ = 0;
+  double homing_max_overrun_s_ = std::numeric_limits<double>::quiet_NaN();
   std::optional<mission::OpeningCandidate> chosen_opening_;
   Eigen::Vector3d last_window_ = Eigen::Vector3d::Zero();  ///< centre of route_through_window's window
   std::string window_failure_;                             ///< why route_through_window found no route (for the event)

@@ -174,7 +174,8 @@ int main(int argc, char** argv) {
     options.error("--threads must be in [1, 16]");
     return 2;
   }
-  if (*res < 0.02 || *res > 0.5 || *speed_up < 0.0 || *swaps < 0 || *max_seconds <= 0.0) {
+  if (*res < autonomy::kMinMapResolutionM || *res > autonomy::kMaxMapResolutionM || *speed_up < 0.0 || *swaps < 0 ||
+      *max_seconds <= 0.0) {
     options.error("--res must be in [0.02, 0.5] m, --speed-up ≥ 0, --battery-swaps ≥ 0, --max-seconds > 0");
     return 2;
   }
@@ -332,6 +333,9 @@ int main(int argc, char** argv) {
   report.returned_home = outcome.returned_home;
   report.home_error_m = outcome.home_error_m;
   report.sorties = outcome.sorties;
+  report.min_landing_battery_fraction = outcome.min_landing_battery_fraction;
+  report.homing_flights_measured = outcome.homing_flights_measured;
+  report.homing_max_overrun_s = outcome.homing_max_overrun_s;
   report.collisions = h.collisions();
   report.min_clearance_m = h.simulator().min_clearance_m();
   report.closest = h.simulator().closest_approach();

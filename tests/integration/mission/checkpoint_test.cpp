@@ -3,8 +3,12 @@
 // and a damaged state file is refused with the file and the field named.
 #include "autonomy/checkpoint.hpp"
 
+#include <cstdint>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -140,6 +144,71 @@ TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpoi
   auto old = read_checkpoint(dir.path(), nullptr, nullptr);
   ASSERT_TRUE(old.ok()) << old.error().message;
   EXPECT_TRUE(old->walls_without_manhole.empty());
+}
+
+TEST(MissionCheckpoint, NumbersTheMissionCannotResumeWithAreRefusedNamingTheField) {
+  // Each spoils one field of a valid state file; the resolution would size the map, the others the clock, the
+  // compartments' times and a manhole's through flight.
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> cases = {
+      {[](nlohmann::json& j) { j["resolution_m"] = 0.0001; }, "resolution_m"},
+      {[](nlohmann::json& j) { j["resolution_m"] = 2.0; }, "resolution_m"},
+      {[](nlohmann::json& j) { j["sortie"] = 0; }, "sortie"},
+      {[](nlohmann::json& j) { j["mission_time_s"] = -5.0; }, "mission_time_s"},
+      {[](nlohmann::json& j) { j["compartment_seconds"].erase(0); }, "compartment_seconds"},
+      {[](nlohmann::json& j) { j["compartment_seconds"][1] = -1.0; }, "compartment_seconds"},
+      {[](nlohmann::json& j) {
+         j["passages"][0]["normal"] = {0.0, 0.0, 0.0};
+       },
+       "passages[0]: normal"},
+      {[](nlohmann::json& j) { j["passages"][0]["width_m"] = 0.0; }, "passages[0]: width_m"},
+      {[](nlohmann::json& j) { j["passages"][0]["through"].erase(1); }, "passages[0]: through"},
+      {[](nlohmann::json& j) { j["passages"][0]["through"][0][4] = -0.3; }, "passages[0]: through"},
+      {[](nlohmann::json& j) { j["passages"][1]["to"] = 2; }, "passages[1]: from and to"},
+  };
+  for (const auto& [spoil, field] : cases) {
+    const test::TempDir dir("ballast-checkpoint-numbers");
+    const std::filesystem::path state = written_state(dir);
+    nlohmann::json j = read_json(state);
+    spoil(j);
+    std::ofstream(state) << j.dump(1);
+    auto r = read_checkpoint(dir.path(), nullptr, nullptr);
+    ASSERT_FALSE(r.ok()) << field;
+    EXPECT_NE(r.error().message.find("state.json"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find(field), std::string::npos) << r.error().message;
+  }
+}
+
+TEST(MissionCheckpoint, ACorruptCountOrLogOddsInTheBinaryFilesIsRefusedBeforeItIsUsed) {
+  const test::TempDir dir("ballast-checkpoint-binary");
+  auto m = map::VoxelMap::create(small_map());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  m->set_log_odds(5, 1.0f);
+  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {0.5f, 1.2f, 3.0f}).ok());
+  const std::filesystem::path ck = dir.path() / "checkpoint";
+  {
+    // seen.bin announcing 2^31 distances and holding 3: refused, not a vector of 8 GiB.
+    std::fstream f(ck / "seen.bin", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(8);
+    const std::uint64_t n = 1ULL << 31;
+    f.write(reinterpret_cast<const char*>(&n), sizeof n);
+  }
+  auto back = map::VoxelMap::create(small_map());
+  std::vector<float> seen;
+  auto r = read_checkpoint(dir.path(), &*back, &seen);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("seen.bin"), std::string::npos) << r.error().message;
+  EXPECT_TRUE(seen.empty());
+  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {0.5f, 1.2f, 3.0f}).ok());
+  {
+    // map.bin: the one voxel record's log-odds (after magic, resolution, lattice, count and its index) made NaN.
+    std::fstream f(ck / "map.bin", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(8 + 8 + 6 * 4 + 8 + 4);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    f.write(reinterpret_cast<const char*>(&nan), sizeof nan);
+  }
+  auto r2 = read_checkpoint(dir.path(), &*back, &seen);
+  ASSERT_FALSE(r2.ok());
+  EXPECT_NE(r2.error().message.find("map.bin"), std::string::npos) << r2.error().message;
 }
 
 }  // namespace

@@ -158,6 +158,12 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndH
   EXPECT_NEAR(o.width_m, 0.6, 0.08);
   EXPECT_EQ(f.events.count("manhole_confirmed"), 1U);
   EXPECT_GE(f.true_coverage, 0.8);
+  // Every sortie lands at home (a landed event each), above the pack's reserve: the battery check turned the robot
+  // home in time, and its flight home took no longer than the estimate plus the margin kept for it.
+  EXPECT_EQ(f.events.count("landed"), f.outcome.sorties);
+  EXPECT_GE(f.outcome.homing_flights_measured, 1U);
+  EXPECT_GT(f.outcome.min_landing_battery_fraction, s.battery.reserve_fraction);
+  EXPECT_LT(f.outcome.homing_max_overrun_s, config.homing_margin_s);
 }
 
 TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
@@ -187,6 +193,11 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
   EXPECT_EQ(std::count(plan, inspected, "battery_reserve"), 0);
   EXPECT_EQ(std::count(k.begin(), k.end(), "inspected"), 2);
   EXPECT_EQ(std::count(deferred, sortie, "inspected"), 0) << "nothing inspected between the deferral and home";
+  // The deferral's flight home is measured against its estimate too.
+  EXPECT_EQ(std::count(deferred, sortie, "landed"), 1);
+  EXPECT_GE(f.outcome.homing_flights_measured, 1U);
+  EXPECT_GT(f.outcome.min_landing_battery_fraction, s.battery.reserve_fraction);
+  EXPECT_LT(f.outcome.homing_max_overrun_s, config.homing_margin_s);
 }
 
 TEST(MissionSitl, TwoCompartmentsThroughALargeOpeningAreATransitBothWays) {

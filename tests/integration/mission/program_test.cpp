@@ -81,6 +81,13 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   EXPECT_GT(r.at("time_by_mode_s").at("manhole_traverse").get<double>(), 0.0);
   EXPECT_NEAR(mode_seconds, r.at("mission_time_s").get<double>(), 0.05 * r.at("mission_time_s").get<double>());
   EXPECT_GT(r.at("min_clearance_by_mode").at("inspect").get<double>(), 0.0);
+  // Landed at home above the pack's 20 % reserve; a flight home the battery started (if any) within its margin.
+  EXPECT_GT(r.at("landing_battery_min").get<double>(), 0.2);
+  if (r.at("homing_flights_measured").get<int>() > 0) {
+    EXPECT_LT(r.at("homing_max_overrun_s").get<double>(), 45.0);
+  } else {
+    EXPECT_TRUE(r.at("homing_max_overrun_s").is_null());
+  }
   // Issue 8 asks for λ_C ≥ the paper's 92.48 % here and true coverage ≥ 97 %: not met yet (docs/mission.md,
   // "Where it stands"); these bounds guard what is achieved (≈ 91 % true coverage at 0.1 m).
   EXPECT_GT(r.at("lambda_C").get<double>(), 0.3);
