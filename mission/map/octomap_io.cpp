@@ -8,6 +8,8 @@
 
 #include <octomap/ColorOcTree.h>
 
+#include "mission/map/metrics.hpp"
+
 namespace ballast::map {
 namespace {
 
@@ -89,7 +91,7 @@ Status write_coverage_octomap(const VoxelMap& map, double delta_max_m, std::ostr
     const octomap::OcTreeKey key = key_of(map.grid(), i);
     octomap::ColorOcTreeNode* node = tree.setNodeValue(key, map.log_odds(v), true);
     if (node == nullptr || map.occupancy(v) != Occupancy::kOccupied) return;
-    const std::uint16_t seen_mm = map.view_distance_mm(v);
+    const std::uint16_t seen_mm = surface_view_distance_mm(map, i);  // as λ_C counts it (metrics.hpp)
     if (seen_mm == VoxelMap::kUnseenMm) {
       node->setColor(220, 30, 30);  // never seen: red
     } else if (seen_mm <= delta_max_mm) {

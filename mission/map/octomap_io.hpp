@@ -25,7 +25,7 @@ Status write_octomap_binary(const VoxelMap& map, std::ostream& out);
 
 /// Writes a ColorOcTree stream (.ot, AbstractOcTree::write) that octovis opens: every known voxel with its
 /// log-odds; occupied voxels coloured green when seen within `delta_max_m`, yellow when seen only from
-/// farther, red when never seen.
+/// farther, red when never seen — by their own mark or a free neighbour's, as λ_C counts them (metrics.hpp).
 Status write_coverage_octomap(const VoxelMap& map, double delta_max_m, std::ostream& out);
 
 struct PriorImportStats {

@@ -13,7 +13,10 @@ namespace ballast::autonomy {
 
 namespace {
 
-constexpr char kMapMagic[8] = {'B', 'L', 'S', 'T', 'M', 'A', 'P', '1'};
+// Version 2 (session 16) adds each voxel's camera face marks (VoxelMap::seen_faces: λ_C counts through them);
+// version 1 is still read, without them.
+constexpr char kMapMagic[8] = {'B', 'L', 'S', 'T', 'M', 'A', 'P', '2'};
+constexpr char kMapMagicV1[8] = {'B', 'L', 'S', 'T', 'M', 'A', 'P', '1'};
 constexpr char kSeenMagic[8] = {'B', 'L', 'S', 'T', 'S', 'E', 'E', '1'};
 
 }  // namespace
@@ -202,6 +205,7 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
       put(out, map.log_odds(v));
       put(out, map.view_distance_mm(v));
       put(out, map.point_count(v));
+      put(out, map.seen_faces(v));
     }
     if (!out) return Error{(ck / "map.bin.tmp").string() + ": write failed"};
   }
@@ -293,9 +297,11 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     double res = 0.0;
     std::int32_t g[6];
     std::uint64_t known = 0;
-    if (!m || !m.read(magic, 8) || std::memcmp(magic, kMapMagic, 8) != 0 || !get(m, res)) {
+    if (!m || !m.read(magic, 8) || (std::memcmp(magic, kMapMagic, 8) != 0 && std::memcmp(magic, kMapMagicV1, 8) != 0) ||
+        !get(m, res)) {
       return Error{f.string() + ": not a Ballast map checkpoint"};
     }
+    const bool with_faces = std::memcmp(magic, kMapMagic, 8) == 0;
     for (std::int32_t& v : g) get(m, v);
     const map::Index3& d = map->grid().dims();
     const map::Index3& o = map->grid().origin_key();
@@ -308,13 +314,17 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
       std::uint32_t v = 0;
       float lo = 0.0f;
       std::uint16_t view = 0, points = 0;
-      if (!get(m, v) || !get(m, lo) || !get(m, view) || !get(m, points) || v >= map->voxel_count() ||
-          !std::isfinite(lo)) {
+      std::uint8_t faces = 0;
+      if (!get(m, v) || !get(m, lo) || !get(m, view) || !get(m, points) || (with_faces && !get(m, faces)) ||
+          v >= map->voxel_count() || !std::isfinite(lo) || faces >= (1U << map::VoxelMap::kFaces)) {
         return Error{f.string() + ": truncated or corrupt at voxel record " + std::to_string(k)};
       }
       map->set_log_odds(v, lo);
       if (view != std::numeric_limits<std::uint16_t>::max()) map->mark_seen(v, 1e-3 * view);
       map->set_point_count(v, points);
+      for (std::uint32_t face = 0; face < map::VoxelMap::kFaces; ++face) {
+        if ((faces >> face & 1U) != 0) map->mark_face_seen(v, face);
+      }
     }
   }
   if (seen != nullptr) {

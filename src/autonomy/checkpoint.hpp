@@ -4,7 +4,8 @@
 //   state.json   scenario, seed, resolution, sortie, the compartments' states, the manholes traversed (with
 //                their through paths), the walls looked at without a manhole, time and path flown so far, the
 //                trajectory digest so far
-//   map.bin      the robot's map: every known voxel's log-odds, camera distance and return count
+//   map.bin      the robot's map: every known voxel's log-odds, camera distance, return count and camera face
+//                marks (format 2; format 1, without the face marks, is still read)
 //   seen.bin     the simulator's ground truth of what the camera has seen (so true_coverage carries over)
 // each written to a temporary name and renamed, so a crash leaves the previous checkpoint intact.
 // `ballast-mission --resume DIR` reads them and flies a new sortie from home with a fresh battery.

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 
 #include "sim/render.hpp"
@@ -144,6 +145,7 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
   out << fmt("  \"mission_time_s\": %.2f,\n  \"path_length_m\": %.2f,\n", r.mission_time_s, r.path_length_m);
   out << fmt("  \"V_E_tot_m3\": %.2f,\n  \"S_mapped_m2\": %.2f,\n  \"S_C_tot_m2\": %.2f,\n  \"lambda_C\": %.5f,\n",
              m.known_volume_m3, m.mapped_surface_m2, m.inspected_surface_m2, m.coverage_ratio);
+  out << fmt("  \"lambda_C_own_voxels\": %.5f,\n", m.coverage_ratio_own);
   out << fmt("  \"lambda_C_all_mapped\": %.5f,\n  \"S_mapped_all_m2\": %.2f,\n  \"vc_reach_top_m\": %s,\n",
              r.surface_all.coverage_ratio, r.surface_all.mapped_surface_m2,
              std::isfinite(r.reach_top_m) ? fmt("%.3f", r.reach_top_m).c_str() : "null");
@@ -213,9 +215,11 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
     out << "| paper | — (not one of the paper's scenarios) | | | | | | | |\n";
   }
   out << "\nλ_C is the share of the mapped V_C surface (voxel faces on free space) the camera saw within δ_max, "
-         "from the robot's own map, as in the paper. *True coverage* is the simulator's ground truth: the share of "
-         "the V_C surface that is inspectable at all (seen-able from some collision-free pose under the height cap) "
-         "that the camera saw within δ_max.";
+         "from the robot's own map, as in the paper: a face counts when the camera saw its voxel, or saw the free "
+         "voxel in front of it looking towards it (that voxel held the surface then, and the LiDAR cleared it later)";
+  out << fmt("; over the faces of voxels seen themselves only it is %.2f %%.", 100.0 * m.coverage_ratio_own);
+  out << " *True coverage* is the simulator's ground truth: the share of the V_C surface that is inspectable at all "
+         "(seen-able from some collision-free pose under the height cap) that the camera saw within δ_max.";
   if (std::isfinite(r.reach_top_m)) {
     out << fmt(
         " Under the height cap V_C stops at z = %.2f m, the highest surface the camera can see within δ_max "
@@ -319,7 +323,8 @@ Status write_coverage_ply(const std::filesystem::path& file, const map::VoxelMap
     if (!face_free) continue;
     const Eigen::Vector3d c = grid.center_of(v);
     if (!vc.accepts(c)) continue;
-    const double d = map.view_distance_m(v);
+    const std::uint16_t mm = map::surface_view_distance_mm(map, i);  // as λ_C counts it
+    const double d = mm == map::VoxelMap::kUnseenMm ? std::numeric_limits<double>::infinity() : 1e-3 * mm;
     Point p{static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z()), 220, 30, 30, -1.0f};
     if (d <= delta_max_m) {
       const double t = std::clamp(d / delta_max_m, 0.0, 1.0);  // green (near) … yellow (at δ_max)

@@ -92,7 +92,8 @@ std::vector<CompartmentReport> compartment_coverage(const sim::Simulator& sim);
 Status write_report_json(const std::filesystem::path& file, const MissionReport& report);
 Status write_report_md(const std::filesystem::path& file, const MissionReport& report);
 /// Occupied V_C voxels with a face on free space: x, y, z (voxel centre), red/green/blue by viewing distance
-/// (green near … yellow at δ_max; red never seen within δ_max), view_distance (m, −1 = unseen).
+/// (green near … yellow at δ_max; red never seen within δ_max), view_distance (m, −1 = unseen): the voxel's own
+/// or a free neighbour's, as λ_C counts them (map/metrics.hpp).
 Status write_coverage_ply(const std::filesystem::path& file, const map::VoxelMap& map, double delta_max_m,
                           const map::SurfaceFilter& vc);
 /// The plan with the flown path coloured by mode, the manholes traversed, compartments shaded by coverage.

@@ -83,6 +83,9 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   const test::TempDir dir("ballast-checkpoint");
   auto m = map::VoxelMap::create(small_map());
   ASSERT_TRUE(m.ok()) << m.error().message;
+  m->set_log_odds(7, 2.0f);  // one known voxel, seen from 0.8 m through its +y face
+  m->mark_seen(7, 0.8);
+  m->mark_face_seen(7, 3);
   const std::vector<float> seen = {0.5f, 1.2f, 3.0f};
   const Checkpoint c = example();
   ASSERT_TRUE(write_checkpoint(dir.path(), c, *m, seen).ok());
@@ -100,6 +103,9 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   EXPECT_EQ(r->manholes_traversed, c.manholes_traversed);
   EXPECT_EQ(r->compartment_seconds, c.compartment_seconds);
   EXPECT_EQ(back_seen, seen);
+  EXPECT_EQ(back_map->occupancy(7), map::Occupancy::kOccupied);
+  EXPECT_EQ(back_map->view_distance_mm(7), 800U);
+  EXPECT_EQ(back_map->seen_faces(7), 1U << 3);  // λ_C counts through the face marks (map/metrics.hpp)
   ASSERT_EQ(r->passages.size(), 2U);
   const Passage& p = r->passages[0];
   EXPECT_EQ(p.from, 0U);
@@ -114,6 +120,36 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   EXPECT_TRUE(r->passages[1].open);
   EXPECT_DOUBLE_EQ(r->passages[1].flown_s, 0.0);
   EXPECT_EQ(r->walls_without_manhole, c.walls_without_manhole);
+}
+
+TEST(MissionCheckpoint, AMapWrittenBeforeTheFaceMarksIsReadWithoutThem) {
+  // Format 1 (before session 16): the same records without the face byte.
+  const test::TempDir dir("ballast-checkpoint-v1");
+  auto m = map::VoxelMap::create(small_map());
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  m->set_log_odds(7, 2.0f);
+  m->mark_seen(7, 0.8);
+  m->mark_face_seen(7, 3);
+  ASSERT_TRUE(write_checkpoint(dir.path(), example(), *m, {}).ok());
+  const std::filesystem::path file = dir.path() / "checkpoint" / "map.bin";
+  std::string bytes;
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.resize(std::filesystem::file_size(file));
+    in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  ASSERT_EQ(bytes.size(), 48U + 13U);  // header, one record of index, log-odds, distance, returns, faces
+  ASSERT_EQ(bytes[7], '2');
+  bytes[7] = '1';
+  bytes.pop_back();
+  std::ofstream(file, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  auto back = map::VoxelMap::create(small_map());
+  auto r = read_checkpoint(dir.path(), &*back, nullptr);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(back->occupancy(7), map::Occupancy::kOccupied);
+  EXPECT_EQ(back->view_distance_mm(7), 800U);
+  EXPECT_EQ(back->seen_faces(7), 0U);
 }
 
 TEST(MissionCheckpoint, ANegativeFlightTimeIsRefusedNamingTheFileAndField) {

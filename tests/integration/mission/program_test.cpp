@@ -91,6 +91,8 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   // Issue 8 asks for λ_C ≥ the paper's 92.48 % here and true coverage ≥ 97 %: not met yet (docs/mission.md,
   // "Where it stands"); these bounds guard what is achieved (≈ 91 % true coverage at 0.1 m).
   EXPECT_GT(r.at("lambda_C").get<double>(), 0.3);
+  // The faces seen through a freed voxel in front only add to what the voxels seen themselves carry.
+  EXPECT_GE(r.at("lambda_C").get<double>(), r.at("lambda_C_own_voxels").get<double>());
   EXPECT_GE(r.at("true_coverage").get<double>(), 0.85);
   for (const char* field : {"mission_time_s", "path_length_m", "V_E_tot_m3", "S_C_tot_m2", "rho_points_per_m2",
                             "delta_max_m", "wall_time_s"}) {

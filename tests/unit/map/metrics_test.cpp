@@ -66,6 +66,45 @@ TEST(SurfaceMetrics, CoverageCountsOnlyFacesSeenWithinDeltaMaxAndRespectsTheFilt
   EXPECT_NEAR(compute_surface_metrics(m, 2.5, no_floor).coverage_ratio, 1.0 / 5.0, 1e-12);
 }
 
+TEST(SurfaceMetrics, ASurfaceSeenOnAVoxelTheLidarClearedLaterStaysInspected) {
+  // The layer over the cube's floor plate (z index 5, x < 10) is seen from above as the surface and then cleared by
+  // the LiDAR: the camera's mark stays on the freed voxels, the plate voxels behind them were never seen
+  // themselves. A plate face counts through a freed voxel seen within δ_max looking down at it (through its top
+  // face, +z: face 5); not through one seen from beyond δ_max, nor the walls' faces beside the freed voxels (the
+  // camera did not look at them through those voxels).
+  VoxelMap m = cube_map();
+  for (VoxelIndex v = 0; v < m.voxel_count(); ++v) {
+    const Index3 i = m.grid().unlinear(v);
+    if (i.x < 5 || i.x >= 10 || i.y < 5 || i.y >= 15 || i.z != 5) continue;  // 50 voxels
+    m.set_log_odds(v, m.clamp_max_log_odds());                               // occupied: the camera sees them
+    m.mark_seen(v, i.y < 10 ? 1.0 : 2.0);                                    // 25 within δ_max 1.5, 25 beyond
+    m.mark_face_seen(v, 5);                                                  // entered moving down, through the +z face
+    m.set_log_odds(v, m.clamp_min_log_odds());                               // then the LiDAR clears them
+  }
+  const SurfaceMetrics s = compute_surface_metrics(m, 1.5);
+  EXPECT_EQ(s.surface_faces, 600U);      // the same cube
+  EXPECT_EQ(s.inspected_faces, 25U);     // the plate faces under the 25 seen within δ_max
+  EXPECT_EQ(s.inspected_faces_own, 0U);  // no surface voxel was seen itself
+  EXPECT_NEAR(s.coverage_ratio, 25.0 / 600.0, 1e-12);
+  EXPECT_EQ(s.coverage_ratio_own, 0.0);
+  EXPECT_EQ(compute_surface_metrics(m, 2.5).inspected_faces, 50U);
+  EXPECT_EQ(surface_view_distance_mm(m, Index3{6, 6, 4}), 1000U);
+  EXPECT_EQ(surface_view_distance_mm(m, Index3{4, 6, 5}), VoxelMap::kUnseenMm);  // the wall beside a freed voxel
+  // Seen through a face that does not look at the plate (a ray going up, through the −z face): no plate face.
+  VoxelMap up = cube_map();
+  const VoxelIndex f = up.grid().linear(Index3{7, 7, 5});
+  up.set_log_odds(f, up.clamp_max_log_odds());
+  up.mark_seen(f, 1.0);
+  up.mark_face_seen(f, 4);
+  up.set_log_odds(f, up.clamp_min_log_odds());
+  EXPECT_EQ(compute_surface_metrics(up, 1.5).inspected_faces, 0U);
+  // A surface voxel seen itself counts all its faces once, whatever is in front of them.
+  m.mark_seen(m.grid().linear(Index3{5, 5, 4}), 0.5);
+  const SurfaceMetrics t = compute_surface_metrics(m, 1.5);
+  EXPECT_EQ(t.inspected_faces, 25U);  // its one face was counted through the voxel in front already
+  EXPECT_EQ(t.inspected_faces_own, 1U);
+}
+
 TEST(SurfaceMetrics, PointDensityIsReturnsPerSquareMetreOfMappedSurface) {
   VoxelMap m = cube_map();
   // 50 returns into one floor voxel of the cube, from the cube's centre.
