@@ -16,57 +16,14 @@
 
 #include "autonomy/checkpoint.hpp"
 #include "fuzz_target.hpp"
-#include "mission/map/map_config.hpp"
 #include "mission/map/voxel_map.hpp"
+#include "tests/support/checkpoint_example.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using ballast::autonomy::Checkpoint;
 
 constexpr std::array<const char*, 3> kFiles = {"state.json", "map.bin", "seen.bin"};
-
-ballast::map::MapConfig small_map() {
-  ballast::map::MapConfig c;
-  c.bounds_world = {{0.0, 0.0, 0.0}, {1.99, 1.99, 1.99}};
-  c.margin_m = 0.0;
-  c.resolution_m = 0.1;
-  c.max_range_m = 5.0;
-  return c;
-}
-
-Checkpoint example() {
-  Checkpoint c;
-  c.scenario = "four_rooms.yaml";
-  c.seed = 11;
-  c.resolution_m = 0.1;
-  c.sortie = 2;
-  c.mission_time_s = 482.0;
-  c.path_length_m = 230.5;
-  c.digest = 0x1234abcdULL;
-  c.states = {ballast::mission::CompartmentState::kInspected, ballast::mission::CompartmentState::kExplored,
-              ballast::mission::CompartmentState::kUnvisited};
-  c.manholes_traversed = 1;
-  c.compartment_seconds = {102.1, 40.0, 0.0};
-  ballast::autonomy::Passage p;
-  p.from = 0;
-  p.to = 1;
-  p.opening.centre_enu = {1.6, 2.8, 0.9};
-  p.opening.normal_enu = {0.0, 1.0, 0.0};
-  p.opening.width_axis_enu = {-1.0, 0.0, 0.0};
-  p.opening.width_m = 0.59;
-  p.opening.height_m = 0.81;
-  p.through = {{{1.6, 1.05, 0.9}, 1.5708, 0.4}, {{1.6, 4.55, 0.9}, 1.5708, 0.4}};
-  p.flown_s = 8.7;
-  c.passages.push_back(p);
-  ballast::autonomy::Passage open;
-  open.from = 1;
-  open.to = 2;
-  open.open = true;
-  c.passages.push_back(open);
-  c.walls_without_manhole = {{2, 0}};
-  return c;
-}
 
 /// This process's scratch directory, with a valid checkpoint's three files as bytes.
 struct Scratch {
@@ -84,12 +41,13 @@ const Scratch& scratch() {
       std::error_code ec;
       fs::remove_all(to_remove, ec);
     });
-    auto map = ballast::map::VoxelMap::create(small_map());
+    auto map = ballast::map::VoxelMap::create(ballast::test::checkpoint_map_config());
     if (!map.ok()) __builtin_trap();
     for (ballast::map::VoxelIndex v = 0; v < map->voxel_count(); v += 97) map->set_log_odds(v, v % 2 ? 2.0f : -1.5f);
     map->mark_seen(97, 0.8);
     const std::vector<float> seen = {0.5f, 1.2f, -1.0f, 3.0f};
-    if (!ballast::autonomy::write_checkpoint(out.dir, example(), *map, seen).ok()) __builtin_trap();
+    if (!ballast::autonomy::write_checkpoint(out.dir, ballast::test::checkpoint_example(), *map, seen).ok())
+      __builtin_trap();
     for (std::size_t k = 0; k < kFiles.size(); ++k) {
       const fs::path file = out.dir / "checkpoint" / kFiles[k];
       std::error_code ec;
@@ -124,7 +82,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       write(file, s.valid[k].data(), s.valid[k].size());
     }
   }
-  auto map = ballast::map::VoxelMap::create(small_map());
+  auto map = ballast::map::VoxelMap::create(ballast::test::checkpoint_map_config());
   if (!map.ok()) __builtin_trap();
   std::vector<float> seen;
   auto c = ballast::autonomy::read_checkpoint(s.dir, &*map, &seen);
