@@ -89,8 +89,9 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
     EXPECT_TRUE(r.at("homing_max_overrun_s").is_null());
   }
   // Issue 8 asks for λ_C ≥ the paper's 92.48 % here and true coverage ≥ 97 %: not met yet (docs/mission.md,
-  // "Where it stands"); these bounds guard what is achieved (≈ 91 % true coverage at 0.1 m).
-  EXPECT_GT(r.at("lambda_C").get<double>(), 0.3);
+  // "Where it stands"); these bounds guard what is achieved (session 16: λ_C 87.60 %, 80.47 % counting only the
+  // voxels seen themselves, true coverage 89.96 %).
+  EXPECT_GT(r.at("lambda_C").get<double>(), 0.85);
   // The faces seen through a freed voxel in front only add to what the voxels seen themselves carry.
   EXPECT_GE(r.at("lambda_C").get<double>(), r.at("lambda_C_own_voxels").get<double>());
   EXPECT_GE(r.at("true_coverage").get<double>(), 0.85);
