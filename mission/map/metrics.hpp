@@ -42,9 +42,9 @@ struct SurfaceMetrics {
   double points_per_m2 = 0.0;        ///< ϱ
 };
 
-/// Whether the camera saw voxel `seen` through the face that looks the way its face-neighbour `k` (0..5: −x, +x,
-/// −y, +y, −z, +z) lies from the surface behind it: through its face k, the ray going on towards the voxel at
-/// index − offset(k). A face mark needs the side range (CameraModel::side_range_m); the distance is checked apart.
+/// Whether a camera ray entered voxel `seen` through its face k (0..5: −x, +x, −y, +y, −z, +z), so heading for the
+/// voxel on its other side — the occupied voxel whose face-neighbour k `seen` is: that ray was looking at it. A
+/// face mark needs the side range (CameraModel::side_range_m); the distance is checked apart.
 inline bool seen_towards(const VoxelMap& map, VoxelIndex seen, std::uint32_t k) {
   return (map.seen_faces(seen) >> k & 1U) != 0;
 }
