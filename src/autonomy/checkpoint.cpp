@@ -95,7 +95,6 @@ bool get(std::ifstream& in, T& v) {
   return true;
 }
 
-bool finite_vector(const Eigen::Vector3d& v) { return v.allFinite(); }
 bool unit_vector(const Eigen::Vector3d& v) { return v.allFinite() && std::abs(v.norm() - 1.0) < 1e-3; }
 
 /// What is wrong with the checkpoint's numbers (empty: nothing). The mission would otherwise size its map from a
@@ -125,15 +124,14 @@ std::string implausible(const Passage& p) {
   if (p.from == p.to) return "from and to are the same compartment";
   if (p.open) return {};  // a large opening flown as a transit: no opening, no through path
   const mission::OpeningCandidate& o = p.opening;
-  if (!finite_vector(o.centre_enu)) return "centre must be finite";
+  if (!o.centre_enu.allFinite()) return "centre must be finite";
   if (!unit_vector(o.normal_enu) || !unit_vector(o.width_axis_enu)) return "normal and width_axis must be unit vectors";
   if (!std::isfinite(o.width_m) || o.width_m <= 0.0 || !std::isfinite(o.height_m) || o.height_m <= 0.0) {
     return "width_m and height_m must be finite and > 0";
   }
   if (p.through.size() < 2) return "through: a manhole's through path needs at least 2 waypoints";
   for (const mission::TraversalWaypoint& w : p.through) {
-    if (!finite_vector(w.position_enu) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.speed_mps) ||
-        w.speed_mps < 0.0) {
+    if (!w.position_enu.allFinite() || !std::isfinite(w.yaw_rad) || !std::isfinite(w.speed_mps) || w.speed_mps < 0.0) {
       return "through: each waypoint needs a finite position and yaw and a speed >= 0";
     }
   }

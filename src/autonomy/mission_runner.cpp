@@ -16,6 +16,8 @@ namespace ballast::autonomy {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// m, horizontal: a landing this close to the start is a landing at home (the report's returned_home).
+constexpr double kHomeRadiusM = 0.5;
 
 std::string fmt(const char* format, auto... args) {
   char buffer[512];
@@ -897,6 +899,8 @@ bool MissionRunner::battery_low() {
   return battery_preempted_;
 }
 
+double MissionRunner::distance_from_home_m() const { return (h_.pose().position - home_).head<2>().norm(); }
+
 void MissionRunner::note_homing_estimate(double time_home_s) {
   if (std::isfinite(homing_estimate_s_) || !std::isfinite(time_home_s)) return;  // the first turn home counts
   homing_estimate_s_ = time_home_s;
@@ -1403,8 +1407,8 @@ mission::Event MissionRunner::land() {
   const sim::BatteryModel& battery = h_.simulator().battery();
   const double left = battery.remaining_fraction();
   const double above_reserve_s = (left - battery.spec().reserve_fraction) * battery.hover_endurance_s();
-  const double from_home_m = (h_.pose().position - home_).head<2>().norm();
-  const bool at_home = from_home_m <= 0.5;
+  const double from_home_m = distance_from_home_m();
+  const bool at_home = from_home_m <= kHomeRadiusM;
   if (at_home) min_landing_fraction_ = std::isnan(min_landing_fraction_) ? left : std::min(min_landing_fraction_, left);
   std::string detail =
       fmt("%sbattery %.1f %% (%.0f s of hover above the reserve)",
@@ -1597,7 +1601,7 @@ MissionOutcome MissionRunner::run() {
                         mission::to_string(modes_.mode()));
       break;
     }
-    if (modes_.mode() == mission::Mode::kDone && (h_.pose().position - home_).head<2>().norm() > 0.5) break;
+    if (modes_.mode() == mission::Mode::kDone && distance_from_home_m() > kHomeRadiusM) break;
   }
   out.compartments_total = priors_.size();
   out.compartments_inspected = modes_.inspected_count();
@@ -1612,8 +1616,8 @@ MissionOutcome MissionRunner::run() {
       std::count_if(passages_.begin(), passages_.end(), [](const Passage& p) { return !p.open; }));
   out.traversal_aborts = traversal_aborts_;
   out.step_clears = step_clears_;
-  out.home_error_m = (h_.pose().position - home_).head<2>().norm();
-  out.returned_home = modes_.finished() && out.home_error_m <= 0.5;
+  out.home_error_m = distance_from_home_m();
+  out.returned_home = modes_.finished() && out.home_error_m <= kHomeRadiusM;
   out.sorties = sortie_;
   out.min_landing_battery_fraction = min_landing_fraction_;
   out.homing_flights_measured = homing_flights_measured_;

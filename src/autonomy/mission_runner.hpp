@@ -397,6 +397,8 @@ class MissionRunner {
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
   /// Keeps the sortie's first estimate of the time home made when the battery turned the robot home.
   void note_homing_estimate(double time_home_s);
+  /// Horizontal distance from the start (m): the report's home_error_m.
+  [[nodiscard]] double distance_from_home_m() const;
   void emit(const std::string& kind, const std::string& detail, const std::string& json = {});
   void progress();
   void record_transition(const mission::Transition& t);
