@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <string>
 
 namespace ballast::mission {
@@ -53,9 +54,20 @@ const char* to_string(TraversalAbort reason) {
       return "could not align on the opening's axis in time";
     case TraversalAbort::kTrackingError:
       return "tracking error beyond the clearance budget";
+    case TraversalAbort::kAxisBlocked:
+      return "the map has structure on the opening's axis, in front of or behind it";
   }
   return "unknown";
 }
+
+namespace {
+
+/// The least exit distance: done (within arrive_tolerance_m of the exit) only with the rear clear_behind_m past.
+double least_exit_m(const TraversalParams& p) {
+  return 0.5 * p.robot.length_m + p.clear_behind_m + p.arrive_tolerance_m;
+}
+
+}  // namespace
 
 Status TraversalParams::validate() const {
   struct Positive {
@@ -89,6 +101,10 @@ Status TraversalParams::validate() const {
   if (!(align_yaw_tolerance_deg > 0.0 && align_yaw_tolerance_deg < 45.0)) {
     return traversal_error("align_yaw_tolerance_deg", "must be in (0, 45)");
   }
+  if (exit_distance_m < least_exit_m(*this)) {
+    return traversal_error("exit_distance_m",
+                           "must leave room for half the robot, clear_behind_m and arrive_tolerance_m");
+  }
   if (approach_distance_m < robot.length_m + check_ahead_m) {
     return traversal_error("approach_distance_m", "must leave room for check_ahead_m and half the robot in front");
   }
@@ -96,6 +112,52 @@ Status TraversalParams::validate() const {
     return traversal_error("waypoint_spacing_m", "gives more than 1000 waypoints per path");
   }
   return {};
+}
+
+namespace {
+
+/// One side of fit_axis_distances: the distance from `nominal_m` down to `least_m` (from the wall, along `direction`)
+/// whose stop is free with the leg from `leg_start_m` to it; else the largest with a free leg; else blocked.
+void fit_side(const OpeningCandidate& o, double direction, double nominal_m, double least_m, double leg_start_m,
+              const AxisStopFree& stop_free, const AxisLegFree& leg_free, double& out_m, bool& shortened,
+              bool& blocked) {
+  const auto at = [&](double d) -> Eigen::Vector3d { return o.centre_enu + direction * d * o.normal_enu; };
+  std::optional<double> leg_only;
+  for (double d = nominal_m;; d -= kAxisFitStepM) {
+    d = std::max(d, least_m);  // the walk's last try is the least distance itself
+    if (leg_free(at(std::min(leg_start_m, d)), at(d))) {
+      if (stop_free(at(d))) {
+        out_m = d;
+        shortened = d < nominal_m;
+        return;
+      }
+      if (!leg_only) leg_only = d;
+    }
+    if (d <= least_m) break;
+  }
+  if (leg_only) {
+    out_m = *leg_only;
+    shortened = *leg_only < nominal_m;
+    return;
+  }
+  out_m = nominal_m;
+  blocked = true;
+}
+
+}  // namespace
+
+AxisDistances fit_axis_distances(const OpeningCandidate& opening, const TraversalParams& params,
+                                 const AxisStopFree& stop_free, const AxisLegFree& leg_free, double wall_keep_out_m) {
+  AxisDistances d{params.approach_distance_m, params.exit_distance_m};
+  const double half_length = 0.5 * params.robot.length_m;
+  // The wall's zone (in_wall_zone) is the opening's; the legs are the rest of the through path.
+  fit_side(opening, -1.0, params.approach_distance_m, params.robot.length_m + params.check_ahead_m,
+           std::max(half_length + params.check_ahead_m, wall_keep_out_m), stop_free, leg_free, d.approach_m,
+           d.approach_shortened, d.approach_blocked);
+  fit_side(opening, +1.0, params.exit_distance_m, least_exit_m(params),
+           std::max(half_length + params.clear_behind_m, wall_keep_out_m), stop_free, leg_free, d.exit_m,
+           d.exit_shortened, d.exit_blocked);
+  return d;
 }
 
 ManholeTraversal::ManholeTraversal(const TraversalParams& params) : params_(params) {
@@ -123,8 +185,8 @@ void ManholeTraversal::plan() {
   const Eigen::Vector3d& n = opening_.normal_enu;
   yaw_rad_ = std::atan2(n.y(), n.x());
   const Eigen::Quaterniond facing(Eigen::AngleAxisd(yaw_rad_, Eigen::Vector3d::UnitZ()));
-  approach_ = Pose{opening_.centre_enu - params_.approach_distance_m * n, facing};
-  exit_ = Pose{opening_.centre_enu + params_.exit_distance_m * n, facing};
+  approach_ = Pose{opening_.centre_enu - distances_.approach_m * n, facing};
+  exit_ = Pose{opening_.centre_enu + distances_.exit_m * n, facing};
   through_count_ = line(approach_.position, exit_.position, params_.waypoint_spacing_m, yaw_rad_,
                         params_.through_speed_mps, through_, 0);
 }
@@ -142,6 +204,7 @@ TraversalPhase ManholeTraversal::begin(const OpeningCandidate& opening, TimeNs n
   sum_width_ = 0.0;
   sum_height_ = 0.0;
   phase_start_ns_ = now_ns;
+  distances_ = AxisDistances{params_.approach_distance_m, params_.exit_distance_m};
   plan();
   phase_ = TraversalPhase::kApproach;
   if (!params_.robot.fits(opening_.width_m, opening_.height_m)) {
@@ -150,6 +213,23 @@ TraversalPhase ManholeTraversal::begin(const OpeningCandidate& opening, TimeNs n
     phase_ = TraversalPhase::kAborted;
   }
   return phase_;
+}
+
+void ManholeTraversal::set_axis_distances(const AxisDistances& distances) {
+  if (phase_ != TraversalPhase::kApproach && phase_ != TraversalPhase::kReconfirm && phase_ != TraversalPhase::kAlign) {
+    return;
+  }
+  distances_ = distances;
+  distances_.approach_m =
+      std::clamp(distances.approach_m, params_.robot.length_m + params_.check_ahead_m, params_.approach_distance_m);
+  distances_.exit_m = std::clamp(distances.exit_m, least_exit_m(params_), params_.exit_distance_m);
+  plan();
+  if (distances_.blocked()) {
+    // Before the wall's zone (at most at the approach point, where the robot stops): nothing to back out of.
+    abort_ = TraversalAbort::kAxisBlocked;
+    back_out_count_ = 0;
+    phase_ = TraversalPhase::kAborted;
+  }
 }
 
 void ManholeTraversal::observe(TimeNs now_ns, std::span<const OpeningCandidate> detections) {
@@ -229,7 +309,7 @@ void ManholeTraversal::abort(TraversalAbort reason, const Eigen::Vector3d& from_
   back_out_[back_out_count_++] = TraversalWaypoint{from_enu, yaw_rad_, params_.back_out_speed_mps};
   std::array<Eigen::Vector3d, 2> legs{};
   const std::size_t count = back_out_legs(opening_.centre_enu, opening_.normal_enu, from_enu, approach_.position,
-                                          params_.approach_distance_m, legs);
+                                          distances_.approach_m, legs);
   Eigen::Vector3d at = from_enu;
   for (std::size_t k = 0; k < count; ++k) {
     back_out_count_ =
@@ -278,7 +358,7 @@ TraversalPhase ManholeTraversal::update(TimeNs now_ns, const Pose& robot_enu) {
       const AxisError& e = last_error_;
       const bool on_axis = std::abs(e.lateral_m) <= 0.5 * e.lateral_budget_m &&
                            std::abs(e.vertical_m) <= 0.5 * e.vertical_budget_m &&
-                           std::abs(e.along_m + params_.approach_distance_m) <= params_.arrive_tolerance_m;
+                           std::abs(e.along_m + distances_.approach_m) <= params_.arrive_tolerance_m;
       if (on_axis && std::abs(e.yaw_error_rad) <= deg_to_rad(params_.align_yaw_tolerance_deg)) {
         phase_ = TraversalPhase::kThrough;
         phase_start_ns_ = now_ns;
@@ -291,7 +371,7 @@ TraversalPhase ManholeTraversal::update(TimeNs now_ns, const Pose& robot_enu) {
       const AxisError& e = last_error_;
       if (outside_clearance_budget(e, params_)) {
         abort(TraversalAbort::kTrackingError, robot_enu.position);
-      } else if (e.along_m >= params_.exit_distance_m - params_.arrive_tolerance_m) {
+      } else if (e.along_m >= distances_.exit_m - params_.arrive_tolerance_m) {
         phase_ = TraversalPhase::kDone;
         phase_start_ns_ = now_ns;
       }

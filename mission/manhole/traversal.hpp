@@ -14,6 +14,7 @@
 // construction.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -83,6 +84,7 @@ enum class TraversalAbort : std::uint8_t {
   kNotReconfirmed,  ///< too few matching re-detections within the time/scan budget
   kAlignTimeout,    ///< could not settle on the axis in time
   kTrackingError,   ///< left the clearance budget in the opening
+  kAxisBlocked,     ///< the map has structure on the axis in front of or behind the opening (fit_axis_distances)
 };
 
 /// m: how far back along the axis an aborted flight regains the axis (back_out_legs).
@@ -98,6 +100,42 @@ inline constexpr double kBackOutRecentreM = 0.25;
 std::size_t back_out_legs(const Eigen::Vector3d& centre_enu, const Eigen::Vector3d& normal_enu,
                           const Eigen::Vector3d& from_enu, const Eigen::Vector3d& start_enu, double start_distance_m,
                           std::array<Eigen::Vector3d, 2>& out);
+
+/// How far in front of the opening the flight through it starts and how far beyond it ends (along its axis).
+struct AxisDistances {
+  double approach_m = 0.0;
+  double exit_m = 0.0;
+  bool approach_shortened = false;  ///< under TraversalParams::approach_distance_m: the map had structure there
+  bool exit_shortened = false;      ///< under TraversalParams::exit_distance_m
+  bool approach_blocked = false;    ///< no approach distance leaves the robot a free leg: do not fly through
+  bool exit_blocked = false;        ///< no exit distance does
+  [[nodiscard]] bool blocked() const { return approach_blocked || exit_blocked; }
+};
+
+/// The robot may stop with its centre at a point (and turn there: it arrives at the approach point from
+/// anywhere, and the next mode leaves the exit point at any heading).
+using AxisStopFree = std::function<bool(const Eigen::Vector3d& centre_enu)>;
+/// The robot may fly straight between two points with the through heading.
+using AxisLegFree = std::function<bool(const Eigen::Vector3d& from_enu, const Eigen::Vector3d& to_enu)>;
+
+/// The approach and exit distances the map leaves room for: the nominal ones (TraversalParams) where they are
+/// free, else the largest shorter ones, in kAxisFitStepM steps, down to the least the traversal's checks need
+/// (approach: the robot's length + check_ahead_m, as validate() requires; exit: half the length +
+/// clear_behind_m + arrive_tolerance_m, so the robot is done only with its rear past the wall). A side whose stop
+/// is taken but whose leg is free keeps the largest free leg; a side with no free leg at all is `blocked`. The
+/// legs checked are the parts of the through path outside the wall's zone (from its end to the stop): the
+/// opening itself is the detector's. Why: the approach and exit points lie 1.75 m off the wall whatever stands
+/// there — a web frame 1.9 m behind a manhole put the exit point in the turning box's collision, and a back-out
+/// to the approach point there passed 9 mm from it (a random layout, session 17).
+/// `wall_keep_out_m`: the legs start at least this far from the wall's plane (the caller's map holds the wall
+/// plate itself in voxels up to a voxel off it: the robot box's half length with its margin, the plate's half
+/// thickness and a voxel).
+AxisDistances fit_axis_distances(const OpeningCandidate& opening, const TraversalParams& params,
+                                 const AxisStopFree& stop_free, const AxisLegFree& leg_free,
+                                 double wall_keep_out_m = 0.0);
+
+/// m: the step of fit_axis_distances' walk towards the wall.
+inline constexpr double kAxisFitStepM = 0.05;
 
 const char* to_string(TraversalPhase phase);
 const char* to_string(TraversalAbort reason);
@@ -129,9 +167,15 @@ class ManholeTraversal {
   /// `params` must validate (asserted in debug builds). Sizes the path buffers.
   explicit ManholeTraversal(const TraversalParams& params);
 
-  /// Starts with a confirmed opening: plans the approach and through paths, phase kApproach. Aborts at
-  /// once (kNoFit, phase kAborted) when the robot does not fit through it.
+  /// Starts with a confirmed opening: plans the approach and through paths at the nominal distances, phase
+  /// kApproach. Aborts at once (kNoFit, phase kAborted) when the robot does not fit through it.
   TraversalPhase begin(const OpeningCandidate& opening, TimeNs now_ns);
+  /// The approach and exit distances to plan with (fit_axis_distances; clamped to the nominal ones and the
+  /// least the checks need), and plans again. Before the through phase only (ignored after: the path is flown);
+  /// `blocked` aborts (kAxisBlocked, phase kAborted, no back-out: the robot is not in the wall's zone yet). Kept
+  /// until the next begin().
+  void set_axis_distances(const AxisDistances& distances);
+  [[nodiscard]] const AxisDistances& axis_distances() const { return distances_; }
   /// One scan's detections (any phase; only used while reconfirming). The budgets are evaluated in
   /// update(), with its clock; `now_ns` is the scan's time, kept for symmetry with update().
   void observe(TimeNs now_ns, std::span<const OpeningCandidate> detections);
@@ -163,6 +207,7 @@ class ManholeTraversal {
   TraversalAbort abort_ = TraversalAbort::kNone;
   OpeningCandidate opening_;
   double yaw_rad_ = 0.0;
+  AxisDistances distances_;
   Pose approach_;
   Pose exit_;
   std::vector<TraversalWaypoint> through_;

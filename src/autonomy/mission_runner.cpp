@@ -1319,6 +1319,8 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
     return mission::Event::kTraversalAborted;
   };
   if (t.phase() == mission::TraversalPhase::kAborted) return aborted("begin");
+  fit_traversal_axis(t.opening(), from, target);
+  if (t.phase() == mission::TraversalPhase::kAborted) return aborted("begin");
   // Approach point, facing the opening.
   const Pose approach = t.approach_pose();
   if (!fly_to_point(approach.position, config_.transit_timeout_s, "manhole approach point")) {
@@ -1337,6 +1339,9 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
     h_.hover(kNsPerS / 10);
   }
   detecting_ = false;
+  if (t.phase() != mission::TraversalPhase::kAlign) return aborted("reconfirm");
+  // The refined axis, and the map as seen from the approach point (through the opening, too).
+  fit_traversal_axis(t.opening(), from, target);
   if (t.phase() != mission::TraversalPhase::kAlign) return aborted("reconfirm");
   // Align on the refined axis.
   const Pose refined = t.approach_pose();
@@ -1369,6 +1374,41 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
   physical_ = target;
   global_->add_position(h_.map(), h_.pose().position);
   return mission::Event::kTraversed;
+}
+
+void MissionRunner::fit_traversal_axis(const mission::OpeningCandidate& opening, std::size_t from, std::size_t to) {
+  if (!config_.traversal_fit_axis) return;
+  // The legs with the bare box: beside a manhole stands what the wall carries (a longitudinal's end 0.1 m off a
+  // 0.5 m manhole's rim, 0.2 m deep), which the robot box's margin reaches on a 0.1 m map though the body passes it
+  // (in the opening the clearance budget is the rule). The stops with the turning box and its margin.
+  const map::RobotBox bare{h_.robot_box().size_m, 0.0};
+  const map::RobotBox turning = map::turning_box(h_.robot_box());
+  const map::VoxelMap& m = h_.map();
+  const mission::AxisDistances d = mission::fit_axis_distances(
+      opening, config_.traversal,
+      [&](const Eigen::Vector3d& p) { return map::box_collision(m, p, turning) != map::CollisionStatus::kOccupied; },
+      [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+        return map::segment_collision(m, a, b, bare) != map::CollisionStatus::kOccupied;
+      },
+      // The wall plate's voxels: the plate (≤ 50 mm in a tank, under half a 0.05 m voxel each side of its
+      // plane at half its thickness) and the voxel it lies in.
+      bare.half_extents_m().head<2>().maxCoeff() + 1.5 * m.grid().resolution_m());
+  mission::ManholeTraversal& t = *traversal_;
+  t.set_axis_distances(d);
+  const mission::AxisDistances& set = t.axis_distances();
+  if (!set.approach_shortened && !set.exit_shortened && !set.blocked()) return;
+  const char* what = set.approach_blocked && set.exit_blocked ? "no room for the robot on the axis either side"
+                     : set.approach_blocked                   ? "no room for the robot on the axis in front"
+                     : set.exit_blocked                       ? "no room for the robot on the axis beyond"
+                                                              : "structure on the opening's axis";
+  emit("traversal_axis_fitted",
+       fmt("%s -> %s: %s; approach %.2f m, exit %.2f m in front of and beyond the wall (nominal %.2f / %.2f m)",
+           ids_[from].c_str(), ids_[to].c_str(), what, set.approach_m, set.exit_m,
+           config_.traversal.approach_distance_m, config_.traversal.exit_distance_m),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"approach_m\":%.3f,\"exit_m\":%.3f,\"approach_blocked\":%s,"
+           "\"exit_blocked\":%s",
+           ids_[from].c_str(), ids_[to].c_str(), set.approach_m, set.exit_m, set.approach_blocked ? "true" : "false",
+           set.exit_blocked ? "true" : "false"));
 }
 
 mission::Event MissionRunner::return_home() {

@@ -163,6 +163,11 @@ struct MissionConfig {
   /// the known passage flown if it is not confirmed).
   double new_manhole_cost_m = 10.0;
   double traverse_timeout_s = 60.0;
+  /// true: the first traversal's approach and exit points come as close to the wall as the map needs
+  /// (fit_traversal_axis; the known passage keeps them). false: traversal.approach_distance_m and exit_distance_m
+  /// whatever stands there (before session 17; a measure) — in web_beyond the exit point lay in a web frame's ring
+  /// and the way home back through the manhole, from that point, touched it.
+  bool traversal_fit_axis = true;
   /// m/s; > 0: speed through a manhole already flown (an earlier sortie's, or the way home), in place of the
   /// traversal's through_speed_mps (0.4; 0 = that). The first traversal re-detected and centred the opening;
   /// flown again, its axis is known. Measured on sim18 at 0.1 m (docs/mission.md): closest approach in the modes
@@ -369,6 +374,12 @@ class MissionRunner {
   mission::Event traverse_detected(const mission::OpeningCandidate& opening, std::size_t from, std::size_t to,
                                    std::vector<mission::TraversalWaypoint>& through,
                                    mission::OpeningCandidate& opening_out, double& max_tracking_error_m);
+  /// Fits the traversal's approach and exit distances to the map around `opening`'s axis
+  /// (mission::fit_axis_distances): stops where the turning box, legs where the bare box (the through heading is
+  /// held) meets no occupied voxel (unknown counts as free: beyond the wall is what the LiDAR sees through the
+  /// opening), the legs from where the robot box clears the wall plate's voxels. Sets them on the traversal and
+  /// emits `traversal_axis_fitted` when a side is shortened or blocked.
+  void fit_traversal_axis(const mission::OpeningCandidate& opening, std::size_t from, std::size_t to);
   /// On the robot's first arrival in compartment `c` (this run): every neighbour of it that was given up
   /// (unreachable), and whose wall from `c` has not been looked at, goes back to unvisited
   /// (MissionModes::reopen; event compartment_reopened): a compartment given up from one side may have its

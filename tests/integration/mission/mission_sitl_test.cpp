@@ -200,6 +200,30 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
   EXPECT_LT(f.outcome.homing_max_overrun_s, config.homing_margin_s);
 }
 
+TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
+  // web_beyond: B is 2.6 m across, and a web frame's ring on its far wall stands 0.85 m beyond the nominal 1.75 m
+  // exit point, on the manhole's axis. Fitted to the map (re-confirmed from the approach point, through the
+  // opening), the exit comes closer to the wall; the way home starts from there. With the nominal distances the
+  // exit point lies in the ring's reach and the flight home back to it touches the web.
+  const sim::Scenario s = load("web_beyond.yaml");
+  const Flown fitted = fly(s, MissionConfig{});
+  EXPECT_TRUE(fitted.outcome.completed) << fitted.outcome.reason;
+  EXPECT_TRUE(fitted.outcome.returned_home);
+  EXPECT_EQ(fitted.collisions, 0U);
+  EXPECT_GE(fitted.events.count("traversal_axis_fitted"), 1U);
+  ASSERT_EQ(fitted.outcome.passages.size(), 1U);
+  const Passage& p = fitted.outcome.passages.front();
+  ASSERT_GE(p.through.size(), 2U);
+  const double exit_m = (p.through.back().position_enu - p.opening.centre_enu).dot(p.opening.normal_enu);
+  EXPECT_LT(exit_m, MissionConfig{}.traversal.exit_distance_m - 0.04) << "the exit came towards the wall";
+  EXPECT_GT(exit_m, 0.5) << "with the robot's rear well past the wall";
+  MissionConfig nominal;
+  nominal.traversal_fit_axis = false;
+  const Flown unfitted = fly(s, nominal);
+  EXPECT_EQ(unfitted.events.count("traversal_axis_fitted"), 0U);
+  EXPECT_GT(unfitted.collisions, 0U) << "the layout no longer tests the fit: its nominal exit is clear";
+}
+
 TEST(MissionSitl, TwoCompartmentsThroughALargeOpeningAreATransitBothWays) {
   // No manhole: the opening is 1.4 × 1.7 m, so the robot finds a free window in the shared wall and transits
   // through it (a string-pulled route would hug its edge), there and back home, under a 2.2 m height cap.

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -325,6 +326,142 @@ TEST(ClearanceBudget, AKnownAxisFlownEitherWayIsCheckedOnlyInTheWallsZone) {
   EXPECT_EQ(same.vertical_budget_m, free_fn.vertical_budget_m);
 }
 
+/// The map along the opening's axis as fit_axis_distances sees it: a slab across the axis `from`–`to` m along the
+/// normal (negative: in front of the wall), which a stop (a box of half length `stop_half_m`) or a leg (the robot
+/// box, `leg_half_m`) must not overlap.
+struct AxisSlab {
+  OpeningCandidate o;
+  double from_m = 0.0;
+  double to_m = 0.0;
+  double stop_half_m = 0.3;
+  double leg_half_m = 0.24;
+  double along(const Eigen::Vector3d& p) const { return (p - o.centre_enu).dot(o.normal_enu); }
+  bool overlaps(double lo, double hi) const { return hi > from_m && lo < to_m; }
+  AxisStopFree stop() const {
+    return [this](const Eigen::Vector3d& p) { return !overlaps(along(p) - stop_half_m, along(p) + stop_half_m); };
+  }
+  AxisLegFree leg() const {
+    return [this](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return !overlaps(std::min(along(a), along(b)) - leg_half_m, std::max(along(a), along(b)) + leg_half_m);
+    };
+  }
+};
+
+TEST(TraversalAxisFit, NothingOnTheAxisKeepsTheNominalDistances) {
+  const TraversalParams p;
+  AxisSlab far{opening(), 3.0, 3.2};  // beyond both ends and their boxes
+  const AxisDistances d = fit_axis_distances(far.o, p, far.stop(), far.leg());
+  EXPECT_DOUBLE_EQ(d.approach_m, 1.75);
+  EXPECT_DOUBLE_EQ(d.exit_m, 1.75);
+  EXPECT_FALSE(d.approach_shortened || d.exit_shortened || d.blocked());
+}
+
+TEST(TraversalAxisFit, AWebFrameBeyondTheWallMovesTheExitInFrontOfIt) {
+  // A web frame 1.92–1.93 m behind the wall (as in a random layout's K4): the exit's turning box (0.3 m half
+  // length) at 1.75 m reaches it. The largest exit on the 0.05 m walk whose box stays clear: 1.6 m.
+  const TraversalParams p;
+  AxisSlab web{opening(), 1.92, 1.93};
+  const AxisDistances d = fit_axis_distances(web.o, p, web.stop(), web.leg());
+  EXPECT_NEAR(d.exit_m, 1.6, 1e-9);
+  EXPECT_TRUE(d.exit_shortened);
+  EXPECT_DOUBLE_EQ(d.approach_m, 1.75);
+  EXPECT_FALSE(d.approach_shortened || d.blocked());
+  // In front of the wall, the same: the approach point moves towards the wall.
+  AxisSlab in_front{opening(), -1.93, -1.92};
+  const AxisDistances a = fit_axis_distances(in_front.o, p, in_front.stop(), in_front.leg());
+  EXPECT_NEAR(a.approach_m, 1.6, 1e-9);
+  EXPECT_TRUE(a.approach_shortened);
+  EXPECT_FALSE(a.exit_shortened || a.blocked());
+}
+
+TEST(TraversalAxisFit, StructureAcrossTheWholeLegBlocksThatSideNamingIt) {
+  const TraversalParams p;
+  // 0.5 m behind the wall: every exit leg (from the wall's zone, 0.29 m, on) meets it, even the least exit (0.49 m).
+  AxisSlab behind{opening(), 0.5, 0.52};
+  const AxisDistances d = fit_axis_distances(behind.o, p, behind.stop(), behind.leg());
+  EXPECT_TRUE(d.exit_blocked);
+  EXPECT_FALSE(d.approach_blocked);
+  EXPECT_TRUE(d.blocked());
+  // 1.2 m in front: the approach can come no closer than the robot's length + check_ahead_m (1.13 m).
+  AxisSlab in_front{opening(), -1.2, -1.18};
+  const AxisDistances a = fit_axis_distances(in_front.o, p, in_front.stop(), in_front.leg());
+  EXPECT_TRUE(a.approach_blocked);
+  EXPECT_FALSE(a.exit_blocked);
+  // The least distances are tried even where the 0.05 m walk would step past them: a slab that leaves only
+  // the least exit free (its stop box 0.3 m: 0.49 + 0.3 = 0.79 < 0.795; at 0.5 m it would reach 0.8).
+  AxisSlab tight{opening(), 0.795, 0.82};
+  const AxisDistances t = fit_axis_distances(tight.o, p, tight.stop(), tight.leg());
+  EXPECT_FALSE(t.blocked());
+  EXPECT_NEAR(t.exit_m, 0.5 * p.robot.length_m + p.clear_behind_m + p.arrive_tolerance_m, 1e-9);
+}
+
+TEST(TraversalAxisFit, AStopThatIsNeverFreeKeepsTheLongestFreeLeg) {
+  const TraversalParams p;
+  AxisSlab web{opening(), 1.92, 1.93};
+  const AxisStopFree never = [](const Eigen::Vector3d&) { return false; };
+  const AxisDistances d = fit_axis_distances(web.o, p, never, web.leg());
+  EXPECT_NEAR(d.exit_m, 1.65, 1e-9) << "the leg's box (0.24 m) clears the web from 1.68 m down";
+  EXPECT_NEAR(d.approach_m, 1.75, 1e-9);
+  EXPECT_FALSE(d.blocked());
+}
+
+TEST(TraversalAxisFit, TheLegsStartWhereTheCallerSaysTheWallsVoxelsEnd) {
+  const TraversalParams p;
+  // A "slab" that is the wall plate's voxels, 0.1 m thick either side of the plane: the legs from the wall's zone
+  // (0.29 m behind) with a 0.24 m box reach into it; from the caller's keep-out (0.4 m) they do not.
+  AxisSlab plate{opening(), -0.1, 0.1};
+  EXPECT_TRUE(fit_axis_distances(plate.o, p, plate.stop(), plate.leg()).exit_blocked);
+  const AxisDistances d = fit_axis_distances(plate.o, p, plate.stop(), plate.leg(), 0.4);
+  EXPECT_FALSE(d.blocked());
+  EXPECT_DOUBLE_EQ(d.exit_m, 1.75);
+}
+
+TEST(ManholeTraversal, FliesTheFittedDistancesAndAbortsOnABlockedAxis) {
+  const TraversalParams params;
+  ManholeTraversal t(params);
+  const OpeningCandidate o = opening();
+  TimeNs now = 0;
+  ASSERT_EQ(t.begin(o, now), TraversalPhase::kApproach);
+  AxisDistances fitted{1.5, 1.2};
+  fitted.approach_shortened = fitted.exit_shortened = true;
+  t.set_axis_distances(fitted);
+  EXPECT_LT((t.approach_pose().position - (o.centre_enu - 1.5 * o.normal_enu)).norm(), 1e-9);
+  EXPECT_LT((t.exit_pose().position - (o.centre_enu + 1.2 * o.normal_enu)).norm(), 1e-9);
+  ASSERT_FALSE(t.through_path().empty());
+  EXPECT_LT((t.through_path().front().position_enu - t.approach_pose().position).norm(), 1e-9);
+  EXPECT_LT((t.through_path().back().position_enu - t.exit_pose().position).norm(), 1e-9);
+  // Arrival, alignment and done at the fitted points; the old 1.75 m approach is no longer "there".
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.75)), TraversalPhase::kApproach);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.5)), TraversalPhase::kReconfirm);
+  const std::vector<OpeningCandidate> seen = {o};
+  for (int i = 0; i < 3; ++i) {
+    t.observe(now += kScanNs, seen);
+    t.update(now, on_axis(o, -1.5));
+  }
+  ASSERT_EQ(t.phase(), TraversalPhase::kAlign) << "the re-detections keep the fitted distances";
+  EXPECT_LT((t.approach_pose().position - (o.centre_enu - 1.5 * o.normal_enu)).norm(), 1e-9);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, -1.5)), TraversalPhase::kThrough);
+  // Once through is flown the distances are the path's: a later fit is ignored.
+  t.set_axis_distances(AxisDistances{1.75, 1.75});
+  EXPECT_LT((t.exit_pose().position - (o.centre_enu + 1.2 * o.normal_enu)).norm(), 1e-9);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 0.9)), TraversalPhase::kThrough);
+  EXPECT_EQ(t.update(now += kScanNs, on_axis(o, 1.05)), TraversalPhase::kDone) << "within 0.2 m of the 1.2 m exit";
+
+  // Out-of-range distances are clamped to what the checks need; a blocked side aborts where the robot is,
+  // with nothing to back out of.
+  ASSERT_EQ(t.begin(o, now), TraversalPhase::kApproach);
+  t.set_axis_distances(AxisDistances{0.2, 9.0});
+  EXPECT_NEAR(t.axis_distances().approach_m, params.robot.length_m + params.check_ahead_m, 1e-12);
+  EXPECT_NEAR(t.axis_distances().exit_m, 1.75, 1e-12);
+  AxisDistances blocked{1.75, 1.75};
+  blocked.exit_blocked = true;
+  t.set_axis_distances(blocked);
+  EXPECT_EQ(t.phase(), TraversalPhase::kAborted);
+  EXPECT_EQ(t.abort_reason(), TraversalAbort::kAxisBlocked);
+  EXPECT_TRUE(t.back_out_path().empty());
+  EXPECT_NE(std::string(to_string(TraversalAbort::kAxisBlocked)).find("axis"), std::string::npos);
+}
+
 TEST(TraversalParams, BadValuesNameTheField) {
   EXPECT_TRUE(TraversalParams{}.validate().ok());
   TraversalParams p;
@@ -336,6 +473,9 @@ TEST(TraversalParams, BadValuesNameTheField) {
   p = {};
   p.reconfirm_max_scans = 1;
   EXPECT_NE(p.validate().error().message.find("reconfirm_max_scans"), std::string::npos);
+  p = {};
+  p.exit_distance_m = 0.3;  // done within 0.2 m of it would come with the rear still in the wall
+  EXPECT_NE(p.validate().error().message.find("exit_distance_m"), std::string::npos);
 }
 
 }  // namespace
