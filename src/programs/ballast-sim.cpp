@@ -2,12 +2,14 @@
 //   ballast-sim show SCENARIO    plan view PNG + world PLY
 //   ballast-sim check SCENARIO   validate and summarise (compartments, openings, areas, inspectable share)
 //   ballast-sim list             the built-in scenarios
+//   ballast-sim random --seed N  a random layout of our own as scenario YAML (sim/random_layout.hpp)
 //   ballast-sim serve --scenario NAME [wires]   serve a scenario on the wires for HIL (docs/interfaces.md)
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "sim/collision.hpp"
 #include "sim/geometry.hpp"
 #include "sim/ground_truth.hpp"
+#include "sim/random_layout.hpp"
 #include "sim/ray_scene.hpp"
 #include "sim/render.hpp"
 #include "sim/scenario.hpp"
@@ -39,6 +42,7 @@ int top_help(const char* program) {
             << "  show SCENARIO    write a plan-view PNG and a PLY of the world\n"
             << "  check SCENARIO   validate the file and print its summary (areas, inspectable share)\n"
             << "  list             print the built-in scenarios\n"
+            << "  random           write a random layout of our own as scenario YAML (--seed N)\n"
             << "  serve            serve a scenario on the wires (Ouster UDP, VN-100 pty, MAVLink UDP, DroneCAN)\n\n"
             << "SCENARIO is a built-in name (" << builtin_list() << ") or a path to a YAML file.\n"
             << "Each command answers --help.\n";
@@ -103,6 +107,50 @@ int run_show(int argc, const char* const* argv) {
   }
   std::cout << "wrote " << png.string() << "\nwrote " << ply.string() << " (" << world->triangles().size()
             << " triangles)\n";
+  return 0;
+}
+
+int run_random(int argc, const char* const* argv) {
+  cli::Options options("ballast-sim random",
+                       "write a random tank layout of our own as scenario YAML: 2-6 compartments of unequal sizes, "
+                       "manholes and large openings joining all of them, structure, priors off by up to 0.3 m / "
+                       "10 % (docs/scenarios.md \"Random layouts\")",
+                       "[options]");
+  options.value("seed", "N", "layout seed (same seed, same file)", "1")
+      .value("out", "FILE", "write here instead of standard output", "");
+  switch (options.parse(argc, argv)) {
+    case cli::Options::Outcome::kExitOk:
+      return 0;
+    case cli::Options::Outcome::kExitError:
+      return 2;
+    case cli::Options::Outcome::kRun:
+      break;
+  }
+  const auto seed = options.get_int("seed");
+  if (!seed || *seed < 0) {
+    options.error("--seed must be an integer >= 0");
+    return 2;
+  }
+  const std::string yaml = sim::random_layout_yaml(static_cast<std::uint64_t>(*seed));
+  // What is written must load: a layout the simulator refuses is the generator's bug, said as such.
+  if (auto parsed = sim::parse_scenario(yaml, "random layout " + std::to_string(*seed)); !parsed.ok()) {
+    std::cerr << parsed.error().message << "\n";
+    options.error("the random layout of seed " + std::to_string(*seed) + " does not validate (a generator bug)");
+    return 1;
+  }
+  const std::string out = options.get("out");
+  if (out.empty()) {
+    std::cout << yaml;
+    return 0;
+  }
+  std::ofstream file(out, std::ios::binary);
+  file << yaml;
+  file.close();
+  if (!file) {
+    options.error("cannot write " + out);
+    return 1;
+  }
+  std::cout << "wrote " << out << "\n";
   return 0;
 }
 
@@ -371,7 +419,7 @@ int run_serve(int argc, const char* const* argv) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::cerr << "ballast-sim: missing COMMAND (show, check, list, serve) (try --help)\n";
+    std::cerr << "ballast-sim: missing COMMAND (show, check, list, random, serve) (try --help)\n";
     return 2;
   }
   const std::string command = argv[1];
@@ -379,11 +427,12 @@ int main(int argc, char** argv) {
   if (command == "show") return run_show(argc - 1, argv + 1);
   if (command == "check") return run_check(argc - 1, argv + 1);
   if (command == "list") return run_list(argc - 1, argv + 1);
+  if (command == "random") return run_random(argc - 1, argv + 1);
   if (command == "serve") return run_serve(argc - 1, argv + 1);
   if (command.rfind("-", 0) == 0) {
     std::cerr << "ballast-sim: unknown option '" << command << "' (try --help)\n";
   } else {
-    std::cerr << "ballast-sim: unknown command '" << command << "' (show, check, list, serve; try --help)\n";
+    std::cerr << "ballast-sim: unknown command '" << command << "' (show, check, list, random, serve; try --help)\n";
   }
   return 2;
 }

@@ -262,6 +262,29 @@ TEST(MissionProgram, AResumedSortieEntersFromAnotherHatchAndLandsThere) {
   EXPECT_EQ(manhole_flights, 0U) << "entered from B's own hatch, the robot never needs the manhole";
 }
 
+TEST(MissionProgram, ARandomLayoutFromBallastSimIsFlownEndToEnd) {
+  // `ballast-sim random` writes a layout of our own; ballast-mission flies it like any scenario file. Seed 2: two
+  // compartments joined by a 0.5 × 1.3 m manhole off its wall's centre (a short flight, ≈ 240 s).
+  const test::TempDir dir("ballast-mission-random");
+  const auto sim = test::binary_dir() / "bin" / "ballast-sim";
+  const std::filesystem::path file = dir.path() / "random2.yaml";
+  ASSERT_EQ(std::system((sim.string() + " random --seed 2 --out " + file.string() + " >/dev/null").c_str()), 0);
+  EXPECT_NE(slurp(file).find("name: random-2\n"), std::string::npos);
+  EXPECT_NE(std::system((sim.string() + " random --seed -1 >/dev/null 2>&1").c_str()), 0) << "a negative seed";
+  const std::filesystem::path out = dir.path() / "out";
+  const ProgramRun run =
+      run_mission("--scenario " + file.string() + " --out " + out.string() + " --res 0.1 --quiet", dir.path());
+  ASSERT_EQ(run.exit_code, 0) << run.err << run.out;
+  const nlohmann::json r = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_EQ(r.at("scenario"), "random-2");
+  EXPECT_TRUE(r.at("completed").get<bool>());
+  EXPECT_EQ(r.at("compartments_inspected"), r.at("compartments_total"));
+  EXPECT_GE(r.at("manholes_traversed").get<int>(), 1);
+  EXPECT_TRUE(r.at("returned_home").get<bool>());
+  EXPECT_EQ(r.at("collisions"), 0);
+  EXPECT_GT(r.at("true_coverage").get<double>(), 0.8);
+}
+
 TEST(MissionProgram, ABadScenarioFileIsRefusedWithItsLineAndExitCode2) {
   const test::TempDir dir("ballast-mission-bad");
   {
