@@ -62,9 +62,14 @@ const char* to_string(TraversalAbort reason) {
 
 namespace {
 
-/// The least exit distance: done (within arrive_tolerance_m of the exit) only with the rear clear_behind_m past.
+/// The least approach distance: the robot's length + check_ahead_m in front (the budget's check starts with the
+/// robot settled on the axis).
+double least_approach_m(const TraversalParams& p) { return p.robot.length_m + p.check_ahead_m; }
+
+/// The least exit distance: done (within arrive_tolerance_m of the exit) only with the rear clear_behind_m past,
+/// and no less than the least approach — a known passage flown back starts at the first flight's exit.
 double least_exit_m(const TraversalParams& p) {
-  return 0.5 * p.robot.length_m + p.clear_behind_m + p.arrive_tolerance_m;
+  return std::max(0.5 * p.robot.length_m + p.clear_behind_m + p.arrive_tolerance_m, least_approach_m(p));
 }
 
 }  // namespace
@@ -103,7 +108,7 @@ Status TraversalParams::validate() const {
   }
   if (exit_distance_m < least_exit_m(*this)) {
     return traversal_error("exit_distance_m",
-                           "must leave room for half the robot, clear_behind_m and arrive_tolerance_m");
+                           "must leave room for check_ahead_m and the robot (a known passage flown back starts there)");
   }
   if (approach_distance_m < robot.length_m + check_ahead_m) {
     return traversal_error("approach_distance_m", "must leave room for check_ahead_m and half the robot in front");
@@ -117,25 +122,26 @@ Status TraversalParams::validate() const {
 namespace {
 
 /// One side of fit_axis_distances: the distance from `nominal_m` down to `least_m` (from the wall, along `direction`)
-/// whose stop is free with the leg from `leg_start_m` to it; else the largest with a free leg; else blocked.
+/// whose stop is free with the leg from `leg_start_m` to it; else, with `leg_only_ok`, the largest with a free leg;
+/// else blocked.
 void fit_side(const OpeningCandidate& o, double direction, double nominal_m, double least_m, double leg_start_m,
-              const AxisStopFree& stop_free, const AxisLegFree& leg_free, double& out_m, bool& shortened,
-              bool& blocked) {
+              bool leg_only_ok, const AxisStopFree& stop_free, const AxisLegFree& leg_free, double& out_m,
+              bool& shortened, bool& blocked) {
   const auto at = [&](double d) -> Eigen::Vector3d { return o.centre_enu + direction * d * o.normal_enu; };
   std::optional<double> leg_only;
-  for (double d = nominal_m;; d -= kAxisFitStepM) {
-    d = std::max(d, least_m);  // the walk's last try is the least distance itself
-    if (leg_free(at(std::min(leg_start_m, d)), at(d))) {
-      if (stop_free(at(d))) {
-        out_m = d;
-        shortened = d < nominal_m;
-        return;
-      }
-      if (!leg_only) leg_only = d;
+  // nominal, nominal − step, …, while above the least; then the least itself (the step need not divide the span).
+  const auto steps = static_cast<int>(std::ceil((nominal_m - least_m) / kAxisFitStepM - 1e-9));
+  for (int k = 0; k <= steps; ++k) {
+    const double d = k < steps ? nominal_m - kAxisFitStepM * k : least_m;
+    if (!leg_free(at(std::min(leg_start_m, d)), at(d))) continue;
+    if (stop_free(at(d))) {
+      out_m = d;
+      shortened = k > 0;
+      return;
     }
-    if (d <= least_m) break;
+    if (!leg_only) leg_only = d;
   }
-  if (leg_only) {
+  if (leg_only && leg_only_ok) {
     out_m = *leg_only;
     shortened = *leg_only < nominal_m;
     return;
@@ -150,12 +156,14 @@ AxisDistances fit_axis_distances(const OpeningCandidate& opening, const Traversa
                                  const AxisStopFree& stop_free, const AxisLegFree& leg_free, double wall_keep_out_m) {
   AxisDistances d{params.approach_distance_m, params.exit_distance_m};
   const double half_length = 0.5 * params.robot.length_m;
-  // The wall's zone (in_wall_zone) is the opening's; the legs are the rest of the through path.
-  fit_side(opening, -1.0, params.approach_distance_m, params.robot.length_m + params.check_ahead_m,
-           std::max(half_length + params.check_ahead_m, wall_keep_out_m), stop_free, leg_free, d.approach_m,
+  // The wall's zone (in_wall_zone) is the opening's; the legs are the rest of the through path. The robot turns at
+  // the approach point (it arrives from anywhere): no free stop there is blocked. It reaches the exit at the through
+  // heading, along a free leg, and the next mode steps clear first (MissionRunner::step_clear).
+  fit_side(opening, -1.0, params.approach_distance_m, least_approach_m(params),
+           std::max(half_length + params.check_ahead_m, wall_keep_out_m), false, stop_free, leg_free, d.approach_m,
            d.approach_shortened, d.approach_blocked);
   fit_side(opening, +1.0, params.exit_distance_m, least_exit_m(params),
-           std::max(half_length + params.clear_behind_m, wall_keep_out_m), stop_free, leg_free, d.exit_m,
+           std::max(half_length + params.clear_behind_m, wall_keep_out_m), true, stop_free, leg_free, d.exit_m,
            d.exit_shortened, d.exit_blocked);
   return d;
 }
@@ -220,9 +228,10 @@ void ManholeTraversal::set_axis_distances(const AxisDistances& distances) {
     return;
   }
   distances_ = distances;
-  distances_.approach_m =
-      std::clamp(distances.approach_m, params_.robot.length_m + params_.check_ahead_m, params_.approach_distance_m);
+  distances_.approach_m = std::clamp(distances.approach_m, least_approach_m(params_), params_.approach_distance_m);
   distances_.exit_m = std::clamp(distances.exit_m, least_exit_m(params_), params_.exit_distance_m);
+  distances_.approach_shortened = distances_.approach_m < params_.approach_distance_m;
+  distances_.exit_shortened = distances_.exit_m < params_.exit_distance_m;
   plan();
   if (distances_.blocked()) {
     // Before the wall's zone (at most at the approach point, where the robot stops): nothing to back out of.

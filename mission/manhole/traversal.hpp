@@ -107,7 +107,7 @@ struct AxisDistances {
   double exit_m = 0.0;
   bool approach_shortened = false;  ///< under TraversalParams::approach_distance_m: the map had structure there
   bool exit_shortened = false;      ///< under TraversalParams::exit_distance_m
-  bool approach_blocked = false;    ///< no approach distance leaves the robot a free leg: do not fly through
+  bool approach_blocked = false;    ///< no approach distance leaves the robot a free leg and stop: do not fly
   bool exit_blocked = false;        ///< no exit distance does
   [[nodiscard]] bool blocked() const { return approach_blocked || exit_blocked; }
 };
@@ -119,17 +119,17 @@ using AxisStopFree = std::function<bool(const Eigen::Vector3d& centre_enu)>;
 using AxisLegFree = std::function<bool(const Eigen::Vector3d& from_enu, const Eigen::Vector3d& to_enu)>;
 
 /// The approach and exit distances the map leaves room for: the nominal ones (TraversalParams) where they are
-/// free, else the largest shorter ones, in kAxisFitStepM steps, down to the least the traversal's checks need
-/// (approach: the robot's length + check_ahead_m, as validate() requires; exit: half the length +
-/// clear_behind_m + arrive_tolerance_m, so the robot is done only with its rear past the wall). A side whose stop
-/// is taken but whose leg is free keeps the largest free leg; a side with no free leg at all is `blocked`. The
-/// legs checked are the parts of the through path outside the wall's zone (from its end to the stop): the
-/// opening itself is the detector's. Why: the approach and exit points lie 1.75 m off the wall whatever stands
-/// there — a web frame 1.9 m behind a manhole put the exit point in the turning box's collision, and a back-out
-/// to the approach point there passed 9 mm from it (a random layout, session 17).
-/// `wall_keep_out_m`: the legs start at least this far from the wall's plane (the caller's map holds the wall
-/// plate itself in voxels up to a voxel off it: the robot box's half length with its margin, the plate's half
-/// thickness and a voxel).
+/// free, else the largest shorter ones, in kAxisFitStepM steps, down to the least the traversal's checks need:
+/// the robot's length + check_ahead_m (1.13 m) either side — in front the budget's check starts with the robot
+/// settled on the axis, and a known passage flown back starts at the first flight's exit. A side is `blocked`
+/// when no leg is free, and the approach side also when no stop is (the robot turns there); an exit with no free
+/// stop keeps the largest free leg (the robot gets there at the through heading). The legs checked are the parts
+/// of the through path outside the wall's zone (from its end to the stop): the opening itself is the detector's. Why:
+/// the approach and exit points lie 1.75 m off the wall whatever stands there — a web frame 1.9 m behind a manhole put
+/// the exit point in the turning box's collision, and a back-out to the approach point there passed 9 mm from it (a
+/// random layout, session 17). `wall_keep_out_m`: the legs start at least this far from the wall's plane (the caller's
+/// map holds the wall plate itself in voxels up to a voxel off it: the mission passes the leg box's half length + 1.5
+/// voxels).
 AxisDistances fit_axis_distances(const OpeningCandidate& opening, const TraversalParams& params,
                                  const AxisStopFree& stop_free, const AxisLegFree& leg_free,
                                  double wall_keep_out_m = 0.0);

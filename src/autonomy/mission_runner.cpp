@@ -754,13 +754,19 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
   // To the passage's start with the through heading, then straight through at the slow speed. When the
   // start does not link to the global graph (it is where the robot stopped after the first traversal, and
   // that vertex may have been dropped), the robot joins the through path at its first waypoint that links,
-  // up to half-way (still in front of the wall).
+  // with the body still in front of the wall (by position: the fitted approach and exit differ in length).
+  const double in_front_m = -(0.5 * config_.traversal.robot.length_m + 0.05);
+  std::size_t joinable = 0;
+  while (joinable < w.size() && (w[joinable].position_enu - axis.centre_enu).dot(axis.normal_enu) <= in_front_m) {
+    ++joinable;
+  }
+  joinable = std::max<std::size_t>(1, joinable);
   std::size_t first = 0;
-  for (; first < std::max<std::size_t>(1, w.size() / 2); ++first) {
+  for (; first < joinable; ++first) {
     if (fly_to_point(w[first].position_enu, config_.transit_timeout_s, "to a known manhole")) break;
     if (battery_preempted_) return false;
   }
-  if (first == std::max<std::size_t>(1, w.size() / 2)) return false;
+  if (first == joinable) return false;
   w.erase(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(first));
   const std::vector<mission::TraversalWaypoint> slow = w;  // at the first traversal's speed
   if (config_.known_manhole_speed_mps > 0.0) {
@@ -1320,7 +1326,7 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
   };
   if (t.phase() == mission::TraversalPhase::kAborted) return aborted("begin");
   fit_traversal_axis(t.opening(), from, target);
-  if (t.phase() == mission::TraversalPhase::kAborted) return aborted("begin");
+  if (t.phase() == mission::TraversalPhase::kAborted) return aborted("axis fit");
   // Approach point, facing the opening.
   const Pose approach = t.approach_pose();
   if (!fly_to_point(approach.position, config_.transit_timeout_s, "manhole approach point")) {
@@ -1342,7 +1348,7 @@ mission::Event MissionRunner::traverse_detected(const mission::OpeningCandidate&
   if (t.phase() != mission::TraversalPhase::kAlign) return aborted("reconfirm");
   // The refined axis, and the map as seen from the approach point (through the opening, too).
   fit_traversal_axis(t.opening(), from, target);
-  if (t.phase() != mission::TraversalPhase::kAlign) return aborted("reconfirm");
+  if (t.phase() != mission::TraversalPhase::kAlign) return aborted("axis fit");
   // Align on the refined axis.
   const Pose refined = t.approach_pose();
   h_.fly(single_stop(refined.position, refined.yaw_rad(), 0.2), seconds_to_ns(config_.traversal.align_timeout_s));
@@ -1394,9 +1400,11 @@ void MissionRunner::fit_traversal_axis(const mission::OpeningCandidate& opening,
       // plane at half its thickness) and the voxel it lies in.
       bare.half_extents_m().head<2>().maxCoeff() + 1.5 * m.grid().resolution_m());
   mission::ManholeTraversal& t = *traversal_;
+  const mission::AxisDistances before = t.axis_distances();
   t.set_axis_distances(d);
   const mission::AxisDistances& set = t.axis_distances();
-  if (!set.approach_shortened && !set.exit_shortened && !set.blocked()) return;
+  // Logged when it changes something: the fit after the re-confirmation mostly repeats the first.
+  if (!set.blocked() && set.approach_m == before.approach_m && set.exit_m == before.exit_m) return;
   const char* what = set.approach_blocked && set.exit_blocked ? "no room for the robot on the axis either side"
                      : set.approach_blocked                   ? "no room for the robot on the axis in front"
                      : set.exit_blocked                       ? "no room for the robot on the axis beyond"

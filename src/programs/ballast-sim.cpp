@@ -127,8 +127,8 @@ int run_random(int argc, const char* const* argv) {
       break;
   }
   const auto seed = options.get_int("seed");
-  if (!seed || *seed < 0) {
-    options.error("--seed must be an integer >= 0");
+  if (!seed || *seed < 0 || static_cast<std::uint64_t>(*seed) > sim::kMaxRandomLayoutSeed) {
+    options.error("--seed must be an integer in [0, 9e15] (a scenario's seed)");
     return 2;
   }
   const std::string yaml = sim::random_layout_yaml(static_cast<std::uint64_t>(*seed));

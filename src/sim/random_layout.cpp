@@ -93,7 +93,7 @@ std::string random_layout_yaml(std::uint64_t seed, const RandomLayoutRanges& r) 
       const double w = pick(rng, {0.5, 0.55, 0.6, 0.65, 0.7});
       const double h = pick(rng, {0.7, 0.8, 1.0, 1.3});
       const double sill = rng.uniform(0.4, std::min(0.8, height - h - 0.6));
-      // Off the wall's centre, at least 1 m of wall left beside it (the wall's longitudinals, the corners).
+      // Off the wall's centre by up to what leaves 1 m of wall beside it (on the centre where the wall is shorter).
       const double max_offset = std::max(0.0, 0.5 * p.wall_m - 0.5 * w - 1.0);
       const double offset = rng.uniform(-max_offset, max_offset);
       std::snprintf(line, sizeof line,
@@ -115,13 +115,18 @@ std::string random_layout_yaml(std::uint64_t seed, const RandomLayoutRanges& r) 
   out += "    col_lengths_m: " + list(lengths) + "\n    row_widths_m: " + list(widths) +
          "\n    height_m: " + num(height) + "\n    plate_thickness_m: 0.02\nopenings:\n" + openings;
   const char* profile = rng.uniform() < 0.5 ? "L" : "bulb";
+  // One draw per statement, in a fixed order: the order a function's arguments are evaluated in is unspecified.
+  const int anodes = 1 + static_cast<int>(std::min(3.0, rng.uniform() * 4.0));
+  const double stiffener_spacing = rng.uniform(0.7, 1.0);
+  const double web_depth = rng.uniform(0.35, 0.6);
+  const double web_spacing = rng.uniform(2.0, 2.8);
+  const double longitudinal_spacing = rng.uniform(0.6, 0.9);
   std::snprintf(
       buf, sizeof buf,
       "structure:\n  longitudinals: {spacing_m: %s, profile: %s}\n  web_frames: {spacing_m: %s, depth_m: %s}\n"
       "  brackets: {}\n  stiffeners: {spacing_m: %s}\n  anodes: {per_compartment: %d}\n",
-      num(rng.uniform(0.6, 0.9)).c_str(), profile, num(rng.uniform(2.0, 2.8)).c_str(),
-      num(rng.uniform(0.35, 0.6)).c_str(), num(rng.uniform(0.7, 1.0)).c_str(),
-      1 + static_cast<int>(std::min(3.0, rng.uniform() * 4.0)));
+      num(longitudinal_spacing).c_str(), profile, num(web_spacing).c_str(), num(web_depth).c_str(),
+      num(stiffener_spacing).c_str(), anodes);
   out += buf;
   const double start_x = rng.uniform(0.9, lengths[0] - 0.9);
   const double start_y = rng.uniform(0.9, widths[0] - 0.9);

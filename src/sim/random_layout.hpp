@@ -28,6 +28,10 @@ struct RandomLayoutRanges {
 /// 0.7–1.3 m off their walls' centres and large openings, L or bulb longitudinals, web frames, brackets,
 /// stiffeners and anodes of random spacing and depth, δ_max 1.25 or 1.5 m, 0.85 or 1.0 m/s, and priors off by up
 /// to 0.3 m and 10 %. The start is in K1, 0.9 m or more from its walls, 1 m up.
+/// `seed` ≤ kMaxRandomLayoutSeed: it is also the scenario's seed, which the scenario file holds as a number.
 std::string random_layout_yaml(std::uint64_t seed, const RandomLayoutRanges& ranges = {});
+
+/// The largest seed a scenario file takes (docs/scenarios.md, `seed`).
+inline constexpr std::uint64_t kMaxRandomLayoutSeed = 9'000'000'000'000'000ULL;
 
 }  // namespace ballast::sim

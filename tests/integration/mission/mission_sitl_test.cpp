@@ -201,7 +201,7 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
 }
 
 TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
-  // web_beyond: B is 2.6 m across, and a web frame's ring on its far wall stands 0.85 m beyond the nominal 1.75 m
+  // web_beyond: K2 is 2.6 m across, and a web frame's ring on its far wall stands 0.30 m beyond the nominal 1.75 m
   // exit point, on the manhole's axis. Fitted to the map (re-confirmed from the approach point, through the
   // opening), the exit comes closer to the wall; the way home starts from there. With the nominal distances the
   // exit point lies in the ring's reach and the flight home back to it touches the web.
@@ -216,7 +216,8 @@ TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
   ASSERT_GE(p.through.size(), 2U);
   const double exit_m = (p.through.back().position_enu - p.opening.centre_enu).dot(p.opening.normal_enu);
   EXPECT_LT(exit_m, MissionConfig{}.traversal.exit_distance_m - 0.04) << "the exit came towards the wall";
-  EXPECT_GT(exit_m, 0.5) << "with the robot's rear well past the wall";
+  const mission::TraversalParams& tp = MissionConfig{}.traversal;
+  EXPECT_GE(exit_m, tp.robot.length_m + tp.check_ahead_m - 1e-9) << "no closer than a way back needs to settle";
   MissionConfig nominal;
   nominal.traversal_fit_axis = false;
   const Flown unfitted = fly(s, nominal);

@@ -273,9 +273,13 @@ TEST(ManholeTraversal, DoesNotAllocateWhileRunningOrAborting) {
   const OpeningCandidate o = opening();
   const std::vector<OpeningCandidate> seen = {o};
   test::AllocationWindow window;
+  AxisDistances fitted{1.6, 1.5};
   for (int run = 0; run < 5; ++run) {
     TimeNs now = 0;
     t.begin(o, now);
+    t.set_axis_distances(AxisDistances{});  // clamped to the least: re-planned in the buffers
+    t.set_axis_distances(fitted);
+    fitted.approach_m = 1.75;
     t.update(now, on_axis(o, -1.75));
     for (int i = 0; i < 3; ++i) t.observe(now += kScanNs, seen);
     t.update(now, on_axis(o, -1.75));
@@ -387,22 +391,23 @@ TEST(TraversalAxisFit, StructureAcrossTheWholeLegBlocksThatSideNamingIt) {
   const AxisDistances a = fit_axis_distances(in_front.o, p, in_front.stop(), in_front.leg());
   EXPECT_TRUE(a.approach_blocked);
   EXPECT_FALSE(a.exit_blocked);
-  // The least distances are tried even where the 0.05 m walk would step past them: a slab that leaves only
-  // the least exit free (its stop box 0.3 m: 0.49 + 0.3 = 0.79 < 0.795; at 0.5 m it would reach 0.8).
-  AxisSlab tight{opening(), 0.795, 0.82};
+  // The least distances are tried even where the 0.05 m walk would step past them (1.75 − 0.05 k skips 1.13): a
+  // slab that leaves only the least exit free (its stop box 0.3 m: 1.13 + 0.3 = 1.43 < 1.435; at 1.15 m it would
+  // reach 1.45). The least exit is the least approach: a known passage flown back starts at the exit.
+  AxisSlab tight{opening(), 1.435, 1.46};
   const AxisDistances t = fit_axis_distances(tight.o, p, tight.stop(), tight.leg());
   EXPECT_FALSE(t.blocked());
-  EXPECT_NEAR(t.exit_m, 0.5 * p.robot.length_m + p.clear_behind_m + p.arrive_tolerance_m, 1e-9);
+  EXPECT_NEAR(t.exit_m, p.robot.length_m + p.check_ahead_m, 1e-9);
 }
 
-TEST(TraversalAxisFit, AStopThatIsNeverFreeKeepsTheLongestFreeLeg) {
+TEST(TraversalAxisFit, AnExitStopThatIsNeverFreeKeepsTheLongestFreeLegAnApproachOneIsBlocked) {
   const TraversalParams p;
   AxisSlab web{opening(), 1.92, 1.93};
   const AxisStopFree never = [](const Eigen::Vector3d&) { return false; };
   const AxisDistances d = fit_axis_distances(web.o, p, never, web.leg());
   EXPECT_NEAR(d.exit_m, 1.65, 1e-9) << "the leg's box (0.24 m) clears the web from 1.68 m down";
-  EXPECT_NEAR(d.approach_m, 1.75, 1e-9);
-  EXPECT_FALSE(d.blocked());
+  EXPECT_FALSE(d.exit_blocked) << "the robot reaches the exit at the through heading";
+  EXPECT_TRUE(d.approach_blocked) << "it turns at the approach point";
 }
 
 TEST(TraversalAxisFit, TheLegsStartWhereTheCallerSaysTheWallsVoxelsEnd) {

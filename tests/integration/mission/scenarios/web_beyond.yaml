@@ -1,7 +1,7 @@
 # Test scenario (traversal_axis_fitted): two compartments in a column joined by a 0.6 × 0.8 m manhole in the
 # middle of their shared wall, the far one 2.6 m across, with one web frame (0.55 m deep) through both
-# compartments' centres — so the manhole's axis lies in the web's plane, and the web's ring on B's far wall stands
-# 0.85 m beyond the 1.75 m exit point. Flown with the nominal exit the robot's turning box ended in the web
+# compartments' centres — so the manhole's axis lies in the web's plane: K2's far wall is 0.85 m beyond the 1.75 m
+# exit point, and the web's ring on it 0.30 m beyond. Flown with the nominal exit the robot's turning box ended in the web
 # (a random layout, session 17: a step clear on arrival, and a back-out 9 mm from it on the way home).
 name: web_beyond
 seed: 11
