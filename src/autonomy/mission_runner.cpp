@@ -123,23 +123,9 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   }
   r->wall_without_manhole_.assign(r->priors_.size() * r->priors_.size(), 0);
   r->neighbours_reopened_.assign(r->priors_.size(), 0);
-  // Neighbours share a wall: along one horizontal axis their facing sides are within a wall's thickness plus
-  // the priors' error of each other, and along the other they overlap by more than the robot needs. The
-  // blueprint's list of connections is not used: whether and where a wall has a manhole is for the LiDAR.
   for (std::size_t a = 0; a < r->priors_.size(); ++a) {
     for (std::size_t b = a + 1; b < r->priors_.size(); ++b) {
-      const map::Aabb& pa = r->priors_[a];
-      const map::Aabb& pb = r->priors_[b];
-      for (int i = 0; i < 2; ++i) {
-        const int j = 1 - i;
-        const double gap = std::max(pb.min_m[i] - pa.max_m[i], pa.min_m[i] - pb.max_m[i]);
-        const double overlap = std::min(pa.max_m[j], pb.max_m[j]) - std::max(pa.min_m[j], pb.min_m[j]);
-        const double overlap_z = std::min(pa.max_m.z(), pb.max_m.z()) - std::max(pa.min_m.z(), pb.min_m.z());
-        if (std::abs(gap) <= 0.8 && overlap > 0.8 && overlap_z > 0.5) {
-          r->connections_.emplace_back(a, b);
-          break;
-        }
-      }
+      if (priors_share_wall(r->priors_[a], r->priors_[b])) r->connections_.emplace_back(a, b);
     }
   }
   r->compartment_seconds_.assign(r->priors_.size(), 0.0);
@@ -257,6 +243,17 @@ std::optional<std::size_t> MissionRunner::compartment_containing(const Eigen::Ve
     }
   }
   return best;
+}
+
+bool priors_share_wall(const map::Aabb& pa, const map::Aabb& pb) {
+  for (int i = 0; i < 2; ++i) {
+    const int j = 1 - i;
+    const double gap = std::max(pb.min_m[i] - pa.max_m[i], pa.min_m[i] - pb.max_m[i]);
+    const double overlap = std::min(pa.max_m[j], pb.max_m[j]) - std::max(pa.min_m[j], pb.min_m[j]);
+    const double overlap_z = std::min(pa.max_m.z(), pb.max_m.z()) - std::max(pa.min_m.z(), pb.min_m.z());
+    if (std::abs(gap) <= kPriorsWallGapM && overlap > 0.8 && overlap_z > 0.5) return true;
+  }
+  return false;
 }
 
 bool MissionRunner::adjacent(std::size_t a, std::size_t b) const {
@@ -1177,7 +1174,13 @@ mission::Event MissionRunner::approach_manhole() {
     }
   }
   if (known && !(new_m + config_.new_manhole_cost_m < known_m)) return take_known();
-  if (!std::isfinite(new_m)) return mission::Event::kNoPath;
+  if (!std::isfinite(new_m)) {
+    emit("manhole_no_wall",
+         fmt("%s: no visited compartment shares a wall with it by the blueprint that has not been looked at",
+             ids_[target].c_str()),
+         fmt("\"to\":\"%s\"", ids_[target].c_str()));
+    return mission::Event::kNoPath;
+  }
   if (known) {
     emit("manhole_shortcut",
          fmt("%s: a new manhole from %s (%.1f m) instead of the known passage from %s (%.1f m)", ids_[target].c_str(),

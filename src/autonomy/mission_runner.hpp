@@ -247,6 +247,18 @@ class MissionObserver {
   virtual void on_progress(const MissionProgress& progress) = 0;
 };
 
+/// m: how far apart two blueprint boxes' facing sides may be and still share a wall: a wall's thickness plus
+/// each prior's error as issue 8 allows it (0.3 m off and 10 % short: up to 0.3 + 0.05 × 5.5 m a side, 1.15 m
+/// for two). 0.8 m until session 17: a random layout's K1 and K2, priors 0.29 m and 10 % off, lay 0.87 m apart
+/// and the robot never looked for the manhole between them. A grid's non-neighbours are a compartment apart.
+inline constexpr double kPriorsWallGapM = 1.25;
+
+/// Whether blueprint boxes `a` and `b` are neighbours sharing a wall: along one horizontal axis their facing
+/// sides are within kPriorsWallGapM of each other, and along the other they overlap by more than the robot needs
+/// (0.8 m, and 0.5 m in height). The blueprint's list of connections is not used: whether and where a wall has a
+/// manhole is for the LiDAR.
+bool priors_share_wall(const map::Aabb& a, const map::Aabb& b);
+
 /// A manhole flown through: the opening and the straight path, kept for the way back.
 struct Passage {
   std::size_t from = 0;

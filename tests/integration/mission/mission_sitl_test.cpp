@@ -225,6 +225,29 @@ TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
   EXPECT_GT(unfitted.collisions, 0U) << "the layout no longer tests the fit: its nominal exit is clear";
 }
 
+TEST(MissionPriors, NeighboursWhosePriorsAreOffAsFarAsTheIssueAllowsStillShareAWall) {
+  // `ballast-sim random --seed 38`: K1 (4.65 m long) and K2 (4.76 m) in a row, 0.02 m apart. K1's prior is 0.29 m
+  // off towards −x and 10 % short, K2's 0.14 m off towards +x and 8 % short: their facing sides lie 0.87 m apart
+  // (the robot inspected K1 and gave up K2 and K3 without looking at the wall between until session 17).
+  const map::Aabb k1 = map::Aabb::from_center_size({2.325 - 0.29, 1.59 - 0.28, 1.315}, {4.65 * 0.9, 3.18 * 0.98, 2.63});
+  const map::Aabb k2 =
+      map::Aabb::from_center_size({7.05 + 0.14, 1.59 + 0.07, 1.315 + 0.09}, {4.76 * 0.92, 3.18 * 1.08, 2.63 * 1.05});
+  EXPECT_NEAR(k2.min_m.x() - k1.max_m.x(), 0.87, 0.01);
+  EXPECT_TRUE(priors_share_wall(k1, k2));
+  EXPECT_TRUE(priors_share_wall(k2, k1));
+  // The worst the issue allows either side of a 0.02 m wall between 5.5 m compartments: 0.3 m and 5 % each.
+  const map::Aabb a = map::Aabb::from_center_size({2.75 - 0.3, 2.0, 1.5}, {5.5 * 0.9, 4.0, 3.0});
+  const map::Aabb b = map::Aabb::from_center_size({8.27 + 0.3, 2.0, 1.5}, {5.5 * 0.9, 4.0, 3.0});
+  EXPECT_NEAR(b.min_m.x() - a.max_m.x(), 1.17, 0.01);
+  EXPECT_TRUE(priors_share_wall(a, b));
+  // Not neighbours: a compartment (2.4 m, the narrowest a random layout makes) between them, or side by side
+  // with less than the robot's 0.8 m of wall in common.
+  const map::Aabb far = map::Aabb::from_center_size({5.5 + 0.02 + 2.4 + 0.02 + 2.75, 2.0, 1.5}, {5.5, 4.0, 3.0});
+  EXPECT_FALSE(priors_share_wall(map::Aabb::from_center_size({2.75, 2.0, 1.5}, {5.5, 4.0, 3.0}), far));
+  const map::Aabb corner = map::Aabb::from_center_size({8.27, 4.0 + 1.75 + 0.02, 1.5}, {5.5, 3.5, 3.0});
+  EXPECT_FALSE(priors_share_wall(map::Aabb::from_center_size({2.75, 2.0, 1.5}, {5.5, 4.0, 3.0}), corner));
+}
+
 TEST(MissionSitl, TwoCompartmentsThroughALargeOpeningAreATransitBothWays) {
   // No manhole: the opening is 1.4 × 1.7 m, so the robot finds a free window in the shared wall and transits
   // through it (a string-pulled route would hug its edge), there and back home, under a 2.2 m height cap.
