@@ -159,6 +159,7 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
   j["manholes_traversed"] = c.manholes_traversed;
   j["traversal_aborts"] = c.traversal_aborts;
   j["step_clears"] = c.step_clears;
+  j["path_guard_stops"] = c.path_guard_stops;
   for (const auto s : c.states) j["states"].push_back(compartment_state_name(s));
   j["compartment_seconds"] = c.compartment_seconds;
   j["walls_without_manhole"] = nlohmann::json::array();
@@ -241,6 +242,9 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     c.manholes_traversed = j.at("manholes_traversed").get<std::uint32_t>();
     c.traversal_aborts = j.at("traversal_aborts").get<std::uint32_t>();
     if (j.contains("step_clears")) c.step_clears = j.at("step_clears").get<std::uint32_t>();  // absent before 2026-12
+    if (j.contains("path_guard_stops")) {  // absent before session 18
+      c.path_guard_stops = j.at("path_guard_stops").get<std::uint32_t>();
+    }
     for (const auto& s : j.at("states")) {
       mission::CompartmentState state{};
       const std::string name = string_of(s);

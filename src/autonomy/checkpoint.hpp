@@ -37,6 +37,7 @@ struct Checkpoint {
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
   std::uint32_t step_clears = 0;
+  std::uint32_t path_guard_stops = 0;
   std::vector<Passage> passages;
   std::vector<double> compartment_seconds;
   /// [from, to] (compartment indices): walls looked at without a manhole confirmed (absent before 2026-12-22).

@@ -114,8 +114,10 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
       "  \"compartments_total\": %zu,\n  \"compartments_inspected\": %zu,\n  \"compartments_unreachable\": %zu,\n"
       "  \"compartments_inspection_failed\": %zu,\n",
       r.compartments_total, r.compartments_inspected, r.compartments_unreachable, r.compartments_inspection_failed);
-  out << fmt("  \"manholes_traversed\": %u,\n  \"traversal_aborts\": %u,\n  \"step_clears\": %u,\n",
-             r.manholes_traversed, r.traversal_aborts, r.step_clears);
+  out << fmt(
+      "  \"manholes_traversed\": %u,\n  \"traversal_aborts\": %u,\n  \"step_clears\": %u,\n"
+      "  \"path_guard_stops\": %u,\n",
+      r.manholes_traversed, r.traversal_aborts, r.step_clears, r.path_guard_stops);
   out << "  \"returned_home\": " << (r.returned_home ? "true" : "false") << ",\n";
   out << fmt("  \"home_error_m\": %.3f,\n  \"sorties\": %u,\n", r.home_error_m, r.sorties);
   const auto number_or_null = [](double v, const char* format) { return std::isfinite(v) ? fmt(format, v) : "null"; };

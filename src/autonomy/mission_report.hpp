@@ -37,6 +37,7 @@ struct MissionReport {
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
   std::uint32_t step_clears = 0;
+  std::uint32_t path_guard_stops = 0;  ///< flights the path guard stopped (LiDAR returns in the body's way)
   bool returned_home = false;
   double home_error_m = 0.0;
   std::uint32_t sorties = 1;

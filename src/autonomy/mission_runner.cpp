@@ -136,6 +136,16 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   r->physical_ = *start;
   r->floor_z_m_ = r->priors_[*start].min_m.z();
   r->max_height_m_ = scenario.mission.max_flight_height_m;
+  r->config_.path_guard_config.body_half_m = 0.5 * harness.robot_box().size_m;  // the vehicle's bare body
+  if (Status s = mission::validate(r->config_.path_guard_config); !s.ok())
+    return Error{"mission: " + s.error().message};
+  if (!(config.window_min_clearance_m >= 0.0 && config.window_min_clearance_m <= config.transit_clearance_m)) {
+    return Error{fmt("mission: window_min_clearance_m must be in [0, transit_clearance_m = %.2f], got %g",
+                     config.transit_clearance_m, config.window_min_clearance_m)};
+  }
+  if (!(config.window_slow_speed_mps > 0.0 && std::isfinite(config.window_slow_speed_mps))) {
+    return Error{fmt("mission: window_slow_speed_mps must be > 0, got %g", config.window_slow_speed_mps)};
+  }
 
   mission::MissionModesConfig modes;
   modes.compartment_count = r->priors_.size();
@@ -203,6 +213,16 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
 
   MissionRunner* self = r.get();
   harness.set_scan_listener([self](const LidarScan& scan, const Pose& world_from_sensor) {
+    if (self->guarded_route_ != nullptr && !self->guard_tripped_) {
+      const mission::PathGuardVerdict v = mission::check_path_ahead(
+          self->config_.path_guard_config, *self->guarded_route_,
+          self->h_.guidance_progress_m() - self->h_.guidance_lead_m(), self->h_.velocity_enu_mps().norm(),
+          self->h_.pose().yaw_rad(), scan.points_sensor, world_from_sensor);
+      if (v.blocked) {
+        self->guard_tripped_ = true;
+        self->guard_verdict_ = v;
+      }
+    }
     if (!self->detecting_) return;
     const mission::DetectionReport& report = self->detector_->detect(scan, world_from_sensor, self->hint_);
     ++self->detect_stats_.scans;
@@ -358,13 +378,13 @@ bool MissionRunner::wide_route(std::span<const mission::Waypoint> route) const {
   return true;
 }
 
-bool MissionRunner::open_windows(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
+bool MissionRunner::open_windows(std::size_t from, std::size_t to, const Eigen::Vector3d& near, double clearance_m,
                                  std::vector<std::array<Eigen::Vector3d, 3>>& windows) const {
   const ExpectedWall wall = expected_wall(priors_[from], priors_[to]);
   const int i = wall.axis;
   const int j = 1 - i;
   const map::RobotBox robot = h_.robot_box();
-  const double c = config_.transit_clearance_m;
+  const double c = clearance_m;
   // Where the wall really is: the blueprint may be off by a few decimetres, so the plane is the densest layer
   // of occupied voxels within ±0.4 m of the expected one, over the shared wall's extent.
   const map::VoxelMap& m = h_.map();
@@ -431,10 +451,17 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
     window_failure_ = "the compartments share no wall";
     return false;
   }
-  if (!open_windows(from, to, h_.pose().position, windows)) {
-    window_failure_ = "no free window in the mapped wall";
-    return false;
+  // The full clearance first; a narrower opening with less, flown slowly (MissionConfig::window_min_clearance_m).
+  double clearance = config_.transit_clearance_m;
+  while (!open_windows(from, to, h_.pose().position, clearance, windows)) {
+    if (clearance <= config_.window_min_clearance_m + 1e-9) {
+      window_failure_ = fmt("no free window in the mapped wall (the robot box with %.2f m clearance or more)",
+                            config_.window_min_clearance_m);
+      return false;
+    }
+    clearance = std::max(config_.window_min_clearance_m, clearance - 0.05);
   }
+  const bool slow = clearance < config_.transit_clearance_m - 1e-9;
   std::size_t blocked = 0;
   mission::RouteStatus front_status = mission::RouteStatus::kOk;
   // The nearest windows first, at most 8: a web or a bracket may hide the global graph from one window's
@@ -465,13 +492,16 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
     }
     if (!linked) continue;
     route = global_->route();  // ends at the front point used: on to 0.8 m in front, through, beyond
-    for (const Eigen::Vector3d& p : w) {
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      const Eigen::Vector3d& p = w[k];
       if (!route.empty() && (route.back().position_enu_m - p).norm() < 1e-6) continue;
       mission::Waypoint wp;
       wp.position_enu_m = p;
+      if (slow && k > 0) wp.max_speed_mps = config_.window_slow_speed_mps;  // from the front point, through
       route.push_back(wp);
     }
     last_window_ = w[1];
+    last_window_clearance_m_ = clearance;
     return true;
   }
   const std::size_t tried_n = std::min<std::size_t>(windows.size(), 8);
@@ -482,10 +512,11 @@ bool MissionRunner::route_through_window(std::size_t from, std::size_t to, missi
 
 void MissionRunner::announce_window(std::size_t from, std::size_t to) {
   emit("open_window",
-       fmt("%s -> %s: through the opening's free window at (%.2f, %.2f, %.2f)", ids_[from].c_str(), ids_[to].c_str(),
-           last_window_.x(), last_window_.y(), last_window_.z()),
-       fmt("\"from\":\"%s\",\"to\":\"%s\",\"centre\":[%.3f,%.3f,%.3f]", ids_[from].c_str(), ids_[to].c_str(),
-           last_window_.x(), last_window_.y(), last_window_.z()));
+       fmt("%s -> %s: through the opening's free window at (%.2f, %.2f, %.2f), %.2f m clearance%s", ids_[from].c_str(),
+           ids_[to].c_str(), last_window_.x(), last_window_.y(), last_window_.z(), last_window_clearance_m_,
+           last_window_clearance_m_ < config_.transit_clearance_m - 1e-9 ? " (narrow: flown slowly)" : ""),
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"centre\":[%.3f,%.3f,%.3f],\"clearance_m\":%.3f", ids_[from].c_str(),
+           ids_[to].c_str(), last_window_.x(), last_window_.y(), last_window_.z(), last_window_clearance_m_));
 }
 
 mission::NextCompartmentQuery MissionRunner::next_query() {
@@ -549,7 +580,32 @@ bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, cons
   };
   const bool preemptible = modes_.mode() != mission::Mode::kReturnHome && modes_.mode() != mission::Mode::kLand &&
                            modes_.mode() != mission::Mode::kManholeTraverse;
-  const sitl::FlightResult r = h_.fly(route, seconds_to_ns(timeout_s), preemptible ? monitor : sitl::FlightMonitor{});
+  const bool guarded =
+      config_.path_guard && modes_.mode() != mission::Mode::kLand && modes_.mode() != mission::Mode::kManholeTraverse;
+  const sitl::FlightMonitor guarded_monitor = [this, &monitor, preemptible](TimeNs now, const Pose& pose) {
+    if (guard_tripped_) return false;
+    return !preemptible || monitor(now, pose);
+  };
+  guarded_route_ = guarded ? &route : nullptr;
+  guard_tripped_ = false;
+  const sitl::FlightResult r = h_.fly(route, seconds_to_ns(timeout_s),
+                                      guarded ? guarded_monitor : (preemptible ? monitor : sitl::FlightMonitor{}));
+  guarded_route_ = nullptr;
+  const bool guard_stop = guard_tripped_ && r.outcome == sitl::FlightOutcome::kAborted;
+  guard_tripped_ = false;
+  if (guard_stop) {
+    ++path_guard_stops_;
+    const mission::PathGuardVerdict& v = guard_verdict_;
+    emit("path_blocked",
+         fmt("%s: stopped, %u LiDAR returns in the body's way %.2f m ahead (lookahead %.2f m): the first at (%.2f, "
+             "%.2f, %.2f), the body there at (%.2f, %.2f, %.2f)",
+             what, v.points, v.ahead_m, v.lookahead_m, v.point_m.x(), v.point_m.y(), v.point_m.z(), v.body_m.x(),
+             v.body_m.y(), v.body_m.z()),
+         fmt("\"what\":\"%s\",\"points\":%u,\"ahead_m\":%.3f,\"lookahead_m\":%.3f,\"point\":[%.3f,%.3f,%.3f],"
+             "\"body\":[%.3f,%.3f,%.3f],\"target_waypoint\":%zu,\"waypoints\":%zu",
+             what, v.points, v.ahead_m, v.lookahead_m, v.point_m.x(), v.point_m.y(), v.point_m.z(), v.body_m.x(),
+             v.body_m.y(), v.body_m.z(), r.target_waypoint, route.size()));
+  }
   global_->add_path(h_.map(), route);
   if (r.outcome == sitl::FlightOutcome::kAborted) {
     // The battery check stopped the flight mid-leg, the vehicle still moving: brake and settle where it is
@@ -562,18 +618,21 @@ bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, cons
   global_->add_position(h_.map(), h_.pose().position);
   if (r.outcome == sitl::FlightOutcome::kCompleted) return true;
   if (r.outcome == sitl::FlightOutcome::kAborted) return false;
-  // The route flown goes into the event (its first 64 waypoints), so that a failed flight can be replayed against
-  // the structure: what was planned, beside what the vehicle flew (path.csv).
+  // The route flown goes into the event, 64 of its waypoints: those up to the one guidance was flying to when the
+  // flight ended (48 before it, 15 after), so that a failed flight can be replayed against the structure: what was
+  // planned there, beside what the vehicle flew (path.csv).
+  const std::size_t first = r.target_waypoint > 48 ? r.target_waypoint - 48 : 0;
+  const std::size_t last = std::min(route.size(), first + 64);
   std::string route_json = "[";
-  const std::size_t logged = std::min<std::size_t>(route.size(), 64);
-  for (std::size_t i = 0; i < logged; ++i) {
+  for (std::size_t i = first; i < last; ++i) {
     const Eigen::Vector3d& p = route[i].position_enu_m;
-    route_json += fmt("%s[%.3f,%.3f,%.3f]", i == 0 ? "" : ",", p.x(), p.y(), p.z());
+    route_json += fmt("%s[%.3f,%.3f,%.3f]", i == first ? "" : ",", p.x(), p.y(), p.z());
   }
   route_json += "]";
   emit("flight_failed", fmt("%s: %s after %.1f s", what, sitl::to_string(r.outcome), ns_to_seconds(r.duration_ns)),
-       fmt("\"what\":\"%s\",\"outcome\":\"%s\",\"waypoints\":%zu,\"route\":", what, sitl::to_string(r.outcome),
-           route.size()) +
+       fmt("\"what\":\"%s\",\"outcome\":\"%s\",\"waypoints\":%zu,\"target_waypoint\":%zu,\"route_first\":%zu,"
+           "\"route\":",
+           what, sitl::to_string(r.outcome), route.size(), r.target_waypoint, first) +
            route_json);
   return false;
 }
@@ -1022,7 +1081,10 @@ mission::Event MissionRunner::inspect() {
     return p;
   };
   bool any = false;
-  for (std::uint32_t pass = 0; pass < config_.gvi_passes; ++pass) {
+  // A flight the path guard stopped left part of its plan unflown: the next pass plans it again (from where the
+  // robot stopped, on the map its LiDAR saw there), and such a stop adds a pass, at most two.
+  std::uint32_t passes = config_.gvi_passes;
+  for (std::uint32_t pass = 0; pass < passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     auto plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
     if (!plan.ok() && !any) {
@@ -1085,8 +1147,10 @@ mission::Event MissionRunner::inspect() {
     const mission::GuidanceConfig arcs = gvi_guidance(sharp, config_);
     if (Status g = h_.set_guidance(arcs); !g.ok())
       emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
+    const std::uint32_t guard_stops = path_guard_stops_;
     const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path");
     (void)h_.set_guidance(sharp);  // the config it had: valid
+    if (path_guard_stops_ != guard_stops && passes < config_.gvi_passes + 2) ++passes;
     if (!flown) {
       if (battery_preempted_) return mission::Event::kBatteryReserve;
       if (h_.collisions() > 0) break;
@@ -1198,6 +1262,7 @@ mission::Event MissionRunner::approach_manhole() {
   hint_ = {to_prior(a), to_prior(b)};
   tracker_->clear();
   detect_stats_ = {};
+  window_failure_ = "not tried (no viewing point reached)";
   const int i = wall.axis;
   const int j = 1 - i;
   const double lateral_mid = 0.5 * (wall.lateral_min_m + wall.lateral_max_m);
@@ -1265,9 +1330,12 @@ mission::Event MissionRunner::approach_manhole() {
        fmt("%s -> %s: no opening the robot fits through was confirmed (%zu tracks; %llu scans: %llu without the "
            "wall, %llu candidates, rejected %llu small, %llu not closed, %llu size, %llu blocked)",
            ids_[from].c_str(), ids_[target].c_str(), tracker_->tracks().size(), d.scans, d.no_wall, d.candidates,
-           d.rejected_small, d.rejected_not_closed, d.rejected_size, d.rejected_blocked),
-       fmt("\"from\":\"%s\",\"to\":\"%s\",\"tracks\":%zu,\"scans\":%llu,\"no_wall\":%llu,\"candidates\":%llu",
-           ids_[from].c_str(), ids_[target].c_str(), tracker_->tracks().size(), d.scans, d.no_wall, d.candidates));
+           d.rejected_small, d.rejected_not_closed, d.rejected_size, d.rejected_blocked) +
+           "; a large opening's window: " + window_failure_,
+       fmt("\"from\":\"%s\",\"to\":\"%s\",\"tracks\":%zu,\"scans\":%llu,\"no_wall\":%llu,\"candidates\":%llu,"
+           "\"window\":\"%s\"",
+           ids_[from].c_str(), ids_[target].c_str(), tracker_->tracks().size(), d.scans, d.no_wall, d.candidates,
+           window_failure_.c_str()));
   return mission::Event::kManholeNotConfirmed;
 }
 
@@ -1480,8 +1548,9 @@ mission::Event MissionRunner::land() {
 }
 
 bool MissionRunner::restore(std::span<const mission::CompartmentState> states, std::uint32_t manholes_traversed,
-                            std::uint32_t traversal_aborts, std::uint32_t step_clears, std::vector<Passage> passages,
-                            std::vector<double> compartment_seconds, std::uint32_t sorties, TimeNs mission_time_ns) {
+                            std::uint32_t traversal_aborts, std::uint32_t step_clears, std::uint32_t path_guard_stops,
+                            std::vector<Passage> passages, std::vector<double> compartment_seconds,
+                            std::uint32_t sorties, TimeNs mission_time_ns) {
   if (states.size() != priors_.size() || compartment_seconds.size() != priors_.size()) return false;
   for (const Passage& p : passages) {
     if (p.from >= priors_.size() || p.to >= priors_.size() || (!p.open && p.through.empty())) return false;
@@ -1489,6 +1558,7 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   if (!modes_.restore(states, manholes_traversed)) return false;
   traversal_aborts_ = traversal_aborts;
   step_clears_ = step_clears;
+  path_guard_stops_ = path_guard_stops;
   passages_ = std::move(passages);
   compartment_seconds_ = std::move(compartment_seconds);
   for (std::size_t c = 0; c < priors_.size(); ++c) looked_inside_[c] = compartment_seconds_[c] > 0.0 ? 1 : 0;
@@ -1667,6 +1737,7 @@ MissionOutcome MissionRunner::run() {
       std::count_if(passages_.begin(), passages_.end(), [](const Passage& p) { return !p.open; }));
   out.traversal_aborts = traversal_aborts_;
   out.step_clears = step_clears_;
+  out.path_guard_stops = path_guard_stops_;
   out.home_error_m = distance_from_home_m();
   out.returned_home = modes_.finished() && out.home_error_m <= kHomeRadiusM;
   out.sorties = sortie_;

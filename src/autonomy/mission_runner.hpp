@@ -38,6 +38,7 @@
 #include "mission/explore/global_graph.hpp"
 #include "mission/explore/volumetric_explorer.hpp"
 #include "mission/guidance/path.hpp"
+#include "mission/guidance/path_guard.hpp"
 #include "mission/inspect/gvi_planner.hpp"
 #include "mission/manhole/manhole_detector.hpp"
 #include "mission/manhole/manhole_tracker.hpp"
@@ -142,6 +143,13 @@ struct MissionConfig {
   double transit_timeout_s = 120.0;
   double step_clear_max_m = 0.3;      ///< farthest a step clear moves the robot (the turning box's margin and more)
   double transit_clearance_m = 0.25;  ///< around the robot box along a transit route (else: a manhole approach)
+  /// m, ≤ transit_clearance_m: a large opening's window is looked for with transit_clearance_m first, then with
+  /// 0.05 m less at a time down to this, and one found with less than transit_clearance_m is flown through at
+  /// `window_slow_speed_mps`. An opening a little wider than the robot box with the full clearance (1.08 m for the
+  /// RMF-Owl) but narrower than the manhole detector's size window (1.2 m) was passed by neither: random layout
+  /// seed 46's 1.24 m opening, whose free span the 0.1 m map makes 1.1 m.
+  double window_min_clearance_m = 0.1;
+  double window_slow_speed_mps = 0.5;  ///< > 0: through a window found with less than transit_clearance_m
 
   mission::ManholeDetectorParams detector;
   mission::ManholeTrackerParams tracker;
@@ -168,6 +176,11 @@ struct MissionConfig {
   /// whatever stands there (before session 17; a measure) — in web_beyond the exit point lay in a web frame's ring
   /// and the way home back through the manhole, from that point, touched it.
   bool traversal_fit_axis = true;
+  /// true: every flight but a manhole traversal and the landing is stopped where the path ahead, swept with the
+  /// bare body box, holds the LiDAR's returns (mission::check_path_ahead, docs/mission.md "The path guard"); the
+  /// body's size comes from the vehicle. false: flights trust the map (before session 18; a measure).
+  bool path_guard = true;
+  mission::PathGuardConfig path_guard_config;
   /// m/s; > 0: speed through a manhole already flown (an earlier sortie's, or the way home), in place of the
   /// traversal's through_speed_mps (0.4; 0 = that). The first traversal re-detected and centred the opening;
   /// flown again, its axis is known. Measured on sim18 at 0.1 m (docs/mission.md): closest approach in the modes
@@ -281,7 +294,8 @@ struct MissionOutcome {
   std::size_t compartments_inspection_failed = 0;  ///< explored, but no inspection path planned or flown
   std::uint32_t manholes_traversed = 0;
   std::uint32_t traversal_aborts = 0;
-  std::uint32_t step_clears = 0;  ///< moves out of a spot where the map put the robot's turning box in collision
+  std::uint32_t step_clears = 0;       ///< moves out of a spot where the map put the robot's turning box in collision
+  std::uint32_t path_guard_stops = 0;  ///< flights stopped by the path guard (returns in the body's way ahead)
   bool returned_home = false;
   double home_error_m = 0.0;
   std::uint32_t sorties = 1;
@@ -318,11 +332,13 @@ class MissionRunner {
   /// and time flown. The map and the ground truth are restored by the caller. run() then starts a new sortie
   /// from home. False when the checkpoint does not fit this scenario.
   bool restore(std::span<const mission::CompartmentState> states, std::uint32_t manholes_traversed,
-               std::uint32_t traversal_aborts, std::uint32_t step_clears, std::vector<Passage> passages,
-               std::vector<double> compartment_seconds, std::uint32_t sorties, TimeNs mission_time_ns);
+               std::uint32_t traversal_aborts, std::uint32_t step_clears, std::uint32_t path_guard_stops,
+               std::vector<Passage> passages, std::vector<double> compartment_seconds, std::uint32_t sorties,
+               TimeNs mission_time_ns);
   [[nodiscard]] std::uint32_t sortie() const { return sortie_; }
   [[nodiscard]] std::uint32_t traversal_aborts() const { return traversal_aborts_; }
   [[nodiscard]] std::uint32_t step_clears() const { return step_clears_; }
+  [[nodiscard]] std::uint32_t path_guard_stops() const { return path_guard_stops_; }
   [[nodiscard]] const std::vector<Passage>& passages() const { return passages_; }
   [[nodiscard]] const std::vector<double>& compartment_seconds() const { return compartment_seconds_; }
   /// [from, to]: the walls looked at from all their viewing points without a manhole confirmed (this run and any
@@ -357,10 +373,10 @@ class MissionRunner {
   mission::NextCompartmentQuery next_query();
   [[nodiscard]] bool wide_route(std::span<const mission::Waypoint> route) const;
   /// A large opening in the wall between adjacent compartments `from` and `to`: every free window (the robot
-  /// box plus transit_clearance_m on every side, 0.15 m either side of the wall plane found in the map),
+  /// box plus `clearance_m` on every side, 0.15 m either side of the wall plane found in the map),
   /// nearest to `near` first, each as the points 0.8 m in front of it, its centre and 0.8 m behind it. False
   /// when there is none (a plain wall, or a manhole the robot passes only slowly and centred).
-  bool open_windows(std::size_t from, std::size_t to, const Eigen::Vector3d& near,
+  bool open_windows(std::size_t from, std::size_t to, const Eigen::Vector3d& near, double clearance_m,
                     std::vector<std::array<Eigen::Vector3d, 3>>& windows) const;
   /// Global route from the robot to the front of one of open_windows() (the nearest of the first 8 that links),
   /// then through it; false when there is none.
@@ -473,6 +489,12 @@ class MissionRunner {
   std::uint32_t inspected_this_sortie_ = 0;
   std::uint32_t traversal_aborts_ = 0;
   std::uint32_t step_clears_ = 0;
+  std::uint32_t path_guard_stops_ = 0;
+  /// The route fly_route is flying while the path guard watches it (null: none), and the guard's verdict once it
+  /// stopped the flight.
+  const mission::Path* guarded_route_ = nullptr;
+  bool guard_tripped_ = false;
+  mission::PathGuardVerdict guard_verdict_;
   TimeNs flight_ns_ = 0;  ///< simulated time of previous sorties
   TimeNs sortie_start_ns_ = 0;
   bool time_limit_hit_ = false;
@@ -486,6 +508,7 @@ class MissionRunner {
   double homing_max_overrun_s_ = std::numeric_limits<double>::quiet_NaN();
   std::optional<mission::OpeningCandidate> chosen_opening_;
   Eigen::Vector3d last_window_ = Eigen::Vector3d::Zero();  ///< centre of route_through_window's window
+  double last_window_clearance_m_ = 0.0;                   ///< ... and the clearance it was found with
   std::string window_failure_;                             ///< why route_through_window found no route (for the event)
   std::function<void()> checkpoint_hook_;
   bool restored_ = false;

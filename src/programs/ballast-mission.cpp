@@ -283,8 +283,8 @@ int main(int argc, char** argv) {
       return 2;
     }
     if (!h.restore_seen(seen) ||
-        !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->step_clears, c->passages,
-                            c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s)) ||
+        !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->step_clears, c->path_guard_stops,
+                            c->passages, c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s)) ||
         !(*runner)->restore_walls_without_manhole(c->walls_without_manhole)) {
       options.error((out_dir / "checkpoint").string() + ": the checkpoint does not fit scenario " + scenario.name);
       return 2;
@@ -305,6 +305,7 @@ int main(int argc, char** argv) {
     c.manholes_traversed = (*runner)->modes().manholes_traversed();
     c.traversal_aborts = (*runner)->traversal_aborts();
     c.step_clears = (*runner)->step_clears();
+    c.path_guard_stops = (*runner)->path_guard_stops();
     c.passages = (*runner)->passages();
     c.compartment_seconds = (*runner)->compartment_seconds();
     c.walls_without_manhole = (*runner)->walls_without_manhole();
@@ -330,6 +331,7 @@ int main(int argc, char** argv) {
   report.manholes_traversed = outcome.manholes_traversed;
   report.traversal_aborts = outcome.traversal_aborts;
   report.step_clears = outcome.step_clears;
+  report.path_guard_stops = outcome.path_guard_stops;
   report.returned_home = outcome.returned_home;
   report.home_error_m = outcome.home_error_m;
   report.sorties = outcome.sorties;

@@ -341,6 +341,7 @@ FlightResult Harness::fly(std::span<const mission::Waypoint> path, TimeNs timeou
   if (tasks_->cross_track_samples > 0) {
     result.mean_cross_track_m = tasks_->sum_cross_track_m / static_cast<double>(tasks_->cross_track_samples);
   }
+  result.target_waypoint = follower_->target_index();
   if (result.outcome != FlightOutcome::kCompleted) {
     follower_->hold(odometry_pose_.position, odometry_pose_.yaw_rad());  // stop where it is
   }
@@ -351,6 +352,9 @@ void Harness::hover(TimeNs duration_ns) {
   if (!follower_->finished()) follower_->hold(odometry_pose_.position, odometry_pose_.yaw_rad());
   run_ticks_until(sim_->now_ns() + duration_ns, false, nullptr, nullptr);
 }
+
+double Harness::guidance_progress_m() const { return follower_->progress_m(); }
+double Harness::guidance_lead_m() const { return follower_->tracking_error_m(); }
 
 Status Harness::set_guidance(const mission::GuidanceConfig& guidance) { return follower_->set_config(guidance); }
 

@@ -64,6 +64,7 @@ struct FlightResult {
   double max_tracking_error_m = 0.0;  ///< guidance's largest distance to its reference (lag included)
   double max_cross_track_m = 0.0;     ///< the largest distance beside the path (PathFollower::cross_track_error_m)
   double mean_cross_track_m = 0.0;    ///< its mean over the flight's guidance ticks
+  std::size_t target_waypoint = 0;    ///< the waypoint guidance was flying to when the flight ended
 };
 
 /// Called on every guidance tick of a flight with the tick time and the estimated body pose; returning false
@@ -102,6 +103,10 @@ class Harness {
   /// The estimated body pose (the simulator's odometry, with its noise).
   [[nodiscard]] const Pose& pose() const { return odometry_pose_; }
   [[nodiscard]] const Eigen::Vector3d& velocity_enu_mps() const { return odometry_velocity_; }
+  /// Guidance's reference along the path being flown (arc length, m; PathFollower::progress_m).
+  [[nodiscard]] double guidance_progress_m() const;
+  /// How far the reference leads the vehicle (PathFollower::tracking_error_m, m).
+  [[nodiscard]] double guidance_lead_m() const;
   [[nodiscard]] TimeNs now_ns() const;
   /// Sensor models matching the simulated sensors, for the planners' gain queries.
   [[nodiscard]] const map::LidarRays& lidar_rays() const { return *lidar_rays_; }

@@ -35,6 +35,7 @@ class Collect final : public MissionObserver {
     if (e.kind == "flight_failed") failed_flights.push_back(e.json);
     if (e.kind == "manhole_flown") flown.push_back(e.json);
     if (e.kind == "explored") explored.push_back(e.json);
+    if (e.kind == "open_window") windows.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode, std::int32_t) override { digest.add(now, pose); }
@@ -46,6 +47,7 @@ class Collect final : public MissionObserver {
   std::vector<std::string> failed_flights;  ///< the JSON fields of each flight_failed event
   std::vector<std::string> flown;           ///< ... and of each manhole_flown event
   std::vector<std::string> explored;        ///< ... and of each explored event
+  std::vector<std::string> windows;         ///< ... and of each open_window event
   TrajectoryDigest digest;
 };
 
@@ -223,6 +225,51 @@ TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
   const Flown unfitted = fly(s, nominal);
   EXPECT_EQ(unfitted.events.count("traversal_axis_fitted"), 0U);
   EXPECT_GT(unfitted.collisions, 0U) << "the layout no longer tests the fit: its nominal exit is clear";
+}
+
+TEST(MissionSitl, ThePathGuardStopsAFlightTheMapSaysIsFreeShortOfAStructureItLost) {
+  // thin_bulb (`ballast-sim random --seed 42`): in K4 the 0.1 m map loses 0.6 m of a ceiling longitudinal's bulb
+  // (rays pass beside its lower edge and free the voxels), and the GVI plan puts a viewpoint 0.2 m up under it.
+  // The LiDAR's returns show it: the path guard stops the flight short of it, the residual pass plans the rest on
+  // what the map saw there, and the mission completes. Trusting the map, the robot flies into the bulb.
+  const sim::Scenario s = load("thin_bulb.yaml");
+  const Flown guarded = fly(s, MissionConfig{});
+  EXPECT_TRUE(guarded.outcome.completed) << guarded.outcome.reason;
+  EXPECT_EQ(guarded.collisions, 0U);
+  EXPECT_GE(guarded.outcome.path_guard_stops, 1U);
+  EXPECT_EQ(guarded.events.count("path_blocked"), guarded.outcome.path_guard_stops);
+  MissionConfig trusting;
+  trusting.path_guard = false;
+  const Flown unguarded = fly(s, trusting);
+  EXPECT_EQ(unguarded.outcome.path_guard_stops, 0U);
+  EXPECT_GT(unguarded.collisions, 0U) << "the layout no longer tests the guard: its map keeps the bulb";
+}
+
+TEST(MissionSitl, ALargeOpeningNarrowerThanTheTransitClearanceIsFlownSlowlyThroughItsWindow) {
+  // narrow_opening: a 1.24 m wide large opening. No manhole (too wide for the detector), and no window with the
+  // transit clearance's 1.08 m in the 0.1 m map's free span; with less clearance there is one, flown slowly.
+  const sim::Scenario s = load("narrow_opening.yaml");
+  const Flown f = fly(s, MissionConfig{});
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
+  EXPECT_EQ(f.collisions, 0U);
+  EXPECT_GE(f.events.count("open_window"), 1U);
+  bool narrow = false;
+  for (const std::string& j : f.events.windows) {
+    const std::size_t at = j.find("\"clearance_m\":");
+    ASSERT_NE(at, std::string::npos) << j;
+    const double c = std::stod(j.substr(at + 14));
+    EXPECT_GE(c, MissionConfig{}.window_min_clearance_m - 1e-9);
+    narrow = narrow || c < MissionConfig{}.transit_clearance_m - 1e-9;
+  }
+  EXPECT_TRUE(narrow) << "the layout no longer tests the narrow window: a window with the full clearance was found";
+  // With the full clearance only (as before session 18) the robot gives K2 up.
+  MissionConfig full;
+  full.window_min_clearance_m = full.transit_clearance_m;
+  const Flown g = fly(s, full);
+  EXPECT_FALSE(g.outcome.completed);
+  EXPECT_EQ(g.outcome.compartments_inspected, 1U);
+  EXPECT_EQ(g.outcome.compartments_unreachable, 1U);
 }
 
 TEST(MissionPriors, NeighboursWhosePriorsAreOffAsFarAsTheIssueAllowsStillShareAWall) {
