@@ -313,8 +313,10 @@ void MissionRunner::record_transition(const mission::Transition& t) {
 }
 
 void MissionRunner::reopen_neighbours(std::size_t c) {
-  if (neighbours_reopened_[c] != 0) return;
-  neighbours_reopened_[c] = 1;
+  // Each reopening is tied to a wall not looked at yet, and every approach from c that looks marks its wall, so
+  // the bound only stops a neighbour that cannot be approached at all from being reopened on every arrival.
+  if (neighbours_reopened_[c] >= kMaxNeighbourReopens) return;
+  ++neighbours_reopened_[c];
   const std::size_t n = priors_.size();
   for (std::size_t u = 0; u < n; ++u) {
     if (u == c || !adjacent(c, u) || wall_mark(c, u) != 0 || !modes_.reopen(u)) continue;

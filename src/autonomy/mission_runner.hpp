@@ -469,8 +469,12 @@ class MissionRunner {
   [[nodiscard]] std::uint8_t wall_mark(std::size_t from, std::size_t to) const {
     return wall_without_manhole_[from * priors_.size() + to];
   }
-  /// [c]: the robot has reached compartment c and reopened its neighbours given up before (once per run).
+  /// [c]: how often the robot has reached compartment c to explore it and reopened its neighbours given up before
+  /// (at most kMaxNeighbourReopens per run). Once was not enough: a sortie cut by the battery in c sends c back to
+  /// unvisited, and the next sortie may try the reopened neighbour first, find no visited compartment with a wall
+  /// into it, and give it up again (random layout seed 60: K4, behind a large opening from K5 only).
   std::vector<std::uint8_t> neighbours_reopened_;
+  static constexpr std::uint8_t kMaxNeighbourReopens = 3;
   std::size_t reopened_ = 0;  ///< compartments reopened (progress_score counts them as the give-up they undid)
   std::vector<double> compartment_seconds_;
   /// [c]: VE has judged compartment c once, a path or explored (its first look done:

@@ -103,15 +103,24 @@ TEST(MissionSitl, AFailedFlightLogsTheRouteItFlew) {
   EXPECT_NE(json.find("\"outcome\":\"timeout\""), std::string::npos) << json;
   const std::size_t route = json.find("\"route\":[[");
   ASSERT_NE(route, std::string::npos) << json;
-  // As many [x,y,z] triples as the event says waypoints (fewer than 64 here), each three numbers.
-  const std::size_t count_at = json.find("\"waypoints\":");
-  ASSERT_NE(count_at, std::string::npos) << json;
-  const int waypoints = std::atoi(json.c_str() + count_at + 12);
-  ASSERT_GT(waypoints, 0);
-  ASSERT_LE(waypoints, 64);
+  // The waypoints from `route_first` (48 before the one guidance was flying to, `target_waypoint`) to the end or
+  // 64 of them, as [x,y,z] triples of three numbers each.
+  const auto field = [&json](const char* name) {
+    const std::string key = std::string("\"") + name + "\":";
+    const std::size_t at = json.find(key);
+    return at == std::string::npos ? -1 : std::atoi(json.c_str() + at + key.size());
+  };
+  const int waypoints = field("waypoints");
+  const int target = field("target_waypoint");
+  const int first = field("route_first");
+  ASSERT_GT(waypoints, 0) << json;
+  ASSERT_GE(target, 0) << json;
+  ASSERT_LT(target, waypoints) << json;
+  EXPECT_EQ(first, std::max(0, target - 48)) << json;
+  const int logged = std::min(waypoints, first + 64) - first;
   const std::string body = json.substr(route + 9);
-  EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), '[')), waypoints) << json;
-  EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), ',')), 3 * waypoints - 1) << json;
+  EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), '[')), logged) << json;
+  EXPECT_EQ(static_cast<int>(std::count(body.begin(), body.end(), ',')), 3 * logged - 1) << json;
 }
 
 TEST(MissionSitl, TheFirstLookInsideACompartmentFliesVeEvenWhereItLooksExplored) {
@@ -462,6 +471,22 @@ TEST(MissionSitl, ACompartmentGivenUpFromOneSideIsTakenUpAgainWhenTheRobotReache
   expect_whole_tank(f, 4, 3);
   EXPECT_EQ(f.events.count("manhole_not_confirmed"), 1U) << "K1's wall with K3, once";
   EXPECT_EQ(f.events.count("compartment_reopened"), 1U) << "K3, on reaching K4";
+}
+
+TEST(MissionSitl, ACompartmentReopenedOnceIsReopenedAgainWhenItsNewNeighbourIsReachedAgain) {
+  // late_neighbour with a 3150 mAh pack: K3 is reopened on reaching K4, but K4's GVI flight no longer fits the
+  // sortie (gvi_deferred), so K4 goes back to unvisited. The next sortie tries K3 first, finds no visited
+  // compartment with a wall into it not looked at, and gives it up again; on reaching K4 once more the robot
+  // reopens it again and finds its manhole from there. Reopening once per run left K3 unreachable (random layout
+  // seed 60's K4, behind a large opening from K5 only, in session 18's sweep).
+  sim::Scenario s = load("late_neighbour.yaml");
+  s.battery.capacity_mah = 3150;
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const Flown f = fly(s, config);
+  expect_whole_tank(f, 4, 3);
+  EXPECT_GE(f.events.count("gvi_deferred"), 1U);
+  EXPECT_EQ(f.events.count("compartment_reopened"), 2U) << "K3, on reaching K4 each time";
 }
 
 TEST(MissionSitl, PriorsOffByThreeTenthsOfAMetreAndTenPercentStillGiveTheWholeTankInspected) {
