@@ -239,6 +239,10 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
   } else {
     out << fmt("| min clearance | %.3f m |\n", r.min_clearance_m);
   }
+  out << fmt(
+      "| safety | %u path guard stop(s) (LiDAR returns in the body's way on a path the map said was free), "
+      "%u step clear(s), %u traversal abort(s) |\n",
+      r.path_guard_stops, r.step_clears, r.traversal_aborts);
   if (!r.seconds_by_mode.empty()) {
     double total = 0.0;
     for (const auto& [mode, seconds] : r.seconds_by_mode) total += seconds;

@@ -44,6 +44,12 @@ ProgramRun run_mission(const std::string& arguments, const std::filesystem::path
   return run;
 }
 
+std::string safety_row(std::uint32_t guard_stops, std::uint32_t step_clears, std::uint32_t aborts) {
+  return "| safety | " + std::to_string(guard_stops) + " path guard stop(s)" +
+         " (LiDAR returns in the body's way on a path the map said was free), " + std::to_string(step_clears) +
+         " step clear(s), " + std::to_string(aborts) + " traversal abort(s) |";
+}
+
 TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   const test::TempDir dir("ballast-mission-exp3");
   const std::filesystem::path out = dir.path() / "exp3";
@@ -108,13 +114,22 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   std::ifstream events(out / "events.jsonl");
   std::string line;
   int manholes_confirmed = 0;
+  std::uint32_t paths_blocked = 0;
   while (std::getline(events, line)) {
     const nlohmann::json e = nlohmann::json::parse(line);
     ASSERT_TRUE(e.contains("t_s") && e.contains("kind")) << line;
     manholes_confirmed += e.at("kind") == "manhole_confirmed";
+    paths_blocked += e.at("kind") == "path_blocked" ? 1U : 0U;
   }
   EXPECT_GE(manholes_confirmed, 2);
-  EXPECT_NE(slurp(out / "report.md").find("Exp 3"), std::string::npos);  // the paper's row beside ours
+  // The path guard's stops: one path_blocked event each, and a row of report.md with the other safety counts.
+  EXPECT_EQ(r.at("path_guard_stops").get<std::uint32_t>(), paths_blocked);
+  const std::string md = slurp(out / "report.md");
+  EXPECT_NE(md.find("Exp 3"), std::string::npos);  // the paper's row beside ours
+  EXPECT_NE(md.find(safety_row(paths_blocked, r.at("step_clears").get<std::uint32_t>(),
+                               r.at("traversal_aborts").get<std::uint32_t>())),
+            std::string::npos)
+      << md;
 }
 
 nlohmann::json events_of(const std::filesystem::path& out) {
