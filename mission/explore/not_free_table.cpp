@@ -34,8 +34,8 @@ bool NotFreeTable::build(const map::VoxelMap& map, const map::IndexBox& region) 
   const bool fits = entries <= capacity_;
   const std::uint8_t* state = map.state_bytes().data();
   const map::GridGeometry& grid = map.grid();
-  // Known and not occupied is free; occupied implies known (voxel_map.hpp), so 0b01 is the only free state.
-  constexpr std::uint8_t kMask = map::VoxelMap::kStateKnown | map::VoxelMap::kStateOccupied;
+  // Known and not occupied (nor held: voxel_map.hpp) is free; occupied implies known, so 0b01 is the only free state.
+  constexpr std::uint8_t kMask = map::VoxelMap::kStateKnown | map::VoxelMap::kStateOccupied | map::VoxelMap::kStateHeld;
   constexpr std::uint8_t kFree = map::VoxelMap::kStateKnown;
   map::Index3 lo{n.x, n.y, n.z};
   map::Index3 hi{-1, -1, -1};
@@ -135,8 +135,8 @@ bool NotFreeTable::box_free(const map::VoxelMap& map, const Eigen::Vector3d& cen
   // lie in walls or unknown space, and the eight table reads are cache misses, this one read often is not.
   const map::Index3 c{static_cast<std::int32_t>(std::floor(p.x())), static_cast<std::int32_t>(std::floor(p.y())),
                       static_cast<std::int32_t>(std::floor(p.z()))};
-  if ((map.state_bytes()[grid.linear(c)] & (map::VoxelMap::kStateKnown | map::VoxelMap::kStateOccupied)) !=
-      map::VoxelMap::kStateKnown) {
+  if ((map.state_bytes()[grid.linear(c)] & (map::VoxelMap::kStateKnown | map::VoxelMap::kStateOccupied |
+                                            map::VoxelMap::kStateHeld)) != map::VoxelMap::kStateKnown) {
     return false;
   }
   // The map trims the z and y layers whose overlap is empty after rounding (it reads whole x rows).

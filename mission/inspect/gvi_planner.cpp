@@ -530,7 +530,7 @@ void gain_of(const map::VoxelMap& map, const map::CameraRays& rays, const map::S
   if (config.gains_by_face) {
     map::visual_gain_faces(map, rays, camera, within_m, vc, visible);
   } else {
-    map::visual_gain(map, rays, camera, within_m, vc, visible);
+    map::visual_gain(map, rays, camera, within_m, vc, visible, config.gain_seen_rule);
   }
 }
 

@@ -104,6 +104,10 @@ struct GviConfig {
   /// voxel is not inspected on the other. Pair it with the coverage camera's side_range_m = δ_max − the margin
   /// above (what the map marks as seen per face). false = the paper (per voxel).
   bool gains_by_face = false;
+  /// With gains per voxel: what "already seen" means (map::SeenRule). kSurface counts a voxel as seen when the
+  /// camera saw the freed voxel in front of it looking towards it, as λ_C does: a later pass then plans for the
+  /// surfaces still unseen, not for the back layer of a plate whose front the LiDAR cleared. kOwnMark = the paper.
+  map::SeenRule gain_seen_rule = map::SeenRule::kOwnMark;
   // ── lines 5–10: greedy cover ──
   std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
   // ── line 12: ordering ──
@@ -429,6 +433,8 @@ class GviPlanner {
                        const map::Aabb& prior, const Eigen::Vector3d& robot_position_enu_m);
 
   [[nodiscard]] const GviConfig& config() const { return config_; }
+  /// GviConfig::gain_seen_rule for the next plans (a mission's later passes count seen as λ_C does).
+  void set_gain_seen_rule(map::SeenRule rule) { config_.gain_seen_rule = rule; }
   /// A clock (ns) to time the stages with (GviStats::stage_ns); empty = no timing. The plan itself never
   /// depends on it.
   void set_clock(std::function<TimeNs()> now_ns) { now_ns_ = std::move(now_ns); }

@@ -51,6 +51,9 @@ Status validate(const MapConfig& c) {
     return field_error("no_return_carve_range_m", c.no_return_carve_range_m, "must be in [0, max_range_m]");
   }
   if (c.max_points_per_scan == 0) return field_error("max_points_per_scan", 0, "must be > 0");
+  if (c.hold_after_returns > 0xFFFF) {  // a voxel's return count saturates there
+    return field_error("hold_after_returns", static_cast<double>(c.hold_after_returns), "must be in [0, 65535]");
+  }
   return {};
 }
 

@@ -38,6 +38,11 @@ struct MapConfig {
   std::size_t max_points_per_scan = 262'144;  ///< > 0
   /// Refuse maps larger than this (memory guard): 11 bytes per voxel (VoxelMap::kBytesPerVoxel).
   std::size_t max_voxels = 200'000'000;
+  /// > 0: a voxel that has held this many LiDAR returns stays an obstacle for the collision queries
+  /// (VoxelMap::kStateHeld) whatever its occupancy later. A structure thinner than a voxel — a 10 mm stiffener, a
+  /// bulb's lower edge — returns points every scan, but the rays passing beside it outnumber them and OctoMap's
+  /// update frees the voxel; a plan then runs through it. 0 = off (collision by occupancy alone).
+  std::uint32_t hold_after_returns = 0;
 };
 
 /// Ok, or the first bad field with its value and the rule it breaks ("map.resolution_m must be > 0, got 0").

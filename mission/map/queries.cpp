@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "mission/map/metrics.hpp"
 #include "mission/map/ray.hpp"
 
 namespace ballast::map {
@@ -186,7 +187,7 @@ CollisionStatus swept_box(const VoxelMap& map, const Eigen::Vector3d& from_world
       const std::uint8_t* row = state.data() + grid.linear({x0, y, z});
       for (std::int32_t k = 0; k <= x1 - x0; ++k) {
         const std::uint8_t s = row[k];
-        if ((s & VoxelMap::kStateOccupied) != 0) return CollisionStatus::kOccupied;
+        if ((s & (VoxelMap::kStateOccupied | VoxelMap::kStateHeld)) != 0) return CollisionStatus::kOccupied;
         if ((s & VoxelMap::kStateKnown) == 0) unknown = true;
       }
     }
@@ -311,12 +312,18 @@ std::size_t camera_first_hits(const VoxelMap& map, const CameraRays& rays, const
 }  // namespace
 
 std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world, double delta_max_m,
-                        const SurfaceFilter& filter, VoxelSet& out) {
+                        const SurfaceFilter& filter, VoxelSet& out, SeenRule rule) {
   const double delta_max_mm = delta_max_m * 1000.0;
   const std::uint16_t* view_mm = map.view_distances_mm().data();
+  const GridGeometry& grid = map.grid();
   return camera_first_hits(map, rays, camera_pose_world, delta_max_m, filter, out,
                            [&](VoxelIndex v, std::uint32_t /*face*/) {
-                             if (view_mm[v] == VoxelMap::kUnseenMm || view_mm[v] > delta_max_mm) out.insert(v);
+                             if (view_mm[v] != VoxelMap::kUnseenMm && view_mm[v] <= delta_max_mm) return;
+                             if (rule == SeenRule::kSurface) {
+                               const std::uint16_t mm = surface_view_distance_mm(map, grid.unlinear(v));
+                               if (mm != VoxelMap::kUnseenMm && mm <= delta_max_mm) return;
+                             }
+                             out.insert(v);
                            });
 }
 

@@ -160,11 +160,22 @@ std::optional<Eigen::Vector3d> nearest_free_position(const VoxelMap& map, const 
 std::size_t volume_gain(const VoxelMap& map, const LidarRays& rays, const Pose& sensor_pose_world, VoxelSet& out,
                         const IndexBox* region = nullptr);
 
+/// What "already seen" means for a voxel in the visual gain.
+enum class SeenRule : std::uint8_t {
+  kOwnMark,  ///< the voxel's own camera mark within δ_max
+  /// ... or, as λ_C counts a surface (metrics.hpp, surface_view_distance_mm), a free face-neighbour the camera saw
+  /// within δ_max looking towards the voxel: the surface it held then. A plate on a voxel boundary leaves its
+  /// returns on both sides; the LiDAR frees the voxel in front the camera saw, and the one behind, unseen by its
+  /// own mark, is the same surface (a later pass would otherwise fly to see it again and, the front voxel flipping
+  /// back to occupied, not see it: sim18 K1's second pass saw 390 of the 1951 voxels it planned for).
+  kSurface,
+};
+
 /// VisualGain: fills `out` (cleared first) with the occupied voxels in V_C (`filter`) not yet seen within
-/// `delta_max_m` that a camera at `camera_pose_world` would see first along one of its rays, with the voxel
-/// centre within min(delta_max_m, max_range_m) of the camera. Returns out.size().
+/// `delta_max_m` (by `rule`) that a camera at `camera_pose_world` would see first along one of its rays, with the
+/// voxel centre within min(delta_max_m, max_range_m) of the camera. Returns out.size().
 std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world, double delta_max_m,
-                        const SurfaceFilter& filter, VoxelSet& out);
+                        const SurfaceFilter& filter, VoxelSet& out, SeenRule rule = SeenRule::kOwnMark);
 
 /// VisualGain per voxel face: the same rays and tests as visual_gain, but an element is a face of an occupied
 /// V_C voxel — v · VoxelMap::kFaces + the face the ray enters v through — not yet marked seen through that face

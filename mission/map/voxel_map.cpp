@@ -70,6 +70,7 @@ Result<VoxelMap> VoxelMap::create(const MapConfig& config) {
   m.lo_min_ = log_odds_of(o.clamp_min);
   m.lo_max_ = log_odds_of(o.clamp_max);
   m.lo_threshold_ = log_odds_of(o.occupancy_threshold);
+  m.hold_after_returns_ = config.hold_after_returns;
   const std::size_t n = m.grid_.voxel_count();
   m.state_.assign(n, 0);
   m.log_odds_.assign(n, 0.0F);
@@ -96,8 +97,8 @@ double VoxelMap::probability(VoxelIndex v) const {
 void VoxelMap::set_log_odds(VoxelIndex v, float log_odds) {
   const float lo = std::clamp(log_odds, lo_min_, lo_max_);
   log_odds_[v] = lo;
-  state_[v] =
-      static_cast<std::uint8_t>((state_[v] & kStateSeen) | kStateKnown | (lo >= lo_threshold_ ? kStateOccupied : 0U));
+  state_[v] = static_cast<std::uint8_t>((state_[v] & (kStateSeen | kStateHeld)) | kStateKnown |
+                                        (lo >= lo_threshold_ ? kStateOccupied : 0U));
 }
 
 void VoxelMap::mark_seen(VoxelIndex v, double distance_m) {
@@ -125,7 +126,7 @@ void VoxelMap::clear_coverage() {
 Status VoxelMap::copy_from(const VoxelMap& other) {
   if (!(grid_ == other.grid_)) return Error{"map copy_from: the two maps have different lattices"};
   if (lo_hit_ != other.lo_hit_ || lo_miss_ != other.lo_miss_ || lo_min_ != other.lo_min_ || lo_max_ != other.lo_max_ ||
-      lo_threshold_ != other.lo_threshold_) {
+      lo_threshold_ != other.lo_threshold_ || hold_after_returns_ != other.hold_after_returns_) {
     return Error{"map copy_from: the two maps have different occupancy models"};
   }
   std::copy(other.state_.begin(), other.state_.end(), state_.begin());
@@ -304,8 +305,8 @@ void VoxelMap::apply_voxel(VoxelIndex v, std::uint8_t mark) {
     if (lo < lo_min_) lo = lo_min_;
   }
   log_odds_[v] = lo;
-  state_[v] =
-      static_cast<std::uint8_t>((state_[v] & kStateSeen) | kStateKnown | (lo >= lo_threshold_ ? kStateOccupied : 0U));
+  state_[v] = static_cast<std::uint8_t>((state_[v] & (kStateSeen | kStateHeld)) | kStateKnown |
+                                        (lo >= lo_threshold_ ? kStateOccupied : 0U));
 }
 
 void VoxelMap::apply_slabs(const IndexBox& box, std::int32_t z_begin, std::int32_t z_end, TaskCounters& c) {
@@ -413,6 +414,7 @@ ScanStats VoxelMap::integrate_points(std::span<const Eigen::Vector3f> points_sen
     if (v == kNoHit) continue;
     marks_[v] = kMarkHit;
     if (points_[v] != 0xFFFF) ++points_[v];
+    note_points(v);
   }
   // Phase 3: one update per marked voxel, inside the rays' box (origin and every end voxel).
   job.sweep_box = task_counters_[0].box;

@@ -73,6 +73,9 @@ class VoxelMap {
   static constexpr std::uint8_t kStateKnown = 1U << 0;
   static constexpr std::uint8_t kStateOccupied = 1U << 1;  ///< only with kStateKnown
   static constexpr std::uint8_t kStateSeen = 1U << 2;      ///< seen by the camera from some distance
+  /// Has held MapConfig::hold_after_returns LiDAR returns (only when that is > 0): an obstacle for the collision
+  /// queries (queries.hpp) even when free. Derived from point_count(); kept through every occupancy update.
+  static constexpr std::uint8_t kStateHeld = 1U << 3;
   static constexpr std::size_t kMaxTasks = 64;
   /// Voxel faces, by the axis and the side a ray enters through: face = 2·axis + (ray moving down that axis),
   /// i.e. 0 the −x face (entered moving +x), 1 the +x face, 2 −y, 3 +y, 4 −z, 5 +z. A thin plate inside one
@@ -146,7 +149,12 @@ class VoxelMap {
   /// Sets a voxel's log-odds (clamped) and makes it known: priors (octomap_io.hpp) and tests.
   void set_log_odds(VoxelIndex v, float log_odds);
   /// Sets a voxel's LiDAR return count (restoring a saved map).
-  void set_point_count(VoxelIndex v, std::uint16_t count) { points_[v] = count; }
+  void set_point_count(VoxelIndex v, std::uint16_t count) {
+    points_[v] = count;
+    note_points(v);
+  }
+  /// Whether the voxel has held hold_after_returns returns (always false when that is 0).
+  [[nodiscard]] bool held(VoxelIndex v) const { return (state_[v] & kStateHeld) != 0; }
   /// Records that the camera saw voxel v from `distance_m`; keeps the minimum.
   void mark_seen(VoxelIndex v, double distance_m);
   /// Records that the camera saw voxel v through face `face` (< kFaces) from within the side range.
@@ -182,6 +190,12 @@ class VoxelMap {
   MapConfig config_;
   GridGeometry grid_;
   float lo_hit_ = 0, lo_miss_ = 0, lo_min_ = 0, lo_max_ = 0, lo_threshold_ = 0;
+  std::uint32_t hold_after_returns_ = 0;
+  void note_points(VoxelIndex v) {
+    if (hold_after_returns_ == 0) return;
+    state_[v] = static_cast<std::uint8_t>(points_[v] >= hold_after_returns_ ? (state_[v] | kStateHeld)
+                                                                            : (state_[v] & ~kStateHeld));
+  }
   std::vector<std::uint8_t> state_;
   std::vector<float> log_odds_;
   std::vector<std::uint16_t> view_mm_;

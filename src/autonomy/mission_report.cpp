@@ -155,6 +155,7 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
              r.true_coverage, r.inspectable_m2, r.seen_inspectable_m2);
   out << fmt("  \"rho_points_per_m2\": %.1f,\n  \"delta_max_m\": %.3f,\n  \"map_resolution_m\": %.3f,\n",
              m.points_per_m2, r.delta_max_m, r.map_resolution_m);
+  out << fmt("  \"gvi_passes\": %u,\n  \"map_hold_after_returns\": %u,\n", r.gvi_passes, r.map_hold_after_returns);
   out << fmt("  \"wall_time_s\": %.2f,\n  \"speed_up\": %.2f,\n", r.wall_time_s, r.speed_up);
   out << "  \"trajectory_digest\": " << quoted(r.trajectory_digest) << ",\n";
   out << fmt(

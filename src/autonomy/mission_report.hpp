@@ -66,6 +66,8 @@ struct MissionReport {
   double seen_inspectable_m2 = 0.0;
   double delta_max_m = 0.0;
   double map_resolution_m = 0.0;
+  std::uint32_t gvi_passes = 1;              ///< GVI plan-and-fly passes per compartment (--gvi-passes)
+  std::uint32_t map_hold_after_returns = 0;  ///< map::MapConfig::hold_after_returns (--hold-returns; 0 = off)
   double wall_time_s = 0.0;
   double speed_up = 0.0;
   std::string trajectory_digest;

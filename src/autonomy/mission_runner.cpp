@@ -991,6 +991,22 @@ bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan
   return true;
 }
 
+bool MissionRunner::skip_residual(std::size_t c, std::uint32_t pass, const mission::GviPlan& plan) {
+  if (!(config_.gvi_defer_model_factor > 0.0) || !(plan.order.flight_model_s > 0.0)) return false;
+  const double flight_s = config_.gvi_defer_model_factor * plan.order.flight_model_s;
+  const Homing e = homing_estimate();
+  const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
+  if (!d.return_now) return false;
+  // The compartment has had its whole plan flown: a residual the battery would cut would send it back to
+  // unvisited and the next sortie would plan it again. It stays inspected; the battery check goes on as before.
+  emit("gvi_residual_skipped",
+       fmt("%s pass %u: its flight (≈ %.0f s) and the way home (%.0f s) do not fit the %.0f s usable: not flown",
+           ids_[c].c_str(), pass + 1, flight_s, d.time_home_s, e.usable_s),
+       fmt("\"compartment\":\"%s\",\"pass\":%u,\"flight_s\":%.1f,\"time_home_s\":%.1f,\"usable_s\":%.1f",
+           ids_[c].c_str(), pass + 1, flight_s, d.time_home_s, e.usable_s));
+  return true;
+}
+
 // ── modes ───────────────────────────────────────────────────────────────────────────────────────────────
 
 mission::Event MissionRunner::explore() {
@@ -1088,6 +1104,7 @@ mission::Event MissionRunner::inspect() {
   std::uint32_t passes = config_.gvi_passes;
   for (std::uint32_t pass = 0; pass < passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
+    if (pass > 0) planner->set_gain_seen_rule(config_.gvi_residual_seen_rule);
     auto plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
     if (!plan.ok() && !any) {
       // GVI's graph holds the robot box at any heading; where exploration stopped (by a wall, a web) that box
@@ -1143,6 +1160,7 @@ mission::Event MissionRunner::inspect() {
              s.covered_voxels, s.coverable_voxels));
     if (plan->path.size() < 2 || (pass > 0 && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
     if (pass == 0 && defer_inspection(c, plan.value())) return mission::Event::kBatteryReserve;
+    if (pass > 0 && skip_residual(c, pass, plan.value())) break;
     any = true;
     // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
     const mission::GuidanceConfig sharp = h_.guidance();

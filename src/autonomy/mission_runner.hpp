@@ -74,6 +74,12 @@ struct MissionConfig {
   /// point of coverage for 40–60 % more flight (docs/planning.md, GVI trade-off table).
   std::uint32_t gvi_passes = 1;
   std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
+  /// What a later pass counts as seen (GviConfig::gain_seen_rule). kSurface, as λ_C: after a flight the residual
+  /// is mostly the back layer of plates whose front voxel the LiDAR freed after the camera saw it; planned by their
+  /// own marks, sim18 K1's second pass (bench, 0.05 m) took 42 viewpoints and 87.6 s for +1.12 points of true
+  /// coverage and saw 390 of the 1951 voxels it planned for; counted as λ_C does, 21 viewpoints and 52.9 s for +0.97
+  /// (exp3 K1: 62 → 32 viewpoints, 106.4 → 73.1 s, +1.52 → +1.13 points).
+  map::SeenRule gvi_residual_seen_rule = map::SeenRule::kSurface;
   double gvi_flight_timeout_s = 600.0;
   /// Guidance's corner arcs on GVI flights (GuidanceConfig::corner_blend_m / corner_blend_tolerance_m /
   /// max_lateral_accel_mps2). Measured with `ballast-bench gvi_flight` at 0.1 m (docs/planning.md, "Corner
@@ -434,6 +440,9 @@ class MissionRunner {
   /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
   /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_model_factor).
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
+  /// Before a later GVI pass (`pass` ≥ 1): true (event gvi_residual_skipped) when its flight, modelled as for
+  /// defer_inspection, would not leave the way home; the compartment then counts as inspected by its earlier passes.
+  bool skip_residual(std::size_t compartment, std::uint32_t pass, const mission::GviPlan& plan);
   /// Keeps the sortie's first estimate of the time home made when the battery turned the robot home.
   void note_homing_estimate(double time_home_s);
   /// Horizontal distance from the start (m): the report's home_error_m.

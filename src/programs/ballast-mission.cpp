@@ -132,6 +132,14 @@ int main(int argc, char** argv) {
       .value("battery-swaps", "N",
              "sorties after the first when the battery reaches its reserve (one that achieves nothing ends it)", "24")
       .value("max-seconds", "S", "simulated time after which the robot returns home", "7200")
+      .value("hold-returns", "N",
+             "a map voxel that has held N LiDAR returns stays an obstacle for the planners' collision checks, "
+             "however often rays pass beside it later (thin structure; 0 = off; give the same with --resume)",
+             "0")
+      .value("gvi-passes", "N",
+             "GVI plan-and-fly passes per compartment, 1-4 (a later pass plans only what is left unseen: more "
+             "coverage for more flight)",
+             "1")
       .value("resume", "DIR", "continue an interrupted mission from DIR's log (a new sortie from home)")
       .value("entry", "X,Y,Z[,YAW]",
              "put the robot down at another hatch: start and land at X,Y,Z (m, world) facing YAW (deg, 0 = +x) "
@@ -169,7 +177,17 @@ int main(int argc, char** argv) {
   const auto swaps = options.get_int("battery-swaps");
   const auto max_seconds = options.get_double("max-seconds");
   const auto threads = options.get_int("threads");
-  if (!speed_up || !res || !swaps || !max_seconds || !threads) return 2;
+  const auto gvi_passes = options.get_int("gvi-passes");
+  const auto hold_returns = options.get_int("hold-returns");
+  if (!speed_up || !res || !swaps || !max_seconds || !threads || !gvi_passes || !hold_returns) return 2;
+  if (*hold_returns < 0 || *hold_returns > 65535) {
+    options.error("--hold-returns must be in [0, 65535]");
+    return 2;
+  }
+  if (*gvi_passes < 1 || *gvi_passes > 4) {
+    options.error("--gvi-passes must be in [1, 4]");
+    return 2;
+  }
   if (*threads < 1 || *threads > 16) {
     options.error("--threads must be in [1, 16]");
     return 2;
@@ -240,6 +258,7 @@ int main(int argc, char** argv) {
                  scenario.name.c_str());
   sitl::HarnessOptions harness_options;
   harness_options.map_resolution_m = resolution_m;
+  harness_options.map_hold_after_returns = static_cast<std::uint32_t>(*hold_returns);
   harness_options.simulator.imu = false;  // the lockstep stack uses the simulator's odometry
   harness_options.mapping_threads = static_cast<std::size_t>(*threads);
   auto harness = sitl::Harness::create(scenario, harness_options);
@@ -269,6 +288,7 @@ int main(int argc, char** argv) {
   autonomy::MissionConfig config;
   config.max_battery_swaps = static_cast<std::uint32_t>(*swaps);
   config.max_mission_seconds = *max_seconds;
+  config.gvi_passes = static_cast<std::uint32_t>(*gvi_passes);
   auto runner = autonomy::MissionRunner::create(h, config, &paced);
   if (!runner.ok()) {
     options.error(runner.error().message);
@@ -359,6 +379,8 @@ int main(int argc, char** argv) {
   }
   report.delta_max_m = scenario.mission.delta_max_m;
   report.map_resolution_m = resolution_m;
+  report.gvi_passes = config.gvi_passes;
+  report.map_hold_after_returns = harness_options.map_hold_after_returns;
   report.surface_all = map::compute_surface_metrics(h.map(), report.delta_max_m, vc);
   // V_C within the camera's reach: with the body centre at most at the height cap, the camera (its mount
   // height, its upper field edge) sees nothing within δ_max above this (plus half a voxel for voxel centres).

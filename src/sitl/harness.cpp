@@ -205,6 +205,7 @@ Result<std::unique_ptr<Harness>> Harness::create(const sim::Scenario& scenario, 
   map_config.bounds_world = bounds;
   map_config.margin_m = options.map_margin_m;
   map_config.resolution_m = options.map_resolution_m;
+  map_config.hold_after_returns = options.map_hold_after_returns;
   map_config.max_range_m = std::min(scenario.lidar.max_range_m, 20.0);
   map_config.min_range_m = scenario.lidar.min_range_m;
   auto map = map::VoxelMap::create(map_config);

@@ -38,8 +38,11 @@
 namespace ballast::sitl {
 
 struct HarnessOptions {
-  double map_resolution_m = 0.05;         ///< the robot's map voxel edge
-  double map_margin_m = 1.0;              ///< added around the blueprint priors' bounding box
+  double map_resolution_m = 0.05;  ///< the robot's map voxel edge
+  double map_margin_m = 1.0;       ///< added around the blueprint priors' bounding box
+  /// map::MapConfig::hold_after_returns: a voxel that has held this many LiDAR returns stays an obstacle for the
+  /// planners' collision checks (0 = off).
+  std::uint32_t map_hold_after_returns = 0;
   sim::SimulatorOptions simulator;        ///< sensors on/off, ground-truth caches
   mission::GuidanceConfig guidance;       ///< nominal speed etc. (defaults to the scenario's speed)
   bool use_scenario_speed = true;         ///< take guidance.nominal_speed_mps from the scenario's mission spec

@@ -61,6 +61,10 @@ const Variant kVariants[] = {
        c.stop_at_viewpoints = true;
      }},
     {"mission", "the recommended configuration", [](mission::GviConfig&) {}},
+    {"seen_own_mark", "mission with a voxel seen only by its own camera mark (map::SeenRule::kOwnMark)",
+     [](mission::GviConfig& c) { c.gain_seen_rule = map::SeenRule::kOwnMark; }},
+    {"seen_surface", "mission with a voxel seen also through the freed voxel in front (map::SeenRule::kSurface)",
+     [](mission::GviConfig& c) { c.gain_seen_rule = map::SeenRule::kSurface; }},
     {"margin_half", "mission with half the turning box's margin across and in height (a measure, not safe)",
      [](mission::GviConfig& c) {
        c.robot.size_m.z() -= c.robot.margin_m;

@@ -256,6 +256,16 @@ struct Pass {
   double planning_ms = 0.0;
   sitl::FlightResult flight;
   Coverage after;
+  // The realised plan: of the elements the visits' sets held, how many the map holds seen within δ_max − the gain
+  // margin after the flight, seen only in the margin, no longer occupied, and occupied but unseen; and of this
+  // plan's coverable voxels, how many the previous pass's plan did not have (new in the map, or newly in view).
+  std::vector<map::VoxelIndex> coverable_voxels;
+  std::size_t promised_seen = 0;
+  std::size_t promised_seen_in_margin = 0;
+  std::size_t promised_freed = 0;
+  std::size_t promised_unseen = 0;
+  std::size_t coverable_new = 0;
+  std::size_t promised_still_visible = 0;  ///< of the unseen: still visible and unseen from a visit's pose now
 };
 
 struct Inspection {
@@ -349,8 +359,81 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
         std::fclose(f);
       }
     }
+    // What the plan counted on: every element of the visits' sets (and, for the next pass, every element a
+    // reachable viewpoint would see) by map voxel.
+    std::vector<map::VoxelIndex> promised;
+    {
+      const mission::CoverSets& sets = planner->gain_sets();
+      const auto& voxels = planner->gain_voxels();
+      std::vector<std::uint8_t> in(sets.element_count, 0);
+      for (const std::int32_t vp : plan->visit_viewpoints) {
+        if (vp < 0 || static_cast<std::size_t>(vp) >= sets.set_count()) continue;
+        for (const std::uint32_t e : sets.set(static_cast<std::size_t>(vp))) in[e] = 1;
+      }
+      for (std::uint32_t e = 0; e < sets.element_count; ++e) {
+        if (in[e] != 0) promised.push_back(voxels[e]);
+      }
+      std::vector<map::VoxelIndex> coverable;
+      for (std::size_t vp = 0; vp < sets.set_count(); ++vp) {
+        for (const std::uint32_t e : sets.set(vp)) coverable.push_back(voxels[e]);
+      }
+      std::sort(coverable.begin(), coverable.end());
+      coverable.erase(std::unique(coverable.begin(), coverable.end()), coverable.end());
+      p.coverable_voxels = std::move(coverable);
+    }
     p.flight = h.fly(plan->path, 600 * kNsPerS);
     p.after = compartment_coverage(h.simulator(), index, &h.map());
+    const double seen_within = config.delta_max_m - config.gain_distance_margin_m;
+    for (const map::VoxelIndex v : promised) {
+      const double d = h.map().view_distance_m(v);
+      if (d <= seen_within) {
+        ++p.promised_seen;
+      } else if (d <= config.delta_max_m) {
+        ++p.promised_seen_in_margin;
+      } else if (h.map().occupancy(v) != map::Occupancy::kOccupied) {
+        ++p.promised_freed;
+      } else {
+        ++p.promised_unseen;
+      }
+    }
+    {  // the unseen promised elements: still visible (unseen) from their visit's planned camera pose now?
+      map::VoxelSet still(h.map().voxel_count(), 1 << 18);
+      std::vector<std::uint8_t> unseen_promised(h.map().voxel_count(), 0);
+      for (const map::VoxelIndex v : promised) {
+        if (h.map().view_distance_m(v) > config.delta_max_m && h.map().occupancy(v) == map::Occupancy::kOccupied) {
+          unseen_promised[v] = 1;
+        }
+      }
+      std::vector<std::uint8_t> visible_now(h.map().voxel_count(), 0);
+      const auto& vps = planner->viewpoints();
+      for (const std::int32_t vp : plan->visit_viewpoints) {
+        if (vp < 0 || static_cast<std::size_t>(vp) >= vps.size()) continue;
+        const Pose cam = Pose::from_position_yaw(vps[static_cast<std::size_t>(vp)].position_enu_m,
+                                                 vps[static_cast<std::size_t>(vp)].yaw_rad)
+                             .compose(config.body_to_camera);
+        map::visual_gain(h.map(), rays, cam, seen_within, vc_filter(h, prior), still);
+        for (std::size_t k = 0; k < still.size(); ++k) visible_now[still.indices()[k]] = 1;
+      }
+      std::size_t n_still = 0;
+      std::size_t shown = 0;
+      for (const map::VoxelIndex v : promised) {
+        if (unseen_promised[v] == 0) continue;
+        if (visible_now[v] != 0) ++n_still;
+        if (shown < 12 && std::getenv("BALLAST_GVI_REALISED") != nullptr) {
+          const Eigen::Vector3d c = h.map().grid().center_of(v);
+          std::printf("[ gvi ]       unseen promised voxel (%.3f, %.3f, %.3f) visible from its viewpoint now %d\n",
+                      c.x(), c.y(), c.z(), visible_now[v]);
+          ++shown;
+        }
+      }
+      p.promised_still_visible = n_still;
+    }
+    if (!out.passes.empty()) {
+      const auto& prev = out.passes.back().coverable_voxels;
+      for (const map::VoxelIndex v : p.coverable_voxels) {
+        if (!std::binary_search(prev.begin(), prev.end(), v)) ++p.coverable_new;
+      }
+    }
     out.passes.push_back(p);
     if (p.flight.outcome != sitl::FlightOutcome::kCompleted) break;
   }
@@ -387,6 +470,14 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
         p.stats.graph_vertices, p.stats.graph_edges, p.stats.selected, p.stats.path_m, p.stops, p.planning_ms,
         1e-9 * static_cast<double>(p.flight.duration_ns), sitl::to_string(p.flight.outcome), 100.0 * p.after.ratio(),
         missed_by_label(p.after).c_str(), p.after.missed_above_cap_m2);
+    std::printf(
+        "[ gvi ]     the plan realised: of %zu elements its visits see, after the flight seen %zu, seen only within "
+        "the "
+        "margin %zu, freed %zu, unseen %zu (still visible from a visit's planned pose %zu); coverable %zu, of them new "
+        "since the previous plan %zu\n",
+        p.promised_seen + p.promised_seen_in_margin + p.promised_freed + p.promised_unseen, p.promised_seen,
+        p.promised_seen_in_margin, p.promised_freed, p.promised_unseen, p.promised_still_visible,
+        p.coverable_voxels.size(), p.coverable_new);
     const Coverage& a = p.after;
     std::printf(
         "[ gvi ]     missed m2 by the map there: not occupied %.3f, occupied unseen %.3f, occupied and seen within "

@@ -211,6 +211,34 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
   EXPECT_LT(f.outcome.homing_max_overrun_s, config.homing_margin_s);
 }
 
+TEST(MissionSitl, AResidualPassTheBatteryCannotFinishIsSkippedAndTheCompartmentStaysInspected) {
+  // Two passes per compartment and a 3300 mAh pack: A is flown in two passes; B's whole plan fits the battery, its
+  // residual pass does not (gvi_residual_skipped). B counts as inspected, and the robot flies home with the
+  // reserve intact: 1 sortie, 267.1 s. Without the rule (gvi_defer_model_factor 0, measured) the battery cut the
+  // residual, B went back to unvisited and a second sortie planned it again: 2 sorties, 401.0 s.
+  sim::Scenario s = load("two_rooms.yaml");
+  s.battery.capacity_mah = 3300;
+  MissionConfig config;
+  config.max_battery_swaps = 6;
+  config.gvi_passes = 2;
+  const Flown f = fly(s, config);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.outcome.compartments_inspected, 2U);
+  EXPECT_TRUE(f.outcome.returned_home);
+  EXPECT_EQ(f.collisions, 0U);
+  EXPECT_EQ(f.outcome.sorties, 1U);
+  const auto& k = f.events.kinds;
+  ASSERT_EQ(std::count(k.begin(), k.end(), "gvi_residual_skipped"), 1);
+  const auto skipped = std::find(k.begin(), k.end(), "gvi_residual_skipped");
+  // B's two plans (the whole one, flown, and the residual, not), then at once its inspection.
+  EXPECT_EQ(std::count(k.begin(), skipped, "gvi_plan"), 4);
+  ASSERT_NE(skipped + 1, k.end());
+  EXPECT_EQ(*(skipped + 1), "inspected");
+  EXPECT_EQ(std::count(k.begin(), k.end(), "inspected"), 2);
+  EXPECT_EQ(std::count(k.begin(), k.end(), "battery_reserve"), 0);
+  EXPECT_EQ(std::count(k.begin(), k.end(), "gvi_deferred"), 0);
+}
+
 TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
   // web_beyond: K2 is 2.6 m across, and a web frame's ring on its far wall stands 0.30 m beyond the nominal 1.75 m
   // exit point, on the manhole's axis. Fitted to the map (re-confirmed from the approach point, through the

@@ -106,6 +106,8 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
     EXPECT_GT(r.at(field).get<double>(), 0.0) << field;
   }
   EXPECT_EQ(r.at("trajectory_digest").get<std::string>().size(), 16U);
+  EXPECT_EQ(r.at("gvi_passes"), 1);  // the defaults it flew with
+  EXPECT_EQ(r.at("map_hold_after_returns"), 0);
   for (const char* file : {"report.md", "events.jsonl", "path.csv", "cameras.csv", "map.bt", "coverage.ot",
                            "coverage.ply", "plan.png", "checkpoint/state.json"}) {
     EXPECT_GT(std::filesystem::file_size(out / file), 100U) << file;
@@ -321,6 +323,13 @@ TEST(MissionProgram, MissingArgumentsAndAMissingCheckpointAreOneLineErrors) {
   run = run_mission("--resume " + (dir.path() / "nothing").string(), dir.path());
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.err.find("no checkpoint"), std::string::npos) << run.err;
+  for (const char* passes : {"0", "5", "two"}) {
+    run = run_mission(std::string("--scenario sim18 --gvi-passes ") + passes + " --out " + (dir.path() / "p").string(),
+                      dir.path());
+    EXPECT_EQ(run.exit_code, 2) << passes;
+    EXPECT_NE(run.err.find("--gvi-passes"), std::string::npos) << run.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "p" / "report.json")) << passes;
+  }
 }
 
 }  // namespace

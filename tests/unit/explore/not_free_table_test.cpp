@@ -109,6 +109,49 @@ TEST(NotFreeTable, BoxChecksGiveTheMapsAnswer) {
   }
 }
 
+TEST(NotFreeTable, AHeldVoxelIsNotFreeForTheTableAsForTheMap) {
+  // With MapConfig::hold_after_returns, a free voxel that has held that many LiDAR returns is an obstacle for the
+  // collision checks: the table (VE's fast path) must say what box_collision says.
+  const ex::BoxWorld world = ex::pillar_room();
+  map::MapConfig config = ex::room_map_config(world, 0.1);
+  config.hold_after_returns = 3;
+  map::VoxelMap m = test::make_map(config);
+  map::VoxelMap plain = test::make_map(ex::room_map_config(world, 0.1));
+  for (map::VoxelIndex v = 0; v < m.voxel_count(); ++v) {
+    const Vector3d c = m.grid().center_of(v);
+    bool free = world.room.contains(c);
+    for (const auto& o : world.obstacles) free = free && !o.contains(c);
+    m.set_log_odds(v, free ? m.clamp_min_log_odds() : m.clamp_max_log_odds());
+    plain.set_log_odds(v, free ? m.clamp_min_log_odds() : m.clamp_max_log_odds());
+  }
+  SampleStream rng(11, 0);
+  int held = 0;
+  for (int k = 0; k < 300; ++k) {
+    map::Index3 i;
+    ASSERT_TRUE(m.grid().index_of(uniform_in(rng, world.room), &i));
+    const map::VoxelIndex v = m.grid().linear(i);
+    if (m.occupancy(v) != map::Occupancy::kFree) continue;
+    m.set_point_count(v, 2);
+    EXPECT_FALSE(m.held(v));
+    m.set_point_count(v, 3);
+    EXPECT_TRUE(m.held(v));
+    EXPECT_EQ(m.occupancy(v), map::Occupancy::kFree);  // its occupancy is the map's, only collisions change
+    ++held;
+  }
+  ASSERT_GT(held, 100);
+  NotFreeTable table(4'000'000);
+  ASSERT_TRUE(table.build(m, m.grid().full_box()));
+  const map::RobotBox robot;
+  int blocked_by_held = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Vector3d c = uniform_in(rng, world.room);
+    const bool want = map_box_free(m, c, robot);
+    ASSERT_EQ(table.box_free(m, c, robot), want) << "trial " << trial << " at " << c.transpose();
+    if (!want && map_box_free(plain, c, robot)) ++blocked_by_held;
+  }
+  EXPECT_GT(blocked_by_held, 100);
+}
+
 TEST(NotFreeTable, SweptBoxChecksGiveTheMapsAnswer) {
   for (const double r : {0.1, 0.05}) {
     map::VoxelMap m = blotched_room(r);

@@ -2,9 +2,11 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "mission/map/map_config.hpp"
 #include "mission/map/queries.hpp"
 #include "mission/map/ray.hpp"
 #include "support/alloc_counter.hpp"
@@ -115,6 +117,47 @@ TEST(Collision, DoorwayNarrowerThanTheRobotBlocksItAndAWiderOnePasses) {
             CollisionStatus::kFree);
   EXPECT_EQ(segment_collision(wide, before + Eigen::Vector3d(0, 0, 0.2), after + Eigen::Vector3d(0, 0, 0.2), robot),
             CollisionStatus::kOccupied);
+}
+
+TEST(Collision, AVoxelThatHeldEnoughReturnsStaysAnObstacleWhenTheRaysBesideItFreeIt) {
+  // A thin structure in one voxel: 4 scans put a return in it, then 40 scans pass through it to the wall behind and
+  // free it (OctoMap's update). With hold_after_returns 4 the voxel stays an obstacle for the collision queries; off,
+  // the box through it is free.
+  const Pose sensor = Pose::from_position_yaw({1.0, 2.0, 1.5}, 0.0);
+  const Eigen::Vector3f thin(2.02F, 0.02F, 0.02F);    // in the voxel [3.00, 3.05) × [2.00, 2.05) × [1.50, 1.55)
+  const Eigen::Vector3f wall(2.95F, 0.035F, 0.035F);  // at x 3.95; the ray to it passes through that voxel
+  for (const std::uint32_t hold : {0U, 4U}) {
+    MapConfig config = room_config(0.05);
+    config.hold_after_returns = hold;
+    VoxelMap m = make_map(config);
+    paint_world(m, room_world());
+    Index3 i;
+    ASSERT_TRUE(m.grid().index_of({3.02, 2.02, 1.52}, &i));
+    const VoxelIndex v = m.grid().linear(i);
+    for (int k = 0; k < 4; ++k) ASSERT_TRUE(m.integrate_points(std::vector<Eigen::Vector3f>{thin}, sensor, 0).ok());
+    EXPECT_EQ(m.occupancy(v), Occupancy::kOccupied);
+    EXPECT_EQ(m.point_count(v), 4U);
+    for (int k = 0; k < 40; ++k) ASSERT_TRUE(m.integrate_points(std::vector<Eigen::Vector3f>{wall}, sensor, 0).ok());
+    EXPECT_EQ(m.occupancy(v), Occupancy::kFree) << "the rays beside it freed it";
+    EXPECT_EQ(m.held(v), hold != 0);
+    RobotBox bare;
+    bare.margin_m = 0.0;
+    const CollisionStatus want = hold != 0 ? CollisionStatus::kOccupied : CollisionStatus::kFree;
+    EXPECT_EQ(box_collision(m, {3.1, 2.1, 1.5}, bare), want) << hold;
+    EXPECT_EQ(segment_collision(m, {2.5, 2.5, 1.5}, {3.5, 1.5, 1.5}, bare), want) << hold;
+    // A saved map restored: the count brings the hold back.
+    VoxelMap restored = make_map(config);
+    ASSERT_TRUE(restored.copy_from(m).ok());
+    restored.set_point_count(v, 0);
+    EXPECT_FALSE(restored.held(v));
+    restored.set_point_count(v, m.point_count(v));
+    EXPECT_EQ(restored.held(v), hold != 0);
+  }
+  MapConfig bad = room_config(0.05);
+  bad.hold_after_returns = 70000;
+  const Status st = validate(bad);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("hold_after_returns"), std::string::npos) << st.error().message;
 }
 
 TEST(Collision, UnknownSpaceIsNotFreeUnlessToldAndOutsideNeverIs) {

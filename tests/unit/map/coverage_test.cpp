@@ -145,6 +145,43 @@ TEST(VisualGain, CountsUnseenSurfaceWithinDeltaMaxOnly) {
   EXPECT_EQ(visual_gain(far_map, rays, Pose::from_position_yaw({1.0, 2.0, 1.5}, 0.0), delta_max, all, gain), 0U);
 }
 
+TEST(VisualGain, TheSurfaceRuleCountsAVoxelSeenThroughTheFreedVoxelInFrontAsSeen) {
+  // The wall's front layer (x 4.00–4.05) is seen from 1 m, then cleared by the LiDAR (a plate on a voxel boundary):
+  // the layer behind it is the surface now, never seen by its own mark.
+  const auto seen_then_cleared = [](const Pose& seen_from) {
+    VoxelMap m = make_map(room_config(0.05));
+    paint_world(m, room_world());
+    const CameraRays rays = camera();
+    VoxelSet front(m.voxel_count(), 100'000);
+    visual_gain(m, rays, Pose::from_position_yaw({3.0, 2.0, 1.5}, 0.0), 1.5, {}, front);
+    update_camera_coverage(m, rays, seen_from);
+    for (const VoxelIndex v : front.indices()) m.set_log_odds(v, m.clamp_min_log_odds());
+    return std::pair{std::move(m), front.size()};
+  };
+  const CameraRays rays = camera();
+  const Pose near = Pose::from_position_yaw({3.0, 2.0, 1.5}, 0.0);
+  const auto [m, front] = seen_then_cleared(near);
+  ASSERT_GT(front, 100U);
+  VoxelSet gain(m.voxel_count(), 100'000);
+  // By its own mark the layer behind is unseen: the same camera would fly there again for it.
+  const std::size_t own = visual_gain(m, rays, near, 1.5, {}, gain, SeenRule::kOwnMark);
+  EXPECT_GT(own, front / 2);
+  std::size_t behind = 0;
+  for (const VoxelIndex v : gain.indices()) behind += m.grid().center_of(v).x() >= 4.05 ? 1U : 0U;
+  EXPECT_GE(behind, own * 9 / 10) << own;
+  // As λ_C counts it, it was seen where the freed voxel in front was seen within δ_max looking towards it (a ray
+  // that entered it through its −x face; a grazing ray that came in through a side face was not looking at the
+  // layer behind).
+  const std::size_t surface = visual_gain(m, rays, near, 1.5, {}, gain, SeenRule::kSurface);
+  EXPECT_LT(surface, own / 5) << own;
+  // Seen from 3 m, beyond δ_max: the front's mark does not count for the layer behind either.
+  const auto [far_map, far_front] = seen_then_cleared(Pose::from_position_yaw({1.0, 2.0, 1.5}, 0.0));
+  EXPECT_EQ(far_front, front);
+  EXPECT_EQ(visual_gain(far_map, rays, near, 1.5, {}, gain, SeenRule::kSurface),
+            visual_gain(far_map, rays, near, 1.5, {}, gain, SeenRule::kOwnMark));
+  EXPECT_GT(visual_gain(far_map, rays, near, 1.5, {}, gain, SeenRule::kSurface), front / 2);
+}
+
 TEST(VisualGain, SeenOnlyFromFartherThanDeltaMaxStillCounts) {
   VoxelMap m = make_map(room_config(0.05));
   paint_world(m, room_world());
