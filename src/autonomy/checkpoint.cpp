@@ -106,6 +106,10 @@ std::string implausible(const Checkpoint& c) {
                   kMaxMapResolutionM, c.resolution_m);
     return text;
   }
+  if (c.gvi_passes < 1 || c.gvi_passes > 4) return "gvi_passes must be in [1, 4], got " + std::to_string(c.gvi_passes);
+  if (c.map_hold_after_returns > 0xFFFF) {
+    return "map_hold_after_returns must be in [0, 65535], got " + std::to_string(c.map_hold_after_returns);
+  }
   if (c.sortie < 1) return "sortie must be at least 1";
   if (!std::isfinite(c.mission_time_s) || c.mission_time_s < 0.0) return "mission_time_s must be finite and >= 0";
   if (!std::isfinite(c.path_length_m) || c.path_length_m < 0.0) return "path_length_m must be finite and >= 0";
@@ -152,6 +156,8 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
   j["scenario"] = c.scenario;
   j["seed"] = c.seed;
   j["resolution_m"] = c.resolution_m;
+  j["gvi_passes"] = c.gvi_passes;
+  j["map_hold_after_returns"] = c.map_hold_after_returns;
   j["sortie"] = c.sortie;
   j["mission_time_s"] = c.mission_time_s;
   j["path_length_m"] = c.path_length_m;
@@ -235,6 +241,10 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     c.scenario = string_of(j.at("scenario"));
     c.seed = j.at("seed").get<std::uint64_t>();
     c.resolution_m = j.at("resolution_m").get<double>();
+    if (j.contains("gvi_passes")) c.gvi_passes = j.at("gvi_passes").get<std::uint32_t>();  // absent before session 19
+    if (j.contains("map_hold_after_returns")) {
+      c.map_hold_after_returns = j.at("map_hold_after_returns").get<std::uint32_t>();
+    }
     c.sortie = j.at("sortie").get<std::uint32_t>();
     c.mission_time_s = j.at("mission_time_s").get<double>();
     c.path_length_m = j.at("path_length_m").get<double>();

@@ -29,7 +29,9 @@ struct Checkpoint {
   std::string scenario;  ///< as given to --scenario (a built-in name or a file path)
   std::uint64_t seed = 0;
   double resolution_m = 0.0;
-  std::uint32_t sortie = 1;  ///< sorties flown so far
+  std::uint32_t gvi_passes = 1;              ///< --gvi-passes (absent before session 19: 1)
+  std::uint32_t map_hold_after_returns = 0;  ///< --hold-returns (absent before session 19: 0)
+  std::uint32_t sortie = 1;                  ///< sorties flown so far
   double mission_time_s = 0.0;
   double path_length_m = 0.0;
   std::uint64_t digest = 0;  ///< TrajectoryDigest::value() so far

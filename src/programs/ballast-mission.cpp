@@ -134,11 +134,11 @@ int main(int argc, char** argv) {
       .value("max-seconds", "S", "simulated time after which the robot returns home", "7200")
       .value("hold-returns", "N",
              "a map voxel that has held N LiDAR returns stays an obstacle for the planners' collision checks, "
-             "however often rays pass beside it later (thin structure; 0 = off; give the same with --resume)",
+             "however often rays pass beside it later (thin structure; 0 = off; --resume keeps the checkpoint's)",
              "0")
       .value("gvi-passes", "N",
              "GVI plan-and-fly passes per compartment, 1-4 (a later pass plans only what is left unseen: more "
-             "coverage for more flight)",
+             "coverage for more flight; --resume keeps the checkpoint's)",
              "1")
       .value("resume", "DIR", "continue an interrupted mission from DIR's log (a new sortie from home)")
       .value("entry", "X,Y,Z[,YAW]",
@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
     case cli::Options::Outcome::kRun:
       break;
   }
-  // A resumed mission takes its scenario, seed and resolution from the checkpoint.
+  // A resumed mission takes its scenario, seed, resolution, GVI passes and hold threshold from the checkpoint.
   std::optional<autonomy::Checkpoint> resume;
   if (options.has("resume")) {
     auto c = autonomy::read_checkpoint(options.get("resume"), nullptr, nullptr);
@@ -258,7 +258,8 @@ int main(int argc, char** argv) {
                  scenario.name.c_str());
   sitl::HarnessOptions harness_options;
   harness_options.map_resolution_m = resolution_m;
-  harness_options.map_hold_after_returns = static_cast<std::uint32_t>(*hold_returns);
+  harness_options.map_hold_after_returns =
+      resume ? resume->map_hold_after_returns : static_cast<std::uint32_t>(*hold_returns);
   harness_options.simulator.imu = false;  // the lockstep stack uses the simulator's odometry
   harness_options.mapping_threads = static_cast<std::size_t>(*threads);
   auto harness = sitl::Harness::create(scenario, harness_options);
@@ -288,7 +289,7 @@ int main(int argc, char** argv) {
   autonomy::MissionConfig config;
   config.max_battery_swaps = static_cast<std::uint32_t>(*swaps);
   config.max_mission_seconds = *max_seconds;
-  config.gvi_passes = static_cast<std::uint32_t>(*gvi_passes);
+  config.gvi_passes = resume ? resume->gvi_passes : static_cast<std::uint32_t>(*gvi_passes);
   auto runner = autonomy::MissionRunner::create(h, config, &paced);
   if (!runner.ok()) {
     options.error(runner.error().message);
@@ -317,6 +318,8 @@ int main(int argc, char** argv) {
     c.scenario = scenario_arg;
     c.seed = scenario.seed;
     c.resolution_m = resolution_m;
+    c.gvi_passes = config.gvi_passes;
+    c.map_hold_after_returns = harness_options.map_hold_after_returns;
     c.sortie = (*runner)->sortie();
     c.mission_time_s = ns_to_seconds((*runner)->mission_time_ns());
     c.path_length_m = earlier_path_m + h.simulator().path_length_m();

@@ -47,7 +47,9 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   m->mark_seen(7, 0.8);
   m->mark_face_seen(7, 3);
   const std::vector<float> seen = {0.5f, 1.2f, 3.0f};
-  const Checkpoint c = example();
+  Checkpoint c = example();
+  c.gvi_passes = 2;
+  c.map_hold_after_returns = 5;
   ASSERT_TRUE(write_checkpoint(dir.path(), c, *m, seen).ok());
 
   auto back_map = map::VoxelMap::create(small_map());
@@ -57,6 +59,8 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   EXPECT_EQ(r->scenario, c.scenario);
   EXPECT_EQ(r->seed, c.seed);
   EXPECT_EQ(r->sortie, c.sortie);
+  EXPECT_EQ(r->gvi_passes, 2U);  // what a resumed run flies with
+  EXPECT_EQ(r->map_hold_after_returns, 5U);
   EXPECT_DOUBLE_EQ(r->mission_time_s, c.mission_time_s);
   EXPECT_EQ(r->digest, c.digest);
   EXPECT_EQ(r->states, c.states);
@@ -136,10 +140,14 @@ TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpoi
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("walls_without_manhole"), std::string::npos) << bad.error().message;
   j.erase("walls_without_manhole");  // written before 2026-12-22
+  j.erase("gvi_passes");             // ... and these before session 19: the defaults they were flown with
+  j.erase("map_hold_after_returns");
   std::ofstream(state) << j.dump(1);
   auto old = read_checkpoint(dir.path(), nullptr, nullptr);
   ASSERT_TRUE(old.ok()) << old.error().message;
   EXPECT_TRUE(old->walls_without_manhole.empty());
+  EXPECT_EQ(old->gvi_passes, 1U);
+  EXPECT_EQ(old->map_hold_after_returns, 0U);
 }
 
 TEST(MissionCheckpoint, NumbersTheMissionCannotResumeWithAreRefusedNamingTheField) {
@@ -149,6 +157,9 @@ TEST(MissionCheckpoint, NumbersTheMissionCannotResumeWithAreRefusedNamingTheFiel
       {[](nlohmann::json& j) { j["resolution_m"] = 0.0001; }, "resolution_m"},
       {[](nlohmann::json& j) { j["resolution_m"] = 2.0; }, "resolution_m"},
       {[](nlohmann::json& j) { j["sortie"] = 0; }, "sortie"},
+      {[](nlohmann::json& j) { j["gvi_passes"] = 0; }, "gvi_passes"},
+      {[](nlohmann::json& j) { j["gvi_passes"] = 9; }, "gvi_passes"},
+      {[](nlohmann::json& j) { j["map_hold_after_returns"] = 70000; }, "map_hold_after_returns"},
       {[](nlohmann::json& j) { j["mission_time_s"] = -5.0; }, "mission_time_s"},
       {[](nlohmann::json& j) { j["compartment_seconds"].erase(0); }, "compartment_seconds"},
       {[](nlohmann::json& j) { j["compartment_seconds"][1] = -1.0; }, "compartment_seconds"},
