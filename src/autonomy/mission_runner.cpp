@@ -1102,6 +1102,7 @@ mission::Event MissionRunner::inspect() {
   // A flight the path guard stopped left part of its plan unflown: the next pass plans it again (from where the
   // robot stopped, on the map its LiDAR saw there), and such a stop adds a pass, at most two.
   std::uint32_t passes = config_.gvi_passes;
+  bool previous_whole = false;  // the last pass's flight completed with no guard stop
   for (std::uint32_t pass = 0; pass < passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     if (pass > 0) planner->set_gain_seen_rule(config_.gvi_residual_seen_rule);
@@ -1160,7 +1161,9 @@ mission::Event MissionRunner::inspect() {
              s.covered_voxels, s.coverable_voxels));
     if (plan->path.size() < 2 || (pass > 0 && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
     if (pass == 0 && defer_inspection(c, plan.value())) return mission::Event::kBatteryReserve;
-    if (pass > 0 && skip_residual(c, pass, plan.value())) break;
+    // Only a residual after a plan flown whole is optional; one the path guard left (part of the plan unflown) is
+    // flown as before, and a battery cut sends the compartment back to the next sortie.
+    if (pass > 0 && previous_whole && skip_residual(c, pass, plan.value())) break;
     any = true;
     // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
     const mission::GuidanceConfig sharp = h_.guidance();
@@ -1170,6 +1173,7 @@ mission::Event MissionRunner::inspect() {
     const std::uint32_t guard_stops = path_guard_stops_;
     const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path");
     (void)h_.set_guidance(sharp);  // the config it had: valid
+    previous_whole = flown && path_guard_stops_ == guard_stops;
     if (path_guard_stops_ != guard_stops && passes < config_.gvi_passes + 2) ++passes;
     if (!flown) {
       if (battery_preempted_) return mission::Event::kBatteryReserve;

@@ -440,8 +440,9 @@ class MissionRunner {
   /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
   /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_model_factor).
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
-  /// Before a later GVI pass (`pass` ≥ 1): true (event gvi_residual_skipped) when its flight, modelled as for
-  /// defer_inspection, would not leave the way home; the compartment then counts as inspected by its earlier passes.
+  /// Before a later GVI pass (`pass` ≥ 1) after a flight that completed its plan: true (event gvi_residual_skipped)
+  /// when its flight, modelled as for defer_inspection, would not leave the way home; the compartment then counts
+  /// as inspected by its earlier passes.
   bool skip_residual(std::size_t compartment, std::uint32_t pass, const mission::GviPlan& plan);
   /// Keeps the sortie's first estimate of the time home made when the battery turned the robot home.
   void note_homing_estimate(double time_home_s);
