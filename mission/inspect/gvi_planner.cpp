@@ -79,6 +79,13 @@ Status validate(const GviConfig& c) {
     return bad("min_horizontal_gradient", "in [0, 1]", c.min_horizontal_gradient);
   }
   if (c.yaws_per_point < 1) return bad("yaws_per_point", ">= 1", static_cast<double>(c.yaws_per_point));
+  if (!(c.cap_ring_spacing_m >= 0.0) || !std::isfinite(c.cap_ring_spacing_m) ||
+      (c.cap_ring_spacing_m > 0.0 && c.cap_ring_spacing_m < 0.01)) {
+    return bad("cap_ring_spacing_m", "0 or >= 0.01", c.cap_ring_spacing_m);
+  }
+  if (!(c.cap_ring_depth_m > 0.0) || !std::isfinite(c.cap_ring_depth_m)) {
+    return bad("cap_ring_depth_m", "> 0", c.cap_ring_depth_m);
+  }
   if (!(c.boundary_layer_step_m >= 0.001) || !std::isfinite(c.boundary_layer_step_m)) {
     return bad("boundary_layer_step_m", ">= 0.001", c.boundary_layer_step_m);
   }
@@ -158,6 +165,9 @@ GviConfig with_mission_settings(GviConfig c, double map_resolution_m) {
   c.boundary_layers = true;
   c.boundary_layer_step_m = std::max(0.05, 0.5 * map_resolution_m);
   c.boundary_layer_refine_m = 0.005;
+  // The top of a wall is in view only from a narrow ring under the cap (session 20: λ_C +0.6 to +2.2 points in
+  // exp1–exp3, each mission shorter; sim18 within its noise).
+  c.cap_ring_spacing_m = 0.2;
   c.yaws_per_point = 4;
   c.grid_spacing_m = 0.35;
   c.gain_distance_margin_m = 0.5 * std::sqrt(3.0) * map_resolution_m;
@@ -295,6 +305,52 @@ bool refine_layer_point(const map::VoxelMap& map, const map::Esdf& esdf, const E
   return moved;
 }
 
+/// GviConfig::cap_ring_spacing_m: the ring under a capped Bⁱ's top, wall by wall (south, east, north, west), line
+/// by line outwards from δ_min, point by point along the wall: a fixed order, so the plan is reproducible.
+void add_cap_ring(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box, const Eigen::Vector2d& centre_xy,
+                  const GviConfig& config, ViewpointStats& stats, std::vector<Viewpoint>& out) {
+  const double s = config.cap_ring_spacing_m;
+  if (!(s > 0.0) || !std::isfinite(config.max_height_m) || box.max_m.z() < config.max_height_m - 1e-9) return;
+  const std::vector<double> heights = layer_heights(box, map.grid().resolution_m(), config, -1);
+  const double top = box.max_m.z();
+  const Eigen::Vector2d lo = box.min_m.head<2>() + Eigen::Vector2d::Constant(config.box_margin_m);
+  const Eigen::Vector2d hi = box.max_m.head<2>() - Eigen::Vector2d::Constant(config.box_margin_m);
+  struct Wall {
+    int along;            // the axis the wall runs along
+    double plane;         // its coordinate on the other axis
+    double inward;        // +1 / −1: the room's side of it
+    double facing_rad;    // the heading that looks at it square on
+  };
+  const Wall walls[4] = {{0, lo.y(), +1.0, -0.5 * std::numbers::pi},
+                         {1, hi.x(), -1.0, 0.0},
+                         {0, hi.y(), -1.0, 0.5 * std::numbers::pi},
+                         {1, lo.x(), +1.0, std::numbers::pi}};
+  Viewpoint vp;
+  for (const Wall& w : walls) {
+    const int across = 1 - w.along;
+    const double a0 = box.min_m[w.along];
+    const auto n_along = static_cast<std::int64_t>(std::floor((box.max_m[w.along] - a0) / s + 1e-9));
+    for (double d = config.delta_min_m; d <= config.delta_max_m + 1e-9; d += s) {
+      for (std::int64_t i = 0; i <= n_along; ++i) {
+        Eigen::Vector3d p;
+        p[w.along] = a0 + s * static_cast<double>(i);
+        p[across] = w.plane + w.inward * d;
+        for (std::size_t k = 0; k < heights.size() && heights[k] >= top - config.cap_ring_depth_m; ++k) {
+          p.z() = heights[k];
+          ++stats.boundary_points_tried;
+          if (judge_point(map, esdf, p, centre_xy, config, vp) != PointVerdict::kKept) continue;
+          if (k > 0) refine_layer_point(map, esdf, centre_xy, config, heights[k - 1], vp);
+          vp.yaw_rad = w.facing_rad;
+          vp.yaw_from_gradient = true;
+          out.push_back(vp);
+          ++stats.cap_ring_points;
+          break;
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
@@ -368,6 +424,7 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
       }
     }
   }
+  add_cap_ring(map, esdf, box, centre_xy, config, stats, out);
   if (!config.boundary_layer_staggered) return stats;
   const std::vector<double> ceiling_heights = layer_heights(box, map.grid().resolution_m(), config, -1);
   // The staggered ceiling layer: the same walk down from Bⁱ's top on the columns half a spacing off the grid in

@@ -88,6 +88,15 @@ struct GviConfig {
   /// With boundary_layers: also a ceiling layer on the columns half a spacing off the grid in x and y (the grid
   /// cells' centres), each point no lower than the highest point of the four columns around it.
   bool boundary_layer_staggered = false;
+  /// ≥ 0: > 0 adds, when Bⁱ's top is the height cap (max_height_m clips it), a ring of viewpoints under the cap facing
+  /// each wall of the prior square on: on lines parallel to the wall this far apart (from δ_min to δ_max from the
+  /// prior's wall) and this far apart along it, each at the highest height within `cap_ring_depth_m` of Bⁱ's top that
+  /// line 1 keeps (the ceiling layer's walk and refinement). Why: the top of a wall — a band above the cap, or the
+  /// junction with a ceiling at the cap — is in view within δ_max only from just under the cap at about δ_max·cos 32°
+  /// from it (a 10 cm window in distance for a band 0.6 m above the camera), and the grid's columns and their ESDF
+  /// headings rarely land there square on. 0 = off.
+  double cap_ring_spacing_m = 0.0;
+  double cap_ring_depth_m = 0.5;  ///< > 0: how far under Bⁱ's top the ring's walk goes
   map::RobotBox robot;  ///< the robot's box plus margin, for vertices, edges and shortcuts
   Pose body_to_camera;  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
   // ── lines 2–3: graph ──
@@ -223,6 +232,7 @@ struct ViewpointStats {
   std::uint32_t boundary_points_tried = 0;    ///< boundary-layer heights tested
   std::uint32_t boundary_points = 0;          ///< boundary-layer points kept (each with yaws_per_point headings)
   std::uint32_t boundary_points_refined = 0;  ///< ... moved by boundary_layer_refine_m's bisection
+  std::uint32_t cap_ring_points = 0;          ///< cap-ring viewpoints kept (cap_ring_spacing_m; one heading each)
 };
 
 /// Line 1. Appends to `out` (cleared first) the grid points of `box` — centred, `grid_spacing_m` apart, x fastest

@@ -102,6 +102,15 @@ const Variant kVariants[] = {
     {"grid_0.5", "mission on a 0.5 m grid", [](mission::GviConfig& c) { c.grid_spacing_m = 0.5; }},
     {"one_heading", "mission with one (ESDF) heading per point", [](mission::GviConfig& c) { c.yaws_per_point = 1; }},
     {"two_headings", "mission with two headings per point", [](mission::GviConfig& c) { c.yaws_per_point = 2; }},
+    {"visit_stops", "mission with every viewpoint a stop (0.1 s dwell): the plan's poses flown exactly (a measure)",
+     [](mission::GviConfig& c) {
+       c.stop_at_viewpoints = true;
+       c.viewpoint_dwell_s = 0.1;
+     }},
+    {"no_cap_ring", "mission without the ring of viewpoints under a height cap (cap_ring_spacing_m 0; before session 20)",
+     [](mission::GviConfig& c) { c.cap_ring_spacing_m = 0.0; }},
+    {"cap_ring_0.1", "mission with the cap ring every 0.1 m (0.2 m in the mission)",
+     [](mission::GviConfig& c) { c.cap_ring_spacing_m = 0.1; }},
     {"min_gain_x4", "mission with 4 × Γ_v,min", [](mission::GviConfig& c) { c.min_gain_voxels *= 4; }},
     {"staggered_ceiling", "mission with a second, staggered ceiling layer (boundary_layer_staggered)",
      [](mission::GviConfig& c) { c.boundary_layer_staggered = true; }},
@@ -222,6 +231,78 @@ int fail(const std::string& message) {
   return 1;
 }
 
+// --sweep-standoff / --sweep-heights: sweeps along the walls flown without stopping, before GVI (session 20's
+// experiment on the "wall sweeps" idea). Per height above the prior's floor (capped), a loop round the prior's
+// walls at `standoff_m` inside them, the camera facing the wall beside it (the vehicle flies sideways), a stop
+// at each corner to turn to the next wall. Where the planning box is not free on the map the lane steps inwards
+// (0.05 m steps, up to 1 m, kept over ±0.4 m along the wall so the bulge is straight-sided). Segments the swept
+// box still finds blocked are listed, and flown anyway: the simulator counts contacts.
+struct WallLoops {
+  mission::Path path;
+  std::vector<Eigen::Vector3d> blocked;  ///< ends of the segments not free on the map
+};
+
+WallLoops wall_loops(const map::VoxelMap& map, const map::Aabb& prior, double standoff_m,
+                     const std::vector<double>& heights_m, double max_height_m, const map::RobotBox& robot) {
+  const Eigen::Vector2d corner[4] = {{prior.min_m.x() + standoff_m, prior.min_m.y() + standoff_m},
+                                     {prior.max_m.x() - standoff_m, prior.min_m.y() + standoff_m},
+                                     {prior.max_m.x() - standoff_m, prior.max_m.y() - standoff_m},
+                                     {prior.min_m.x() + standoff_m, prior.max_m.y() - standoff_m}};
+  const double facing[4] = {-M_PI / 2, 0.0, M_PI / 2, M_PI};  // south, east, north, west walls
+  const Eigen::Vector2d inward[4] = {{0, 1}, {-1, 0}, {0, -1}, {1, 0}};
+  constexpr double kStep = 0.1;
+  constexpr int kKeep = 4;  // samples either side over which a bulge is kept
+  WallLoops out;
+  auto add = [&out](const Eigen::Vector2d& xy, double z, double yaw, bool stop) {
+    mission::Waypoint w;
+    w.position_enu_m = Eigen::Vector3d(xy.x(), xy.y(), z);
+    w.yaw_mode = mission::YawMode::kFixed;
+    w.yaw_rad = yaw;
+    w.stop = stop;
+    out.path.push_back(w);
+  };
+  for (const double h : heights_m) {
+    const double z = std::min(prior.min_m.z() + h, max_height_m);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d a = corner[k];
+      const Eigen::Vector2d b = corner[(k + 1) % 4];
+      const double length = (b - a).norm();
+      const Eigen::Vector2d t = (b - a) / length;
+      const int n = std::max(1, static_cast<int>(std::ceil(length / kStep)));
+      std::vector<double> offset(static_cast<std::size_t>(n) + 1, 0.0);
+      for (int i = 0; i <= n; ++i) {
+        const Eigen::Vector2d q = a + (length * i / n) * t;
+        double o = 0.0;
+        while (o < 1.0 && map::box_collision(map, Eigen::Vector3d(q.x() + o * inward[k].x(), q.y() + o * inward[k].y(), z),
+                                             robot) != map::CollisionStatus::kFree) {
+          o += 0.05;
+        }
+        offset[static_cast<std::size_t>(i)] = o;
+      }
+      std::vector<double> kept(offset.size(), 0.0);
+      for (int i = 0; i <= n; ++i) {
+        for (int j = std::max(0, i - kKeep); j <= std::min(n, i + kKeep); ++j) {
+          kept[static_cast<std::size_t>(i)] = std::max(kept[static_cast<std::size_t>(i)], offset[static_cast<std::size_t>(j)]);
+        }
+      }
+      add(a + kept[0] * inward[k], z, facing[k], true);  // the corner: turn to this wall at rest
+      for (int i = 1; i <= n; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        if (i == n || kept[u] != kept[u - 1] || kept[u] != kept[u + 1]) {
+          add(a + (length * i / n) * t + kept[u] * inward[k], z, facing[k], false);
+        }
+      }
+    }
+  }
+  for (std::size_t i = 1; i < out.path.size(); ++i) {
+    if (map::segment_collision(map, out.path[i - 1].position_enu_m, out.path[i].position_enu_m, robot) !=
+        map::CollisionStatus::kFree) {
+      out.blocked.push_back(out.path[i].position_enu_m);
+    }
+  }
+  return out;
+}
+
 int run_gvi_flight_bench(const std::vector<std::string>& args) {
   std::string scenario_name = "sim18";
   std::string compartment = "K1";
@@ -240,6 +321,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   double speed = 0.0;           // 0: the scenario's nominal speed
   double height_margin = -1.0;  // < 0: the mission's (the robot box's whole margin above and below)
   bool arc_in_space = mission::GuidanceConfig{}.arc_speed_in_space;
+  double sweep_standoff = 0.0;  // > 0: wall loops (wall_loops) at this standoff before GVI
+  std::vector<double> sweep_heights;
   std::vector<std::string> wanted;
   // A value that is not a finite number is refused by name (std::stod would throw out of the bench).
   std::string bad_value;
@@ -255,7 +338,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
   static const std::string kUsage =
       "--scenario NAME --compartment ID --resolution M --columns N --passes N --corner-sharpness K --max-accel A "
       "--lateral-accel A --corner-blend M --blend-tolerance M --max-lag M --cross-track-gain K --stop-accel A "
-      "--max-yaw-rate W --speed V --height-margin M --arc-speed space|parameter --variant NAME";
+      "--max-yaw-rate W --speed V --height-margin M --arc-speed space|parameter --sweep-standoff M "
+      "--sweep-heights H,H,... --variant NAME";
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
@@ -265,7 +349,9 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
           "  surveys one compartment, plans GVI on the robot's map per variant (--variant, repeatable; all\n"
           "  when none), flies each in the lockstep simulator and prints a gvi_flight JSON line per variant\n"
           "  (coverage of the ground truth's inspectable V_C, flight_s, path_m, closest_m, ...).\n"
-          "  BALLAST_GVI_WITNESS=1 also prints where the ground truth sees each missed sample from.\nVariants:\n",
+          "  BALLAST_GVI_WITNESS=1 also prints where the ground truth sees each missed sample from.\n"
+          "  --sweep-standoff M --sweep-heights H,...: first fly loops along the walls M inside the prior at each\n"
+          "  height H above its floor, the camera facing the wall (a gvi_wall_loops line), then GVI.\nVariants:\n",
           kUsage.c_str());
       for (const Variant& v : kVariants) std::printf("  %-22s %s\n", v.name, v.summary);
       return 0;
@@ -308,6 +394,17 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
       stop_accel = number(a, args[++i]);
     } else if (a == "--max-yaw-rate" && has_value) {
       max_yaw_rate = number(a, args[++i]);
+    } else if (a == "--sweep-standoff" && has_value) {
+      sweep_standoff = number(a, args[++i]);
+    } else if (a == "--sweep-heights" && has_value) {
+      std::string t = args[++i];
+      std::size_t at = 0;
+      while (at <= t.size()) {
+        const std::size_t comma = t.find(',', at);
+        sweep_heights.push_back(number(a, t.substr(at, comma == std::string::npos ? std::string::npos : comma - at)));
+        if (comma == std::string::npos) break;
+        at = comma + 1;
+      }
     } else if (a == "--variant" && has_value) {
       wanted.push_back(args[++i]);
     } else {
@@ -315,6 +412,7 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     }
   }
   if (!bad_value.empty()) return fail(bad_value);
+  if (sweep_standoff > 0.0 && sweep_heights.empty()) return fail("--sweep-standoff needs --sweep-heights H,H,...");
   auto loaded = sim::load_scenario(sim::resolve_scenario(scenario_name));
   if (!loaded.ok()) return fail(loaded.error().message);
   sim::Scenario scenario = loaded.value();
@@ -363,6 +461,22 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
     if (max_yaw_rate > 0.0) config.yaw_rate_radps *= max_yaw_rate / default_yaw_rate;
     if (height_margin >= 0.0) {  // the planning box's margin above and below the body, in place of the mission's
       config.robot.size_m.z() = harness.robot_box().size_m.z() + 2.0 * (height_margin - config.robot.margin_m);
+    }
+    if (sweep_standoff > 0.0) {  // the wall loops first; GVI then plans what they left (the map holds their frames)
+      const WallLoops loops = wall_loops(harness.map(), test::gvi::prior_of(harness, *index), sweep_standoff,
+                                         sweep_heights, config.max_height_m, config.robot);
+      for (const Eigen::Vector3d& p : loops.blocked) {
+        std::printf("[ sweep ] segment to (%.2f, %.2f, %.2f) not free on the map\n", p.x(), p.y(), p.z());
+      }
+      const sitl::FlightResult f = harness.fly(loops.path, 300 * kNsPerS);
+      const test::gvi::Coverage c = test::gvi::compartment_coverage(harness.simulator(), *index, &harness.map());
+      std::printf(
+          "{\"bench\":\"gvi_wall_loops\",\"scenario\":\"%s\",\"compartment\":\"%s\",\"standoff_m\":%.2f,"
+          "\"loops\":%zu,\"waypoints\":%zu,\"path_m\":%.2f,\"blocked\":%zu,\"flight_s\":%.1f,\"outcome\":\"%s\","
+          "\"coverage\":%.4f,\"collisions\":%zu}\n",
+          scenario_name.c_str(), compartment.c_str(), sweep_standoff, sweep_heights.size(), loops.path.size(),
+          mission::path_length_m(loops.path), loops.blocked.size(), 1e-9 * static_cast<double>(f.duration_ns),
+          sitl::to_string(f.outcome), c.ratio(), harness.collisions());
     }
     const test::gvi::Inspection r = test::gvi::inspect(harness, *index, config, passes);
     test::gvi::print(harness, compartment, r, *index, &config.robot);

@@ -2,7 +2,9 @@
 #include "mission/inspect/gvi_planner.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <thread>
@@ -236,6 +238,91 @@ TEST(GviViewpoints, TheRefinedBoundaryLayerFindsAWindowNarrowerThanItsStep) {
     ASSERT_GT(highest, 2.5) << p.transpose();
     EXPECT_GE(p.z(), highest - c.boundary_layer_refine_m - 1e-3) << p.transpose();
   }
+}
+
+TEST(GviViewpoints, TheCapRingFacesEachWallSquareOnJustUnderTheCapAndOnlyUnderACap) {
+  // The 4 × 4 × 3 m room flown under a 2.0 m cap: the band of wall above the cap is in view within δ_max only from
+  // just under it, about δ_max·cos 32° from the wall. The ring adds, per wall, lines δ_min … δ_max from it, each
+  // point at the highest height line 1 keeps within cap_ring_depth_m of the cap, looking at that wall square on.
+  // With δ_min 0.5 m, δ_max 1.25 m and a 0.25 m spacing the lines are 0.5, 0.75, 1.0 and 1.25 m from each wall.
+  map::VoxelMap m = make_map(room_config(kRes));
+  paint_world(m, room_world());
+  GviConfig c = test::room_gvi_config();
+  c.max_height_m = 2.0;
+  c.boundary_layers = true;
+  c.boundary_layer_step_m = 0.05;
+  c.boundary_layer_refine_m = 0.005;
+  c.cap_ring_spacing_m = 0.25;
+  const map::Aabb box = inspection_box(kRoom, c);
+  ASSERT_DOUBLE_EQ(box.max_m.z(), 2.0);
+  const map::Esdf esdf = esdf_for(m, box, c);
+  auto keeps = [&](const Eigen::Vector3d& p) {  // line 1's rules
+    const map::Esdf::Sample d = esdf.sample(p);
+    return d.valid && d.distance_m >= c.delta_min_m && d.distance_m <= c.delta_max_m &&
+           map::box_collision(m, p, c.robot) == map::CollisionStatus::kFree;
+  };
+  std::vector<Viewpoint> vps;
+  const ViewpointStats stats = generate_viewpoints(m, esdf, box, c, vps);
+  ASSERT_GT(stats.cap_ring_points, 0U);
+  // The ring's points come after the grid's and the layers' (one heading each), in a fixed order.
+  const std::size_t first_ring = vps.size() - stats.cap_ring_points;
+  const double heading[4] = {-0.5 * std::numbers::pi, 0.0, 0.5 * std::numbers::pi, std::numbers::pi};
+  std::array<int, 4> per_wall{};
+  int near_best_distance = 0;
+  for (std::size_t i = first_ring; i < vps.size(); ++i) {
+    const Eigen::Vector3d& p = vps[i].position_enu_m;
+    EXPECT_TRUE(keeps(p)) << p.transpose();
+    EXPECT_LE(p.z(), box.max_m.z() + 1e-9);
+    EXPECT_GE(p.z(), box.max_m.z() - c.cap_ring_depth_m - 1e-9);
+    const double wall[4] = {p.y(), 4.0 - p.x(), 4.0 - p.y(), p.x()};  // south, east, north, west
+    int w = -1;
+    for (int k = 0; k < 4; ++k) {
+      if (angle_between(vps[i].yaw_rad, heading[k]) < 1e-9) w = k;
+    }
+    ASSERT_GE(w, 0) << "yaw " << vps[i].yaw_rad << " faces no wall square on";
+    ++per_wall[static_cast<std::size_t>(w)];
+    // On one of the lines δ_min, δ_min + spacing, … ≤ δ_max from the wall it faces.
+    const double lines = (wall[w] - c.delta_min_m) / c.cap_ring_spacing_m;
+    EXPECT_NEAR(lines, std::round(lines), 1e-9) << p.transpose();
+    EXPECT_GE(wall[w], c.delta_min_m - 1e-9);
+    EXPECT_LE(wall[w], c.delta_max_m + 1e-9);
+    if (std::abs(wall[w] - 1.0) < 1e-9) ++near_best_distance;
+    // The highest height line 1 keeps here, by a 1 mm scan: the point is within the refinement of it.
+    double highest = -1.0;
+    for (double z = box.max_m.z(); z > box.max_m.z() - c.cap_ring_depth_m; z -= 0.001) {
+      if (keeps({p.x(), p.y(), z})) {
+        highest = z;
+        break;
+      }
+    }
+    EXPECT_GE(p.z(), highest - c.boundary_layer_refine_m - 1e-3) << p.transpose();
+  }
+  for (int k = 0; k < 4; ++k) EXPECT_GT(per_wall[static_cast<std::size_t>(k)], 0) << "wall " << k;
+  EXPECT_GT(near_best_distance, 0) << "a line 1.0 m from a wall (≈ δ_max·cos 32°)";
+  // No cap, no ring: the same room with the box's top at the prior's (a cap above Bⁱ's top, the same).
+  c.max_height_m = std::numeric_limits<double>::infinity();
+  const map::Aabb open_box = inspection_box(kRoom, c);
+  const map::Esdf open_esdf = esdf_for(m, open_box, c);
+  std::vector<Viewpoint> open;
+  EXPECT_EQ(generate_viewpoints(m, open_esdf, open_box, c, open).cap_ring_points, 0U);
+  c.max_height_m = 10.0;
+  EXPECT_EQ(generate_viewpoints(m, open_esdf, inspection_box(kRoom, c), c, open).cap_ring_points, 0U);
+  // Off: none either.
+  c.max_height_m = 2.0;
+  c.cap_ring_spacing_m = 0.0;
+  std::vector<Viewpoint> off;
+  EXPECT_EQ(generate_viewpoints(m, esdf, box, c, off).cap_ring_points, 0U);
+  EXPECT_EQ(off.size(), first_ring);  // the ring only adds
+  for (const double bad : {-0.1, 0.001, std::nan("")}) {
+    GviConfig v;
+    v.cap_ring_spacing_m = bad;
+    ASSERT_FALSE(validate(v).ok()) << bad;
+    EXPECT_NE(validate(v).error().message.find("cap_ring_spacing_m"), std::string::npos);
+  }
+  GviConfig v;
+  v.cap_ring_depth_m = 0.0;
+  ASSERT_FALSE(validate(v).ok());
+  EXPECT_NE(validate(v).error().message.find("cap_ring_depth_m"), std::string::npos);
 }
 
 TEST(GviViewpoints, TheRefinedLayerFindsAWindowThatDeltaMinBoundsBetweenVoxelFaces) {
