@@ -307,8 +307,9 @@ bool refine_layer_point(const map::VoxelMap& map, const map::Esdf& esdf, const E
 
 /// GviConfig::cap_ring_spacing_m: the ring under a capped Bⁱ's top, wall by wall (south, east, north, west), line
 /// by line outwards from δ_min, point by point along the wall: a fixed order, so the plan is reproducible.
-void add_cap_ring(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box, const Eigen::Vector2d& centre_xy,
-                  const GviConfig& config, ViewpointStats& stats, std::vector<Viewpoint>& out) {
+void add_cap_ring(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
+                  const Eigen::Vector2d& centre_xy, const GviConfig& config, ViewpointStats& stats,
+                  std::vector<Viewpoint>& out) {
   const double s = config.cap_ring_spacing_m;
   if (!(s > 0.0) || !std::isfinite(config.max_height_m) || box.max_m.z() < config.max_height_m - 1e-9) return;
   const std::vector<double> heights = layer_heights(box, map.grid().resolution_m(), config, -1);
@@ -316,10 +317,10 @@ void add_cap_ring(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aa
   const Eigen::Vector2d lo = box.min_m.head<2>() + Eigen::Vector2d::Constant(config.box_margin_m);
   const Eigen::Vector2d hi = box.max_m.head<2>() - Eigen::Vector2d::Constant(config.box_margin_m);
   struct Wall {
-    int along;            // the axis the wall runs along
-    double plane;         // its coordinate on the other axis
-    double inward;        // +1 / −1: the room's side of it
-    double facing_rad;    // the heading that looks at it square on
+    int along;          // the axis the wall runs along
+    double plane;       // its coordinate on the other axis
+    double inward;      // +1 / −1: the room's side of it
+    double facing_rad;  // the heading that looks at it square on
   };
   const Wall walls[4] = {{0, lo.y(), +1.0, -0.5 * std::numbers::pi},
                          {1, hi.x(), -1.0, 0.0},

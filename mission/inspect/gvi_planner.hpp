@@ -97,8 +97,8 @@ struct GviConfig {
   /// headings rarely land there square on. 0 = off.
   double cap_ring_spacing_m = 0.0;
   double cap_ring_depth_m = 0.5;  ///< > 0: how far under Bⁱ's top the ring's walk goes
-  map::RobotBox robot;  ///< the robot's box plus margin, for vertices, edges and shortcuts
-  Pose body_to_camera;  ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
+  map::RobotBox robot;            ///< the robot's box plus margin, for vertices, edges and shortcuts
+  Pose body_to_camera;            ///< camera mount in the body frame (FLU); holds the camera's fixed pitch
   // ── lines 2–3: graph ──
   double edge_range_m = 1.0;                  ///< > 0: ρ, longest straight edge
   std::int32_t max_extension_samples = 1500;  ///< ≥ 0: random samples extendGraph may draw

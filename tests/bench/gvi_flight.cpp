@@ -107,7 +107,8 @@ const Variant kVariants[] = {
        c.stop_at_viewpoints = true;
        c.viewpoint_dwell_s = 0.1;
      }},
-    {"no_cap_ring", "mission without the ring of viewpoints under a height cap (cap_ring_spacing_m 0; before session 20)",
+    {"no_cap_ring",
+     "mission without the ring of viewpoints under a height cap (cap_ring_spacing_m 0; before session 20)",
      [](mission::GviConfig& c) { c.cap_ring_spacing_m = 0.0; }},
     {"cap_ring_0.1", "mission with the cap ring every 0.1 m (0.2 m in the mission)",
      [](mission::GviConfig& c) { c.cap_ring_spacing_m = 0.1; }},
@@ -273,8 +274,9 @@ WallLoops wall_loops(const map::VoxelMap& map, const map::Aabb& prior, double st
       for (int i = 0; i <= n; ++i) {
         const Eigen::Vector2d q = a + (length * i / n) * t;
         double o = 0.0;
-        while (o < 1.0 && map::box_collision(map, Eigen::Vector3d(q.x() + o * inward[k].x(), q.y() + o * inward[k].y(), z),
-                                             robot) != map::CollisionStatus::kFree) {
+        while (o < 1.0 &&
+               map::box_collision(map, Eigen::Vector3d(q.x() + o * inward[k].x(), q.y() + o * inward[k].y(), z),
+                                  robot) != map::CollisionStatus::kFree) {
           o += 0.05;
         }
         offset[static_cast<std::size_t>(i)] = o;
@@ -282,7 +284,8 @@ WallLoops wall_loops(const map::VoxelMap& map, const map::Aabb& prior, double st
       std::vector<double> kept(offset.size(), 0.0);
       for (int i = 0; i <= n; ++i) {
         for (int j = std::max(0, i - kKeep); j <= std::min(n, i + kKeep); ++j) {
-          kept[static_cast<std::size_t>(i)] = std::max(kept[static_cast<std::size_t>(i)], offset[static_cast<std::size_t>(j)]);
+          kept[static_cast<std::size_t>(i)] =
+              std::max(kept[static_cast<std::size_t>(i)], offset[static_cast<std::size_t>(j)]);
         }
       }
       add(a + kept[0] * inward[k], z, facing[k], true);  // the corner: turn to this wall at rest
