@@ -341,7 +341,7 @@ void add_cap_ring(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aa
           ++stats.boundary_points_tried;
           if (judge_point(map, esdf, p, centre_xy, config, vp) != PointVerdict::kKept) continue;
           if (k > 0) refine_layer_point(map, esdf, centre_xy, config, heights[k - 1], vp);
-          vp.yaw_rad = w.facing_rad;
+          vp.yaw_rad = w.facing_rad;  // the ring's own heading, not the fallback rule's
           vp.yaw_from_gradient = true;
           out.push_back(vp);
           ++stats.cap_ring_points;
