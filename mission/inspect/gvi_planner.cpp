@@ -352,10 +352,9 @@ void add_cap_ring(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aa
   }
 }
 
-}  // namespace
-
-ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
-                                   const GviConfig& config, std::vector<Viewpoint>& out) {
+/// Line 1's grid and, with boundary_layers, its ceiling, floor and staggered layers (generate_viewpoints).
+ViewpointStats grid_and_layers(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
+                               const GviConfig& config, std::vector<Viewpoint>& out) {
   ViewpointStats stats;
   out.clear();
   if (!box.valid()) return stats;
@@ -425,7 +424,6 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
       }
     }
   }
-  add_cap_ring(map, esdf, box, centre_xy, config, stats, out);
   if (!config.boundary_layer_staggered) return stats;
   const std::vector<double> ceiling_heights = layer_heights(box, map.grid().resolution_m(), config, -1);
   // The staggered ceiling layer: the same walk down from Bⁱ's top on the columns half a spacing off the grid in
@@ -456,6 +454,16 @@ ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& es
       }
     }
   }
+  return stats;
+}
+
+}  // namespace
+
+ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
+                                   const GviConfig& config, std::vector<Viewpoint>& out) {
+  ViewpointStats stats = grid_and_layers(map, esdf, box, config, out);
+  // The cap ring last, with or without the boundary layers (its walk is theirs, not their points).
+  if (box.valid()) add_cap_ring(map, esdf, box, 0.5 * (box.min_m + box.max_m).head<2>(), config, stats, out);
   return stats;
 }
 

@@ -237,7 +237,8 @@ struct ViewpointStats {
 
 /// Line 1. Appends to `out` (cleared first) the grid points of `box` — centred, `grid_spacing_m` apart, x fastest
 /// then y then z — whose ESDF distance is in [δ_min, δ_max] and whose robot box is free (unknown is not free),
-/// then, with boundary_layers, the ceiling-layer and floor-layer points (same rules; see GviConfig).
+/// then, with boundary_layers, the ceiling-layer and floor-layer points, then with cap_ring_spacing_m the cap ring's
+/// (same rules; see GviConfig).
 /// Precondition: `esdf` was computed on `map` over a region holding `box` (esdf_region()).
 ViewpointStats generate_viewpoints(const map::VoxelMap& map, const map::Esdf& esdf, const map::Aabb& box,
                                    const GviConfig& config, std::vector<Viewpoint>& out);

@@ -307,8 +307,18 @@ TEST(GviViewpoints, TheCapRingFacesEachWallSquareOnJustUnderTheCapAndOnlyUnderAC
   EXPECT_EQ(generate_viewpoints(m, open_esdf, open_box, c, open).cap_ring_points, 0U);
   c.max_height_m = 10.0;
   EXPECT_EQ(generate_viewpoints(m, open_esdf, inspection_box(kRoom, c), c, open).cap_ring_points, 0U);
-  // Off: none either.
+  // The ring does not need the boundary layers: the same points without them.
   c.max_height_m = 2.0;
+  c.boundary_layers = false;
+  std::vector<Viewpoint> without_layers;
+  const ViewpointStats no_layers = generate_viewpoints(m, esdf, box, c, without_layers);
+  ASSERT_EQ(no_layers.cap_ring_points, stats.cap_ring_points);
+  for (std::size_t i = 0; i < stats.cap_ring_points; ++i) {
+    EXPECT_EQ(without_layers[without_layers.size() - stats.cap_ring_points + i].position_enu_m,
+              vps[first_ring + i].position_enu_m);
+  }
+  c.boundary_layers = true;
+  // Off: none either.
   c.cap_ring_spacing_m = 0.0;
   std::vector<Viewpoint> off;
   EXPECT_EQ(generate_viewpoints(m, esdf, box, c, off).cap_ring_points, 0U);
