@@ -56,6 +56,9 @@ Status validate(const GlobalGraphConfig& c) {
   if (!(c.bare_link_penalty_m >= 0.0 && std::isfinite(c.bare_link_penalty_m))) {
     return bad("bare_link_penalty_m", ">= 0 and finite", c.bare_link_penalty_m);
   }
+  if (!(c.bare_link_reach_m >= 0.0 && std::isfinite(c.bare_link_reach_m))) {
+    return bad("bare_link_reach_m", ">= 0 and finite", c.bare_link_reach_m);
+  }
   if (!positive_finite(c.target_search_step_m)) {
     return bad("target_search_step_m", "> 0 and finite", c.target_search_step_m);
   }
@@ -72,6 +75,8 @@ Result<GlobalGraph> GlobalGraph::create(const GlobalGraphConfig& config, const m
   g.robot_ = robot;
   g.bare_robot_ = robot;
   g.bare_robot_.margin_m = 0.0;
+  g.half_margin_robot_ = robot;
+  g.half_margin_robot_.margin_m = 0.5 * robot.margin_m;
   g.graph_ = Graph(config.max_vertices, config.max_neighbours);
   g.tree_ = ShortestPathTree(config.max_vertices, config.max_neighbours);
   g.links_.reserve(config.max_vertices);
@@ -161,19 +166,26 @@ std::size_t GlobalGraph::link(const map::VoxelMap& map, const Eigen::Vector3d& p
   try_links(robot_);
   if (!reached_only) {
     // The robot may stand closer to a surface than its margin (tracking error, or what the map learnt in flight
-    // about the structure it stopped by): it may leave along a segment free for the bare box. Those links join
-    // the search at bare_link_penalty_m more, so they are taken only when the full-margin links lead nowhere
-    // useful — e.g. to the few vertices added where it stopped, whose edges the updated map blocks.
-    // Targets are always held to the full margin.
+    // about the structure it stopped by): it may leave along a segment free for the bare box within
+    // bare_link_reach_m of it and for the box with its margin beyond (bare_stage_ 1: half the margin beyond; 2:
+    // the bare box all along). Those links join the search at bare_link_penalty_m more, so they are taken only
+    // when the full-margin links lead nowhere useful — e.g. to the few vertices added where it stopped, whose
+    // edges the updated map blocks. Targets are always held to the full margin.
     const std::size_t full = links_.size();
     for (std::size_t k = 0; k < tries; ++k) {
       const Link& n = near_[k];
       const bool linked = std::any_of(links_.begin(), links_.begin() + static_cast<std::ptrdiff_t>(full),
                                       [&n](const Link& l) { return l.vertex == n.vertex; });
       if (linked) continue;
-      if (map::segment_collision(map, p, graph_.position(n.vertex), bare_robot_) == map::CollisionStatus::kFree) {
-        links_.push_back({n.distance_m + config_.bare_link_penalty_m, n.vertex});
+      const Eigen::Vector3d& to = graph_.position(n.vertex);
+      if (map::segment_collision(map, p, to, bare_robot_) != map::CollisionStatus::kFree) continue;
+      const double length_m = (to - p).norm();
+      if (bare_stage_ < 2 && config_.bare_link_reach_m > 0.0 && length_m > config_.bare_link_reach_m) {
+        const Eigen::Vector3d beyond = p + (to - p) * (config_.bare_link_reach_m / length_m);
+        const map::RobotBox& box = bare_stage_ == 0 ? robot_ : half_margin_robot_;
+        if (map::segment_collision(map, beyond, to, box) != map::CollisionStatus::kFree) continue;
       }
+      links_.push_back({n.distance_m + config_.bare_link_penalty_m, n.vertex});
     }
   }
   return links_.size();
@@ -250,8 +262,31 @@ RouteStatus GlobalGraph::finish(const map::VoxelMap& map, const Eigen::Vector3d&
   return RouteStatus::kEdgesStale;
 }
 
+bool GlobalGraph::unlinked(RouteStatus status) {
+  return status == RouteStatus::kStartNotLinked || status == RouteStatus::kTargetNotLinked;
+}
+
+template <class Search>
+RouteStatus GlobalGraph::with_bare_fallbacks(Search&& search) {
+  RouteStatus s = search();
+  // Nothing leaves with the margin beyond bare_link_reach_m: with half of it beyond, then (the last resort) links
+  // free for the bare box all along.
+  for (int stage = 1; stage <= 2 && unlinked(s) && config_.bare_link_reach_m > 0.0; ++stage) {
+    bare_stage_ = stage;
+    s = search();
+    if (s == RouteStatus::kOk) ++(stage == 1 ? half_margin_routes_ : whole_bare_routes_);
+  }
+  bare_stage_ = 0;
+  return s;
+}
+
 RouteStatus GlobalGraph::plan_to_point(const map::VoxelMap& map, const Eigen::Vector3d& from,
                                        const Eigen::Vector3d& target) {
+  return with_bare_fallbacks([&] { return point_route(map, from, target); });
+}
+
+RouteStatus GlobalGraph::point_route(const map::VoxelMap& map, const Eigen::Vector3d& from,
+                                     const Eigen::Vector3d& target) {
   route_.clear();
   route_length_m_ = 0.0;
   if (graph_.empty()) return RouteStatus::kEmptyGraph;
@@ -274,6 +309,11 @@ double GlobalGraph::distance_home_m(const map::VoxelMap& map, const Eigen::Vecto
 
 RouteStatus GlobalGraph::plan_to_box(const map::VoxelMap& map, const Eigen::Vector3d& from, const map::Aabb& box_world,
                                      double max_height_m) {
+  return with_bare_fallbacks([&] { return box_route(map, from, box_world, max_height_m); });
+}
+
+RouteStatus GlobalGraph::box_route(const map::VoxelMap& map, const Eigen::Vector3d& from, const map::Aabb& box_world,
+                                   double max_height_m) {
   route_.clear();
   route_length_m_ = 0.0;
   if (graph_.empty()) return RouteStatus::kEmptyGraph;
@@ -286,7 +326,7 @@ RouteStatus GlobalGraph::plan_to_box(const map::VoxelMap& map, const Eigen::Vect
   if (!box.valid()) return RouteStatus::kNoFreeTarget;
   const Eigen::Vector3d centre = 0.5 * (box.min_m + box.max_m);
   if (map::box_collision(map, centre, robot_) == map::CollisionStatus::kFree) {
-    const RouteStatus s = plan_to_point(map, from, centre);
+    const RouteStatus s = point_route(map, from, centre);
     if (s == RouteStatus::kOk || s == RouteStatus::kStartNotLinked) return s;
   }
   // Free lattice points of the box, nearest to the centre first.

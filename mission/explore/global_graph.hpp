@@ -41,6 +41,12 @@ struct GlobalGraphConfig {
   std::size_t max_revalidations = 8;         ///< ≥ 0: edge removals and re-searches per query
   /// ≥ 0: the robot's links that are free only for the bare box (no margin) join a search this much longer (m).
   double bare_link_penalty_m = 8.0;
+  /// m, ≥ 0: a link out of the robot free only for the bare box must be free for the box with its margin beyond
+  /// this far from the robot (the way out of a tight spot). Only when no route exists so: with half the margin
+  /// beyond (half_margin_routes), and then, the last resort, free for the bare box all along (whole_bare_routes).
+  /// An exp3 run's way home took a 2 m bare link across a web frame's opening and passed its edge at 0.023 m
+  /// (session 21). 0 = any bare link at once, as before session 21 (a measure).
+  double bare_link_reach_m = 0.3;
 };
 
 Status validate(const GlobalGraphConfig& config);
@@ -70,9 +76,10 @@ class GlobalGraph {
   std::size_t add_path(const map::VoxelMap& map, std::span<const Waypoint> path);
 
   /// Shortest route from `from` to `target` over G_G (both joined to it by free straight segments; a free
-  /// direct segment within endpoint_radius_m is a route too). When no segment out of `from` is free for the robot
-  /// box with its margin, segments free for the bare box are used (the robot stands within its margin of a
-  /// surface after a tracking error); everything else keeps the margin. On kOk, route() starts at `from` and ends at
+  /// direct segment within endpoint_radius_m is a route too). Segments out of `from` free only for the bare box join
+  /// the search at bare_link_penalty_m more (the robot stands within its margin of a surface after a tracking
+  /// error) when they keep the margin beyond bare_link_reach_m; only when no route exists so, segments free for
+  /// the bare box all along; everything else keeps the margin. On kOk, route() starts at `from` and ends at
   /// `target`, shortcut where straight segments are free.
   RouteStatus plan_to_point(const map::VoxelMap& map, const Eigen::Vector3d& from_world_m,
                             const Eigen::Vector3d& target_world_m);
@@ -92,6 +99,10 @@ class GlobalGraph {
   [[nodiscard]] const Graph& graph() const { return graph_; }
   [[nodiscard]] bool has_home() const { return !graph_.empty(); }
   [[nodiscard]] const Eigen::Vector3d& home() const { return graph_.position(0); }
+  /// Routes found only with links that keep half the margin beyond bare_link_reach_m, and only with links free for
+  /// the bare box all along (the last resort).
+  [[nodiscard]] std::size_t half_margin_routes() const { return half_margin_routes_; }
+  [[nodiscard]] std::size_t whole_bare_routes() const { return whole_bare_routes_; }
   /// Edges removed because they were no longer free when a route used them.
   [[nodiscard]] std::size_t edges_invalidated() const { return edges_invalidated_; }
   [[nodiscard]] const GlobalGraphConfig& config() const { return config_; }
@@ -110,12 +121,23 @@ class GlobalGraph {
   /// The best vertex to finish at towards `target` (after search_from); kNoVertex if none links.
   VertexId best_exit(const map::VoxelMap& map, const Eigen::Vector3d& target, double* total_m);
   RouteStatus finish(const map::VoxelMap& map, const Eigen::Vector3d& from, const Eigen::Vector3d& target);
+  /// `search` (point_route or box_route), again at bare_stage_ 1 and 2 while it finds the start or the target
+  /// unlinked.
+  template <class Search>
+  RouteStatus with_bare_fallbacks(Search&& search);
+  /// plan_to_point's and plan_to_box's search at the current bare_stage_.
+  RouteStatus point_route(const map::VoxelMap& map, const Eigen::Vector3d& from, const Eigen::Vector3d& target);
+  RouteStatus box_route(const map::VoxelMap& map, const Eigen::Vector3d& from, const map::Aabb& box_world,
+                        double max_height_m);
+  /// The statuses for which the bare links' last resort is tried.
+  static bool unlinked(RouteStatus status);
   RouteStatus build_route(const map::VoxelMap& map, const Eigen::Vector3d& from, VertexId exit,
                           const Eigen::Vector3d& target);
 
   GlobalGraphConfig config_;
   map::RobotBox robot_;
   map::RobotBox bare_robot_;  // robot_ without its margin: links out of a start within the margin
+  map::RobotBox half_margin_robot_;
   Graph graph_;
   ShortestPathTree tree_;
   VertexId last_added_ = kNoVertex;
@@ -128,6 +150,10 @@ class GlobalGraph {
   Path route_;
   double route_length_m_ = 0.0;
   std::size_t edges_invalidated_ = 0;
+  std::size_t half_margin_routes_ = 0;
+  std::size_t whole_bare_routes_ = 0;
+  // link()'s bare links beyond bare_link_reach_m: 0 the margin, 1 half of it, 2 the bare box.
+  int bare_stage_ = 0;
 };
 
 /// The return-home decision of one planning cycle.

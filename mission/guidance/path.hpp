@@ -32,4 +32,13 @@ using Path = std::vector<Waypoint>;
 /// Sum of the straight segments' lengths (m).
 double path_length_m(std::span<const Waypoint> path);
 
+/// The axis-aligned heading (0, π/2, π or −π/2, in (−π, π]) nearest `yaw_rad`: the headings at which a square
+/// body fills exactly its axis-aligned collision box.
+[[nodiscard]] double nearest_axis_heading(double yaw_rad);
+
+/// Every waypoint of `path` held at `yaw_rad` (YawMode::kFixed). For a path checked with the axis-aligned robot
+/// box (the global graph's routes), flown at an axis-aligned heading: with the yaw along the path the body would
+/// swing its corners out past the box wherever the path runs diagonally.
+void hold_heading(std::span<Waypoint> path, double yaw_rad);
+
 }  // namespace ballast::mission

@@ -572,8 +572,24 @@ mission::NextCompartmentQuery MissionRunner::next_query() {
   return {graph_m, straight_m};
 }
 
-bool MissionRunner::fly_route(const mission::Path& route, double timeout_s, const char* what) {
-  if (route.empty()) return true;
+bool MissionRunner::fly_route(const mission::Path& given, double timeout_s, const char* what, Heading heading) {
+  if (given.empty()) return true;
+  const mission::Path* flown = &given;
+  if (heading == Heading::kAxisHeld && config_.route_axis_heading) {
+    // Checked with the axis-aligned box: flown square on to the axes. The turn to the held heading is made at rest
+    // where the turning box says any heading fits (step_clear leaves most flights there), else on the first leg.
+    const double yaw = h_.pose().yaw_rad();
+    const double held = mission::nearest_axis_heading(yaw);
+    const Eigen::Vector3d here = h_.pose().position;
+    if (std::abs(std::remainder(yaw - held, 2.0 * std::numbers::pi)) > config_.route_turn_at_rest_rad &&
+        map::box_collision(h_.map(), here, map::turning_box(h_.robot_box())) != map::CollisionStatus::kOccupied) {
+      h_.fly(single_stop(here, held, 0.3), seconds_to_ns(5.0));
+    }
+    held_route_.assign(given.begin(), given.end());
+    mission::hold_heading(held_route_, held);
+    flown = &held_route_;
+  }
+  const mission::Path& route = *flown;
   TimeNs next_check = h_.now_ns() + kNsPerS;
   const sitl::FlightMonitor monitor = [this, &next_check](TimeNs now, const Pose&) {
     if (now < next_check) return true;
@@ -705,6 +721,10 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
     const auto fly_straight = [&](const Eigen::Vector3d& to) {
       mission::Path p = single_stop(to, h_.pose().yaw_rad(), 0.5);
       p.front().yaw_mode = mission::YawMode::kAlongPath;
+      if (config_.route_axis_heading) {  // checked with the axis-aligned box: flown square on to the axes
+        p.front().yaw_mode = mission::YawMode::kFixed;
+        p.front().yaw_rad = mission::nearest_axis_heading(h_.pose().yaw_rad());
+      }
       return h_.fly(p, seconds_to_ns(timeout_s)).outcome == sitl::FlightOutcome::kCompleted;
     };
     if (straight(here, target)) return fly_straight(target);
@@ -712,7 +732,7 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
       const map::Aabb inner = priors_[*c].inflated(-0.4);
       if (inner.valid() && global_->plan_to_box(h_.map(), here, inner, max_height_m_) == mission::RouteStatus::kOk) {
         const mission::Path route = global_->route();
-        if (straight(route.back().position_enu_m, target) && fly_route(route, timeout_s, what)) {
+        if (straight(route.back().position_enu_m, target) && fly_route(route, timeout_s, what, Heading::kAxisHeld)) {
           return fly_straight(target);
         }
       }
@@ -722,7 +742,7 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
          fmt("\"what\":\"%s\",\"status\":\"%s\"", what, mission::to_string(s)));
     return false;
   }
-  return fly_route(global_->route(), timeout_s, what);
+  return fly_route(global_->route(), timeout_s, what, Heading::kAxisHeld);
 }
 
 bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
@@ -745,7 +765,7 @@ bool MissionRunner::fly_passage(const Passage& passage, bool reverse) {
                ids_[to].c_str(), mission::to_string(s)));
       return false;
     }
-    if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) return false;
+    if (!fly_route(route, config_.transit_timeout_s, "through a large opening", Heading::kAxisHeld)) return false;
     physical_ = to;
     return true;
   }
@@ -1047,7 +1067,7 @@ mission::Event MissionRunner::explore() {
     }
     if (last != mission::VeStatus::kPath) break;
     const mission::Path path = explorer_->path();
-    if (!fly_route(path, config_.ve_flight_timeout_s, "VE path")) {
+    if (!fly_route(path, config_.ve_flight_timeout_s, "VE path", Heading::kAsPlanned)) {
       if (battery_preempted_) return mission::Event::kBatteryReserve;
       if (h_.collisions() > 0) break;
       continue;  // replan from where it stopped
@@ -1060,7 +1080,7 @@ mission::Event MissionRunner::explore() {
     const map::Aabb inner = priors_[c].inflated(-0.4);
     if (inner.valid() &&
         global_->plan_to_box(h_.map(), h_.pose().position, inner, max_height_m_) == mission::RouteStatus::kOk) {
-      fly_route(global_->route(), config_.transit_timeout_s, "back into the compartment");
+      fly_route(global_->route(), config_.transit_timeout_s, "back into the compartment", Heading::kAxisHeld);
     }
   }
   compartment_seconds_[c] += ns_to_seconds(h_.now_ns() - start_ns);
@@ -1171,7 +1191,7 @@ mission::Event MissionRunner::inspect() {
     if (Status g = h_.set_guidance(arcs); !g.ok())
       emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
     const std::uint32_t guard_stops = path_guard_stops_;
-    const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path");
+    const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path", Heading::kAsPlanned);
     (void)h_.set_guidance(sharp);  // the config it had: valid
     previous_whole = flown && path_guard_stops_ == guard_stops;
     if (path_guard_stops_ != guard_stops && passes < config_.gvi_passes + 2) ++passes;
@@ -1205,7 +1225,7 @@ mission::Event MissionRunner::transit() {
   } else {
     return mission::Event::kNoPath;
   }
-  if (!fly_route(route, config_.transit_timeout_s, "transit")) {
+  if (!fly_route(route, config_.transit_timeout_s, "transit", Heading::kAxisHeld)) {
     return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
   }
   return arrived_through_open_space(physical_, target);
@@ -1334,7 +1354,7 @@ mission::Event MissionRunner::approach_manhole() {
     // from the viewing point its free window is in plain view, and the route to it is short.
     if (mission::Path route; route_through_window(from, target, route)) {
       announce_window(from, target);
-      if (!fly_route(route, config_.transit_timeout_s, "through a large opening")) {
+      if (!fly_route(route, config_.transit_timeout_s, "through a large opening", Heading::kAxisHeld)) {
         return battery_preempted_ ? mission::Event::kBatteryReserve : mission::Event::kNoPath;
       }
       return arrived_through_open_space(from, target);

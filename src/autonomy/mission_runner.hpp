@@ -146,6 +146,17 @@ struct MissionConfig {
   double gvi_defer_model_factor = 1.3;
 
   mission::GlobalGraphConfig global;
+  /// true: the global graph's routes (transit, the way home, back into a compartment, through a large opening, to
+  /// a manhole's approach) are flown at the axis-aligned heading nearest the body's (mission::hold_heading), turned
+  /// to at rest first where the turning box is free. The graph checks its links with the axis-aligned robot box: with
+  /// the yaw along the path the body at 45° keeps 0.02 m of that box's 0.1 m margin, and an exp3 run (a scratch
+  /// GVI variant, session 20) passed a web frame at 0.016 m on its way home, the body 41–49° off both axes. VE and
+  /// GVI paths keep their own headings (they are checked with map::turning_box). false: the yaw along the path
+  /// (before session 21; a measure).
+  bool route_axis_heading = true;
+  /// rad, ≥ 0: with route_axis_heading, a body further than this off the route's heading turns to it at rest
+  /// before the route (≈ 1 s for 45°); within it, on the first leg (0.1 rad: 0.02 m of the corner's reach).
+  double route_turn_at_rest_rad = 0.1;
   double transit_timeout_s = 120.0;
   double step_clear_max_m = 0.3;      ///< farthest a step clear moves the robot (the turning box's margin and more)
   double transit_clearance_m = 0.25;  ///< around the robot box along a transit route (else: a manhole approach)
@@ -422,7 +433,11 @@ class MissionRunner {
   /// Compartments from `from` to `to` through known passages (empty when none; {from} when equal).
   std::vector<std::size_t> passage_route(std::size_t from, std::size_t to) const;
   double passage_route_cost_m(std::size_t from, std::size_t to) const;
-  bool fly_route(const mission::Path& route, double timeout_s, const char* what);
+  /// How fly_route heads the body: as the path's waypoints say (VE and GVI paths, checked with the turning box), or
+  /// at a held axis-aligned heading (the global graph's routes, checked with the axis-aligned box; see
+  /// MissionConfig::route_axis_heading).
+  enum class Heading : std::uint8_t { kAsPlanned, kAxisHeld };
+  bool fly_route(const mission::Path& route, double timeout_s, const char* what, Heading heading);
   bool fly_to_point(const Eigen::Vector3d& target, double timeout_s, const char* what);
   /// After a flight: when the map puts the robot's turning box in collision (tracking error, or structure mapped
   /// beside it in flight), every planner refuses to start there; fly slowly, yaw held, to the nearest point
@@ -507,6 +522,7 @@ class MissionRunner {
   /// The route fly_route is flying while the path guard watches it (null: none), and the guard's verdict once it
   /// stopped the flight.
   const mission::Path* guarded_route_ = nullptr;
+  mission::Path held_route_;  ///< fly_route's copy of a route at its held heading (Heading::kAxisHeld)
   bool guard_tripped_ = false;
   mission::PathGuardVerdict guard_verdict_;
   TimeNs flight_ns_ = 0;  ///< simulated time of previous sorties

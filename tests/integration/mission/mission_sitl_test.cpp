@@ -38,7 +38,22 @@ class Collect final : public MissionObserver {
     if (e.kind == "open_window") windows.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
-  void on_tick(TimeNs now, const Pose& pose, mission::Mode, std::int32_t) override { digest.add(now, pose); }
+  void on_tick(TimeNs now, const Pose& pose, mission::Mode mode, std::int32_t) override {
+    digest.add(now, pose);
+    // On the global graph's routes, in flight: how far the body turned off the axes (MissionConfig::
+    // route_axis_heading; the graph checks the routes with the axis-aligned box).
+    const bool route = mode == mission::Mode::kTransit || mode == mission::Mode::kReturnHome;
+    if (route && last_tick_ns_ > 0 && now > last_tick_ns_) {
+      const double speed_mps = (pose.position - last_position_).norm() / ns_to_seconds(now - last_tick_ns_);
+      if (speed_mps > 0.3) {
+        ++route_ticks_in_flight;
+        const double off = std::abs(wrap_angle_rad(pose.yaw_rad() - mission::nearest_axis_heading(pose.yaw_rad())));
+        route_max_off_axis_rad = std::max(route_max_off_axis_rad, off);
+      }
+    }
+    last_tick_ns_ = now;
+    last_position_ = pose.position;
+  }
   void on_progress(const MissionProgress&) override {}
   [[nodiscard]] std::size_t count(const std::string& kind) const {
     return static_cast<std::size_t>(std::count(kinds.begin(), kinds.end(), kind));
@@ -49,6 +64,12 @@ class Collect final : public MissionObserver {
   std::vector<std::string> explored;        ///< ... and of each explored event
   std::vector<std::string> windows;         ///< ... and of each open_window event
   TrajectoryDigest digest;
+  std::size_t route_ticks_in_flight = 0;  ///< ticks in transit or return home faster than 0.3 m/s
+  double route_max_off_axis_rad = 0.0;    ///< the body's largest yaw off the nearest axis in those ticks
+
+ private:
+  TimeNs last_tick_ns_ = 0;
+  Eigen::Vector3d last_position_ = Eigen::Vector3d::Zero();
 };
 
 sitl::HarnessOptions fast_options() {
@@ -243,9 +264,13 @@ TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
   // web_beyond: K2 is 2.6 m across, and a web frame's ring on its far wall stands 0.30 m beyond the nominal 1.75 m
   // exit point, on the manhole's axis. Fitted to the map (re-confirmed from the approach point, through the
   // opening), the exit comes closer to the wall; the way home starts from there. With the nominal distances the
-  // exit point lies in the ring's reach and the flight home back to it touches the web.
+  // exit point lies in the ring's reach, and the flight home back to it, with the yaw along its path, swings the
+  // body's corner into the web. Flown at a held axis-aligned heading (MissionConfig::route_axis_heading, session
+  // 21) it does not: each protection alone keeps this layout clear, so the fit is tested with the yaw along the path.
   const sim::Scenario s = load("web_beyond.yaml");
-  const Flown fitted = fly(s, MissionConfig{});
+  MissionConfig along;
+  along.route_axis_heading = false;
+  const Flown fitted = fly(s, along);
   EXPECT_TRUE(fitted.outcome.completed) << fitted.outcome.reason;
   EXPECT_TRUE(fitted.outcome.returned_home);
   EXPECT_EQ(fitted.collisions, 0U);
@@ -257,25 +282,35 @@ TEST(MissionSitl, TheManholesExitPointKeepsClearOfAWebFrameBeyondIt) {
   EXPECT_LT(exit_m, MissionConfig{}.traversal.exit_distance_m - 0.04) << "the exit came towards the wall";
   const mission::TraversalParams& tp = MissionConfig{}.traversal;
   EXPECT_GE(exit_m, tp.robot.length_m + tp.check_ahead_m - 1e-9) << "no closer than a way back needs to settle";
-  MissionConfig nominal;
+  MissionConfig nominal = along;
   nominal.traversal_fit_axis = false;
   const Flown unfitted = fly(s, nominal);
   EXPECT_EQ(unfitted.events.count("traversal_axis_fitted"), 0U);
   EXPECT_GT(unfitted.collisions, 0U) << "the layout no longer tests the fit: its nominal exit is clear";
+  // The nominal exit, and the way home from it at the held heading: clear.
+  MissionConfig held;
+  held.traversal_fit_axis = false;
+  const Flown square_on = fly(s, held);
+  EXPECT_TRUE(square_on.outcome.completed) << square_on.outcome.reason;
+  EXPECT_EQ(square_on.collisions, 0U);
 }
 
 TEST(MissionSitl, ThePathGuardStopsAFlightTheMapSaysIsFreeShortOfAStructureItLost) {
   // thin_bulb (`ballast-sim random --seed 42`): in K4 the 0.1 m map loses 0.6 m of a ceiling longitudinal's bulb
   // (rays pass beside its lower edge and free the voxels), and the GVI plan puts a viewpoint 0.2 m up under it.
   // The LiDAR's returns show it: the path guard stops the flight short of it, the residual pass plans the rest on
-  // what the map saw there, and the mission completes. Trusting the map, the robot flies into the bulb.
+  // what the map saw there, and the mission completes. Trusting the map, the robot flies into the bulb. Both with
+  // the yaw along the routes (before session 21): at the held heading the mission flies another way, on which the
+  // map keeps the bulb (585.1 s, no guard stop, no collision).
   const sim::Scenario s = load("thin_bulb.yaml");
-  const Flown guarded = fly(s, MissionConfig{});
+  MissionConfig along;
+  along.route_axis_heading = false;
+  const Flown guarded = fly(s, along);
   EXPECT_TRUE(guarded.outcome.completed) << guarded.outcome.reason;
   EXPECT_EQ(guarded.collisions, 0U);
   EXPECT_GE(guarded.outcome.path_guard_stops, 1U);
   EXPECT_EQ(guarded.events.count("path_blocked"), guarded.outcome.path_guard_stops);
-  MissionConfig trusting;
+  MissionConfig trusting = along;
   trusting.path_guard = false;
   const Flown unguarded = fly(s, trusting);
   EXPECT_EQ(unguarded.outcome.path_guard_stops, 0U);
@@ -348,6 +383,12 @@ TEST(MissionSitl, TwoCompartmentsThroughALargeOpeningAreATransitBothWays) {
   EXPECT_EQ(f.collisions, 0U);
   EXPECT_EQ(f.outcome.sorties, 1U);
   EXPECT_GE(f.true_coverage, 0.8);
+  // The transits and the way home are flown square on to the axes, as the graph checked them (with the yaw along
+  // the path this run's routes turned the body 0.785 rad off them, 45°; session 21).
+  std::printf("[ routes ] %zu ticks in flight, at most %.3f rad off the axes\n", f.events.route_ticks_in_flight,
+              f.events.route_max_off_axis_rad);
+  EXPECT_GT(f.events.route_ticks_in_flight, 50U);
+  EXPECT_LT(f.events.route_max_off_axis_rad, 0.12);
 }
 
 TEST(MissionSitl, AWalledOffCompartmentIsGivenUpWithAReasonAndTheRobotComesHome) {
@@ -413,7 +454,9 @@ TEST(MissionSitl, ANewManholeBesideTheRobotIsPreferredToAKnownPassageManyHopsAwa
   // (new_manhole_cost_m huge) the same mission takes the long way round, both ways, and takes longer.
   MissionConfig config;
   config.max_battery_swaps = 3;
-  const Flown f = fly(load("four_rooms.yaml"), config);
+  sim::Scenario four = load("four_rooms.yaml");
+  four.battery.capacity_mah = 4000;  // the default 5000 mAh pack has done it all in one sortie since session 21
+  const Flown f = fly(four, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 4U);
   EXPECT_EQ(f.collisions, 0U);
@@ -423,7 +466,7 @@ TEST(MissionSitl, ANewManholeBesideTheRobotIsPreferredToAKnownPassageManyHopsAwa
   EXPECT_EQ(f.outcome.manholes_traversed, 4U) << "K1-K3, K3-K4, K4-K2 and the shortcut K1-K2";
 
   config.new_manhole_cost_m = 1e6;
-  const Flown g = fly(load("four_rooms.yaml"), config);
+  const Flown g = fly(four, config);
   EXPECT_TRUE(g.outcome.completed) << g.outcome.reason;
   EXPECT_EQ(g.events.count("manhole_shortcut"), 0U);
   EXPECT_EQ(g.outcome.manholes_traversed, 3U);

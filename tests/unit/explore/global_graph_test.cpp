@@ -111,37 +111,108 @@ TEST_F(GlobalGraphTest, DropsAnEdgeThatIsNoLongerFree) {
 }
 
 TEST(GlobalGraph, ARobotWhoseFullMarginLinksLeadNowhereLeavesWithTheBareBox) {
-  // A wall at x 2.0–2.2 with a door 0.5 m wide: the bare box (0.38 m) passes, the box with its margin (0.58 m)
-  // does not. The robot stands west of it on a vertex of its own that has no edges (e.g. added where it stopped,
-  // its edges blocked by what the map learnt in flight); the graph goes on east of the door. The only full-box
-  // link from the robot is that dead end, which must not hide the bare-box way out (taken at a penalty).
+  // A wall at x 2.0–2.2 with a door: the bare box (0.38 m) passes, the box with its margin (0.58 m) does not.
+  // The robot stands west of it on a vertex of its own that has no edges (e.g. added where it stopped, its edges
+  // blocked by what the map learnt in flight); the graph goes on east of the door. The only full-box link from
+  // the robot is that dead end, which must not hide the way out through the door: with half the margin where the
+  // door is 0.5 m wide (the box with half its margin is 0.48 m), the bare box all along where it is 0.42 m.
+  const map::RobotBox robot{};
+  map::RobotBox half = robot;
+  half.margin_m = 0.5 * robot.margin_m;
+  map::RobotBox bare = robot;
+  bare.margin_m = 0.0;
+  for (const double door_m : {0.5, 0.42}) {
+    SCOPED_TRACE(door_m);
+    test::explore::BoxWorld world;
+    world.room = {{0.0, 0.0, 0.0}, {4.0, 3.5, 3.0}};
+    const double south = 1.75 - 0.5 * door_m, north = 1.75 + 0.5 * door_m;
+    world.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, south, 3.0}});
+    world.obstacles.push_back({{2.0, north, 0.0}, {2.2, 3.5, 3.0}});
+    world.obstacles.push_back({{2.0, south, 0.0}, {2.2, north, 0.8}});
+    world.obstacles.push_back({{2.0, south, 1.7}, {2.2, north, 3.0}});
+    map::VoxelMap m = test::make_map(test::explore::room_map_config(world, 0.05));
+    test::paint_world(m, world);
+    auto made = GlobalGraph::create({}, robot);
+    ASSERT_TRUE(made.ok());
+    GlobalGraph g = std::move(made).value();
+    const Vector3d robot_at(1.5, 1.75, 1.25);
+    const Vector3d east(2.7, 1.75, 1.25);
+    const Vector3d target(3.3, 1.75, 1.25);
+    ASSERT_EQ(map::segment_collision(m, robot_at, east, robot), map::CollisionStatus::kOccupied);
+    ASSERT_EQ(map::segment_collision(m, robot_at, east, bare), map::CollisionStatus::kFree);
+    const bool half_passes = door_m > 0.48;
+    ASSERT_EQ(map::segment_collision(m, robot_at, east, half) == map::CollisionStatus::kFree, half_passes);
+    ASSERT_NE(g.add_position(m, robot_at), kNoVertex);  // home: no edges (nothing else yet, and the door is narrow)
+    ASSERT_NE(g.add_position(m, east), kNoVertex);
+    ASSERT_NE(g.add_position(m, target), kNoVertex);
+    ASSERT_EQ(g.plan_to_point(m, robot_at, target), RouteStatus::kOk);
+    const std::vector<Vector3d> route = points_of(g.route());
+    ASSERT_GE(route.size(), 2U);
+    EXPECT_LT((route.back() - target).norm(), 1e-9);
+    EXPECT_TRUE(test::explore::polyline_clear_by_sampling(m, half_passes ? half : bare, route));
+    // No route keeps the margin 0.3 m beyond the robot: these are the fallbacks, and counted.
+    EXPECT_EQ(g.half_margin_routes(), half_passes ? 1U : 0U);
+    EXPECT_EQ(g.whole_bare_routes(), half_passes ? 0U : 1U);
+  }
+}
+
+TEST(GlobalGraph, ARobotWithinItsMarginLeavesWithTheBareBoxOnlyNearItNotThroughASlotFurtherOn) {
+  // The robot stands 0.06 m from a plate along the south wall (y < 0.2, west of x 2.0): no link out of it keeps
+  // the margin. East of it a wall at x 2.0–2.2 has a slot 0.5 m wide in line with it (the bare box passes, the box
+  // with its margin does not) and a wide opening in the north (y > 2.6). The target beyond the wall is 1.7 m away
+  // through the slot, and 7 m round by the opening. A link free for the bare box all along took the slot (an exp3
+  // run's way home, 0.023 m from a web frame's edge); it must keep the margin beyond bare_link_reach_m.
   test::explore::BoxWorld world;
-  world.room = {{0.0, 0.0, 0.0}, {4.0, 3.5, 3.0}};
-  world.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, 1.5, 3.0}});
-  world.obstacles.push_back({{2.0, 2.0, 0.0}, {2.2, 3.5, 3.0}});
-  world.obstacles.push_back({{2.0, 1.5, 0.0}, {2.2, 2.0, 0.8}});
-  world.obstacles.push_back({{2.0, 1.5, 1.7}, {2.2, 2.0, 3.0}});
+  world.room = {{0.0, 0.0, 0.0}, {4.0, 4.0, 3.0}};
+  world.obstacles.push_back({{0.0, 0.0, 0.0}, {2.0, 0.2, 3.0}});  // the plate beside the robot
+  world.obstacles.push_back({{2.0, 0.0, 0.0}, {2.2, 0.2, 3.0}});  // the wall: south of the slot
+  world.obstacles.push_back({{2.0, 0.7, 0.0}, {2.2, 2.6, 3.0}});  // north of the slot, to the opening
+  world.obstacles.push_back({{2.0, 0.2, 0.0}, {2.2, 0.7, 0.8}});  // below the slot
+  world.obstacles.push_back({{2.0, 0.2, 1.7}, {2.2, 0.7, 3.0}});  // above it
   map::VoxelMap m = test::make_map(test::explore::room_map_config(world, 0.1));
   test::paint_world(m, world);
   const map::RobotBox robot{};
-  auto made = GlobalGraph::create({}, robot);
-  ASSERT_TRUE(made.ok());
-  GlobalGraph g = std::move(made).value();
-  const Vector3d robot_at(1.5, 1.75, 1.25);
-  const Vector3d east(2.7, 1.75, 1.25);
-  const Vector3d target(3.3, 1.75, 1.25);
-  ASSERT_EQ(map::segment_collision(m, robot_at, east, robot), map::CollisionStatus::kOccupied);
   map::RobotBox bare = robot;
   bare.margin_m = 0.0;
-  ASSERT_EQ(map::segment_collision(m, robot_at, east, bare), map::CollisionStatus::kFree);
-  ASSERT_NE(g.add_position(m, robot_at), kNoVertex);  // home: no edges (nothing else yet, and the door is narrow)
-  ASSERT_NE(g.add_position(m, east), kNoVertex);
-  ASSERT_NE(g.add_position(m, target), kNoVertex);
-  ASSERT_EQ(g.plan_to_point(m, robot_at, target), RouteStatus::kOk);
-  const std::vector<Vector3d> route = points_of(g.route());
-  ASSERT_GE(route.size(), 2U);
-  EXPECT_LT((route.back() - target).norm(), 1e-9);
-  EXPECT_TRUE(test::explore::polyline_clear_by_sampling(m, bare, route));
+  const Vector3d robot_at(1.0, 0.45, 1.25);
+  const Vector3d target(2.7, 0.45, 1.25);
+  ASSERT_EQ(map::box_collision(m, robot_at, robot), map::CollisionStatus::kOccupied);
+  ASSERT_EQ(map::segment_collision(m, robot_at, target, bare), map::CollisionStatus::kFree);  // through the slot
+  ASSERT_EQ(map::segment_collision(m, Vector3d(1.3, 0.45, 1.25), target, robot), map::CollisionStatus::kOccupied);
+  // The flights so far: north from beside the robot, east through the opening, south to the target.
+  const std::vector<Vector3d> flown{{1.0, 0.75, 1.25}, {1.0, 2.0, 1.25}, {1.0, 3.3, 1.25}, {1.85, 3.3, 1.25},
+                                    {2.7, 3.3, 1.25},  {2.7, 2.3, 1.25}, {2.7, 1.2, 1.25}, target};
+  auto route_of = [&](double reach_m, std::size_t* whole_bare) {
+    GlobalGraphConfig config;
+    config.bare_link_reach_m = reach_m;
+    auto made = GlobalGraph::create(config, robot);
+    EXPECT_TRUE(made.ok());
+    GlobalGraph g = std::move(made).value();
+    for (const Vector3d& p : flown) EXPECT_NE(g.add_position(m, p), kNoVertex) << p.transpose();
+    EXPECT_EQ(g.plan_to_point(m, robot_at, target), RouteStatus::kOk);
+    *whole_bare = g.half_margin_routes() + g.whole_bare_routes();
+    return points_of(g.route());
+  };
+  std::size_t whole_bare = 0;
+  // Any bare link (0: before session 21): straight through the slot.
+  const std::vector<Vector3d> through = route_of(0.0, &whole_bare);
+  ASSERT_GE(through.size(), 2U);
+  double north_m = 0.0;
+  for (const Vector3d& p : through) north_m = std::max(north_m, p.y());
+  EXPECT_LT(north_m, 1.0);
+  // Bare only within 0.3 m of the robot: round by the opening, with the margin everywhere beyond.
+  const std::vector<Vector3d> round = route_of(0.3, &whole_bare);
+  ASSERT_GE(round.size(), 3U);
+  EXPECT_EQ(whole_bare, 0U);
+  EXPECT_LT((round.back() - target).norm(), 1e-9);
+  north_m = 0.0;
+  for (const Vector3d& p : round) north_m = std::max(north_m, p.y());
+  EXPECT_GT(north_m, 2.6);
+  EXPECT_TRUE(test::explore::polyline_clear_by_sampling(m, bare, round));
+  const Vector3d out = round[0] + (round[1] - round[0]).normalized() * 0.3;
+  std::vector<Vector3d> beyond{out};
+  beyond.insert(beyond.end(), round.begin() + 1, round.end());
+  EXPECT_TRUE(test::explore::polyline_clear_by_sampling(m, robot, beyond));
 }
 
 TEST_F(GlobalGraphTest, PlansIntoABoxAtItsCentreOrTheNearestFreePoint) {
@@ -232,6 +303,10 @@ TEST(GlobalGraphConfigTest, ValidationNamesTheField) {
   c.pose_spacing_m = 0.0;
   ASSERT_FALSE(validate(c).ok());
   EXPECT_NE(validate(c).error().message.find("global_graph.pose_spacing_m must be > 0"), std::string::npos);
+  c = GlobalGraphConfig{};
+  c.bare_link_reach_m = -0.1;
+  ASSERT_FALSE(validate(c).ok());
+  EXPECT_NE(validate(c).error().message.find("global_graph.bare_link_reach_m must be >= 0"), std::string::npos);
 }
 
 }  // namespace

@@ -291,6 +291,52 @@ TEST(PathFollower, StopsAtAViewpointTurnsToItsYawAndDwells) {
   EXPECT_GE(left - arrived, 900 * kNsPerMs);  // held for the dwell (minus a control step)
 }
 
+TEST(Path, TheNearestAxisHeadingIsAQuarterTurnAndWrapsIntoMinusPiToPi) {
+  constexpr double kPi = std::numbers::pi;
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(0.3), 0.0);
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(-0.3), 0.0);
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(0.8), 0.5 * kPi);
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(-2.29), -0.5 * kPi);  // the exp3 run's yaw where it passed 0.016 m
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(-2.4), kPi);
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(3.0), kPi);
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(-3.0), kPi);  // π, not −π
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(2.0 * kPi + 0.2), 0.0);
+  EXPECT_DOUBLE_EQ(nearest_axis_heading(std::numeric_limits<double>::quiet_NaN()), 0.0);
+}
+
+TEST(PathFollower, AHeldHeadingFliesADiagonalRouteSquareOnWhereTheYawAlongThePathTurnsTheBodyDiagonal) {
+  // A route of the global graph, checked with the axis-aligned robot box: diagonal, then along +y.
+  Path route{at(2, 2), at(2, 4)};
+  route.back().stop = true;
+  // Largest |yaw − axis heading| over the flight, and whether it finished.
+  auto fly_route = [&route](const Path& path) {
+    GuidanceConfig config;
+    PathFollower f(config);
+    Vehicle v;
+    v.pose.position = {0, 0, 1};
+    EXPECT_TRUE(f.set_path(path, v.pose).ok());
+    double worst_rad = 0.0;
+    constexpr TimeNs kStep = 20 * kNsPerMs;
+    for (TimeNs t = 0; t < 30 * kNsPerS && !f.finished(); t += kStep) {
+      v.step(f.update(t, v.pose), 0.02);
+      worst_rad = std::max(worst_rad, std::abs(wrap_angle_rad(v.pose.yaw_rad() - nearest_axis_heading(0.0))));
+    }
+    EXPECT_TRUE(f.finished());
+    EXPECT_LT((v.pose.position - route.back().position_enu_m).norm(), config.arrival_tolerance_m);
+    return worst_rad;
+  };
+  // With the yaw along the path the body turns 45° onto the diagonal: its corners swing out of the box.
+  EXPECT_GT(fly_route(route), 0.7);
+  Path held = route;
+  hold_heading(held, nearest_axis_heading(0.1));
+  for (const Waypoint& w : held) {
+    EXPECT_EQ(w.yaw_mode, YawMode::kFixed);
+    EXPECT_EQ(w.yaw_rad, 0.0);
+  }
+  // Held, it flies the same route square on all the way: the box it was checked with holds it.
+  EXPECT_LT(fly_route(held), 1e-6);
+}
+
 TEST(PathFollower, TheReferenceWaitsForASlowVehicle) {
   GuidanceConfig config;
   PathFollower f(config);
