@@ -277,7 +277,7 @@ namespace {
 /// VisualGain's walk, shared by the per-voxel and the per-face gain: for each camera ray, the first occupied
 /// voxel within min(delta_max_m, max range) of the camera whose centre `filter` accepts is passed to
 /// hit(voxel, entry face) (kFaces for none); unknown voxels occlude when the model says so.
-template <class Hit>
+template <bool kEntryFace, class Hit>
 std::size_t camera_first_hits(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
                               double delta_max_m, const SurfaceFilter& filter, VoxelSet& out, Hit&& hit) {
   out.clear();
@@ -293,18 +293,21 @@ std::size_t camera_first_hits(const VoxelMap& map, const CameraRays& rays, const
   for (const Eigen::Vector3f& dir : rays.directions_camera()) {
     const Eigen::Vector3d end = origin + rotation_grid * dir.cast<double>();
     EntryFace entry(origin);
-    cast_ray(grid, origin, end, [&](std::int64_t idx, const std::int32_t cur[3]) {
-      const std::uint32_t face = entry.step(cur);
-      const std::uint8_t s = state[idx];
-      if ((s & VoxelMap::kStateOccupied) != 0) {
-        if (squared_distance_to_center(origin, cur) <= limit_sq &&
-            filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}), occupied_above(grid, state, idx, cur))) {
-          hit(static_cast<VoxelIndex>(idx), face);
-        }
-        return false;
-      }
-      return !((s & VoxelMap::kStateKnown) == 0 && unknown_occludes);
-    });
+    // Inlined into the walk (the per-voxel call was a fifth of a GVI plan's time); the entry face only where the
+    // hit needs it (visual_gain_faces).
+    cast_ray(
+        grid, origin, end, [&](std::int64_t idx, const std::int32_t cur[3]) __attribute__((always_inline)) {
+          const std::uint32_t face = kEntryFace ? entry.step(cur) : VoxelMap::kFaces;
+          const std::uint8_t s = state[idx];
+          if ((s & VoxelMap::kStateOccupied) != 0) {
+            if (squared_distance_to_center(origin, cur) <= limit_sq &&
+                filter.accepts(grid.center_of(Index3{cur[0], cur[1], cur[2]}), occupied_above(grid, state, idx, cur))) {
+              hit(static_cast<VoxelIndex>(idx), face);
+            }
+            return false;
+          }
+          return !((s & VoxelMap::kStateKnown) == 0 && unknown_occludes);
+        });
   }
   return out.size();
 }
@@ -316,25 +319,25 @@ std::size_t visual_gain(const VoxelMap& map, const CameraRays& rays, const Pose&
   const double delta_max_mm = delta_max_m * 1000.0;
   const std::uint16_t* view_mm = map.view_distances_mm().data();
   const GridGeometry& grid = map.grid();
-  return camera_first_hits(map, rays, camera_pose_world, delta_max_m, filter, out,
-                           [&](VoxelIndex v, std::uint32_t /*face*/) {
-                             if (view_mm[v] != VoxelMap::kUnseenMm && view_mm[v] <= delta_max_mm) return;
-                             if (rule == SeenRule::kSurface) {
-                               const std::uint16_t mm = surface_view_distance_mm(map, grid.unlinear(v));
-                               if (mm != VoxelMap::kUnseenMm && mm <= delta_max_mm) return;
-                             }
-                             out.insert(v);
-                           });
+  return camera_first_hits<false>(map, rays, camera_pose_world, delta_max_m, filter, out,
+                                  [&](VoxelIndex v, std::uint32_t /*face*/) {
+                                    if (view_mm[v] != VoxelMap::kUnseenMm && view_mm[v] <= delta_max_mm) return;
+                                    if (rule == SeenRule::kSurface) {
+                                      const std::uint16_t mm = surface_view_distance_mm(map, grid.unlinear(v));
+                                      if (mm != VoxelMap::kUnseenMm && mm <= delta_max_mm) return;
+                                    }
+                                    out.insert(v);
+                                  });
 }
 
 std::size_t visual_gain_faces(const VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world,
                               double delta_max_m, const SurfaceFilter& filter, VoxelSet& out) {
-  return camera_first_hits(map, rays, camera_pose_world, delta_max_m, filter, out,
-                           [&](VoxelIndex v, std::uint32_t face) {
-                             if (face < VoxelMap::kFaces && (map.seen_faces(v) & (1U << face)) == 0) {
-                               out.insert(static_cast<VoxelIndex>(v * VoxelMap::kFaces + face));
-                             }
-                           });
+  return camera_first_hits<true>(map, rays, camera_pose_world, delta_max_m, filter, out,
+                                 [&](VoxelIndex v, std::uint32_t face) {
+                                   if (face < VoxelMap::kFaces && (map.seen_faces(v) & (1U << face)) == 0) {
+                                     out.insert(static_cast<VoxelIndex>(v * VoxelMap::kFaces + face));
+                                   }
+                                 });
 }
 
 CoverageStats update_camera_coverage(VoxelMap& map, const CameraRays& rays, const Pose& camera_pose_world) {

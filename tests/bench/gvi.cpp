@@ -6,7 +6,11 @@
 //              every surface to cover. The baseline measured in the same run is the nearest-neighbour
 //              ordering of the same selection over the same graph distances: nn_path_m, against our
 //              open-path TSP order's tour_m (both without shortcutting; path_m is the flown path, with
-//              shortcuts). ms is the median of --repeat plans; stage times are of the median run.
+//              shortcuts). ms is the median of --repeat plans; stage times are of the median run. The mission
+//              configuration orders by flight time (turns at the yaw rate, then the tour model's refinement), not
+//              length, so its tour is longer than the nearest neighbour's: flight_model_s is the tour model's
+//              flying time of our order (mission::tour_flight_time_s), nn_flight_model_s and
+//              nn_cost_flight_model_s that of the nearest-neighbour order by length and by the TSP's pair cost.
 //
 //   `mission_threads` is the mission configuration again with its gains on --threads workers (rt::WorkerPool,
 //   default 2): the same plan (checked: same_plan), its time against the one-thread `mission` row.
@@ -20,12 +24,14 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "bench/bench_registry.hpp"
 #include "mission/inspect/gvi_planner.hpp"
+#include "mission/inspect/tour_flight.hpp"
 #include "mission/map/voxel_map.hpp"
 #include "sim/ground_truth.hpp"
 #include "sim/lidar.hpp"
@@ -49,23 +55,52 @@ std::string num(double v, int digits = 3) {
 }
 
 /// Open path from node 0 always to the nearest unvisited node (ties: lowest index).
-double nearest_neighbour_cost(const mission::tsp::RealCostMatrix& costs) {
+/// The nearest-neighbour open path from node 0 over `costs`.
+std::vector<mission::tsp::Node> nearest_neighbour_order(const mission::tsp::RealCostMatrix& costs) {
   const std::size_t n = costs.size();
-  if (n < 2) return 0.0;
+  std::vector<mission::tsp::Node> order;
+  if (n == 0) return order;
   std::vector<std::uint8_t> visited(n, 0);
   std::size_t at = 0;
   visited[0] = 1;
-  double total = 0.0;
+  order.push_back(0);
   for (std::size_t step = 1; step < n; ++step) {
     std::size_t best = n;
     for (std::size_t j = 0; j < n; ++j) {
       if (visited[j] == 0 && (best == n || costs(at, j) < costs(at, best))) best = j;
     }
-    total += costs(at, best);
     visited[best] = 1;
+    order.push_back(static_cast<mission::tsp::Node>(best));
     at = best;
   }
-  return total;
+  return order;
+}
+
+double nearest_neighbour_cost(const mission::tsp::RealCostMatrix& costs) {
+  return mission::tsp::open_path_cost(costs, nearest_neighbour_order(costs));
+}
+
+/// The tour model's flying time (mission::tour_flight_time_s) of `order` over the plan's nodes: node 0 the robot
+/// at `start`, node order[k] (k ≥ 1) the k-th visit's waypoint (its position and heading). NaN without a model.
+double modelled_flight_s(const mission::GviPlan& plan, const mission::GviConfig& config, const Eigen::Vector3d& start,
+                         std::span<const mission::tsp::Node> order) {
+  if (!(config.yaw_rate_radps > 0.0) || plan.order.order.size() != plan.visit_waypoints.size() + 1) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  const std::size_t k = plan.order.order.size();
+  std::vector<Eigen::Vector3d> positions(k, start);
+  std::vector<double> yaws(k, std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t v = 0; v + 1 < k; ++v) {
+    const mission::Waypoint& w = plan.path[plan.visit_waypoints[v]];
+    const auto node = static_cast<std::size_t>(plan.order.order[v + 1]);
+    positions[node] = w.position_enu_m;
+    yaws[node] = w.yaw_rad;
+  }
+  mission::TourFlightModel model;
+  model.guidance = config.order_guidance;
+  model.yaw_rate_radps = config.yaw_rate_radps;
+  const mission::TourNodes nodes{positions, yaws, &plan.order.costs_m};
+  return mission::tour_flight_time_s(model, nodes, order);
 }
 
 struct Options {
@@ -223,6 +258,12 @@ int run_gvi_bench(const std::vector<std::string>& args) {
                            plan.stats.covered_voxels == one_thread_plan.stats.covered_voxels &&
                            plan.stats.path_m == one_thread_plan.stats.path_m;
     const double nn_m = nearest_neighbour_cost(plan.order.costs_m);
+    // The orders' modelled flights (the mission configuration orders by flight time, not length): ours, and the
+    // nearest neighbour's by length and by the TSP's pair cost.
+    const double ours_s = modelled_flight_s(plan, planner_config, start, plan.order.order);
+    const double nn_s = modelled_flight_s(plan, planner_config, start, nearest_neighbour_order(plan.order.costs_m));
+    const double nn_cost_s =
+        modelled_flight_s(plan, planner_config, start, nearest_neighbour_order(plan.order.tsp_costs));
     std::string stages;
     for (std::size_t s = 0; s < plan.stats.stage_ns.size(); ++s) {
       stages += std::string(s ? "," : "") + "\"" + mission::to_string(static_cast<mission::GviStage>(s)) +
@@ -237,6 +278,9 @@ int run_gvi_bench(const std::vector<std::string>& args) {
               << ",\"covered_voxels\":" << plan.stats.covered_voxels << ",\"selected\":" << plan.stats.selected
               << ",\"path_m\":" << num(plan.stats.path_m, 2) << ",\"tour_m\":" << num(plan.order.cost_m, 2)
               << ",\"nn_path_m\":" << num(nn_m, 2) << ",\"nn_over_tour\":" << num(nn_m / plan.order.cost_m, 3)
+              << (std::isfinite(ours_s) ? ",\"flight_model_s\":" + num(ours_s, 1) + ",\"nn_flight_model_s\":" +
+                                              num(nn_s, 1) + ",\"nn_cost_flight_model_s\":" + num(nn_cost_s, 1)
+                                        : std::string())
               << ",\"ms\":" << num(ms, 1) << ",\"threads\":" << (threaded ? o.threads : 1)
               << (threaded ? std::string(",\"same_plan\":") + (same_plan ? "true" : "false") : std::string())
               << ",\"stages_ms\":{" << stages << "}}\n";
