@@ -262,8 +262,10 @@ RouteStatus GlobalGraph::finish(const map::VoxelMap& map, const Eigen::Vector3d&
   return RouteStatus::kEdgesStale;
 }
 
-bool GlobalGraph::unlinked(RouteStatus status) {
-  return status == RouteStatus::kStartNotLinked || status == RouteStatus::kTargetNotLinked;
+bool GlobalGraph::fallback_may_help(RouteStatus status) {
+  // Not for an empty graph or a box without a free point; for the rest, a route out by another link may exist
+  // (also where the margin's detour grew too long, or crossed edges the map now blocks).
+  return status != RouteStatus::kOk && status != RouteStatus::kEmptyGraph && status != RouteStatus::kNoFreeTarget;
 }
 
 template <class Search>
@@ -271,7 +273,7 @@ RouteStatus GlobalGraph::with_bare_fallbacks(Search&& search) {
   RouteStatus s = search();
   // Nothing leaves with the margin beyond bare_link_reach_m: with half of it beyond, then (the last resort) links
   // free for the bare box all along.
-  for (int stage = 1; stage <= 2 && unlinked(s) && config_.bare_link_reach_m > 0.0; ++stage) {
+  for (int stage = 1; stage <= 2 && fallback_may_help(s) && config_.bare_link_reach_m > 0.0; ++stage) {
     bare_stage_ = stage;
     s = search();
     if (s == RouteStatus::kOk) ++(stage == 1 ? half_margin_routes_ : whole_bare_routes_);

@@ -42,7 +42,7 @@ struct GlobalGraphConfig {
   /// ≥ 0: the robot's links that are free only for the bare box (no margin) join a search this much longer (m).
   double bare_link_penalty_m = 8.0;
   /// m, ≥ 0: a link out of the robot free only for the bare box must be free for the box with its margin beyond
-  /// this far from the robot (the way out of a tight spot). Only when no route exists so: with half the margin
+  /// this far from the robot (the way out of a tight spot). Only when no route is found so: with half the margin
   /// beyond (half_margin_routes), and then, the last resort, free for the bare box all along (whole_bare_routes).
   /// An exp3 run's way home took a 2 m bare link across a web frame's opening and passed its edge at 0.023 m
   /// (session 21). 0 = any bare link at once, as before session 21 (a measure).
@@ -99,8 +99,9 @@ class GlobalGraph {
   [[nodiscard]] const Graph& graph() const { return graph_; }
   [[nodiscard]] bool has_home() const { return !graph_.empty(); }
   [[nodiscard]] const Eigen::Vector3d& home() const { return graph_.position(0); }
-  /// Routes found only with links that keep half the margin beyond bare_link_reach_m, and only with links free for
-  /// the bare box all along (the last resort).
+  /// Queries (plan_to_point, plan_to_box, plan_home, distance_home_m: routes planned, flown or not) answered only
+  /// with links that keep half the margin beyond bare_link_reach_m, and only with links free for the bare box all
+  /// along (the last resort).
   [[nodiscard]] std::size_t half_margin_routes() const { return half_margin_routes_; }
   [[nodiscard]] std::size_t whole_bare_routes() const { return whole_bare_routes_; }
   /// Edges removed because they were no longer free when a route used them.
@@ -121,16 +122,15 @@ class GlobalGraph {
   /// The best vertex to finish at towards `target` (after search_from); kNoVertex if none links.
   VertexId best_exit(const map::VoxelMap& map, const Eigen::Vector3d& target, double* total_m);
   RouteStatus finish(const map::VoxelMap& map, const Eigen::Vector3d& from, const Eigen::Vector3d& target);
-  /// `search` (point_route or box_route), again at bare_stage_ 1 and 2 while it finds the start or the target
-  /// unlinked.
+  /// `search` (point_route or box_route), again at bare_stage_ 1 and 2 while it fails (fallback_may_help).
   template <class Search>
   RouteStatus with_bare_fallbacks(Search&& search);
   /// plan_to_point's and plan_to_box's search at the current bare_stage_.
   RouteStatus point_route(const map::VoxelMap& map, const Eigen::Vector3d& from, const Eigen::Vector3d& target);
   RouteStatus box_route(const map::VoxelMap& map, const Eigen::Vector3d& from, const map::Aabb& box_world,
                         double max_height_m);
-  /// The statuses for which the bare links' last resort is tried.
-  static bool unlinked(RouteStatus status);
+  /// The statuses after which the bare links' fallbacks are tried.
+  static bool fallback_may_help(RouteStatus status);
   RouteStatus build_route(const map::VoxelMap& map, const Eigen::Vector3d& from, VertexId exit,
                           const Eigen::Vector3d& target);
 

@@ -146,6 +146,9 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   if (!(config.window_slow_speed_mps > 0.0 && std::isfinite(config.window_slow_speed_mps))) {
     return Error{fmt("mission: window_slow_speed_mps must be > 0, got %g", config.window_slow_speed_mps)};
   }
+  if (!(config.route_turn_at_rest_rad >= 0.0 && std::isfinite(config.route_turn_at_rest_rad))) {
+    return Error{fmt("mission: route_turn_at_rest_rad must be >= 0 and finite, got %g", config.route_turn_at_rest_rad)};
+  }
 
   mission::MissionModesConfig modes;
   modes.compartment_count = r->priors_.size();
@@ -572,21 +575,29 @@ mission::NextCompartmentQuery MissionRunner::next_query() {
   return {graph_m, straight_m};
 }
 
+std::optional<double> MissionRunner::turn_to_axis_heading() {
+  const double yaw = h_.pose().yaw_rad();
+  const double held = mission::nearest_axis_heading(yaw);
+  const Eigen::Vector3d here = h_.pose().position;
+  // At rest where the turning box says any heading fits (step_clear leaves most flights there; unknown voxels so
+  // close are the LiDAR's blind zone, as for step_clear), else on the route's first leg.
+  if (std::abs(std::remainder(yaw - held, 2.0 * std::numbers::pi)) > config_.route_turn_at_rest_rad &&
+      map::box_collision(h_.map(), here, map::turning_box(h_.robot_box())) != map::CollisionStatus::kOccupied) {
+    const sitl::FlightResult r = h_.fly(single_stop(here, held, 0.3), seconds_to_ns(5.0));
+    if (r.outcome == sitl::FlightOutcome::kCollision || h_.collisions() > 0) return std::nullopt;
+  }
+  return held;
+}
+
 bool MissionRunner::fly_route(const mission::Path& given, double timeout_s, const char* what, Heading heading) {
   if (given.empty()) return true;
   const mission::Path* flown = &given;
   if (heading == Heading::kAxisHeld && config_.route_axis_heading) {
-    // Checked with the axis-aligned box: flown square on to the axes. The turn to the held heading is made at rest
-    // where the turning box says any heading fits (step_clear leaves most flights there), else on the first leg.
-    const double yaw = h_.pose().yaw_rad();
-    const double held = mission::nearest_axis_heading(yaw);
-    const Eigen::Vector3d here = h_.pose().position;
-    if (std::abs(std::remainder(yaw - held, 2.0 * std::numbers::pi)) > config_.route_turn_at_rest_rad &&
-        map::box_collision(h_.map(), here, map::turning_box(h_.robot_box())) != map::CollisionStatus::kOccupied) {
-      h_.fly(single_stop(here, held, 0.3), seconds_to_ns(5.0));
-    }
+    // Checked with the axis-aligned box: flown square on to the axes.
+    const std::optional<double> held = turn_to_axis_heading();
+    if (!held) return false;
     held_route_.assign(given.begin(), given.end());
-    mission::hold_heading(held_route_, held);
+    mission::hold_heading(held_route_, *held);
     flown = &held_route_;
   }
   const mission::Path& route = *flown;
@@ -722,8 +733,10 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
       mission::Path p = single_stop(to, h_.pose().yaw_rad(), 0.5);
       p.front().yaw_mode = mission::YawMode::kAlongPath;
       if (config_.route_axis_heading) {  // checked with the axis-aligned box: flown square on to the axes
+        const std::optional<double> held = turn_to_axis_heading();
+        if (!held) return false;
         p.front().yaw_mode = mission::YawMode::kFixed;
-        p.front().yaw_rad = mission::nearest_axis_heading(h_.pose().yaw_rad());
+        p.front().yaw_rad = *held;
       }
       return h_.fly(p, seconds_to_ns(timeout_s)).outcome == sitl::FlightOutcome::kCompleted;
     };

@@ -438,6 +438,10 @@ class MissionRunner {
   /// MissionConfig::route_axis_heading).
   enum class Heading : std::uint8_t { kAsPlanned, kAxisHeld };
   bool fly_route(const mission::Path& route, double timeout_s, const char* what, Heading heading);
+  /// The axis-aligned heading nearest the body's, turned to at rest when the body is further than
+  /// route_turn_at_rest_rad off it and the turning box is clear here (else the route's first leg turns it);
+  /// nullopt when the turn made contact.
+  std::optional<double> turn_to_axis_heading();
   bool fly_to_point(const Eigen::Vector3d& target, double timeout_s, const char* what);
   /// After a flight: when the map puts the robot's turning box in collision (tracking error, or structure mapped
   /// beside it in flight), every planner refuses to start there; fly slowly, yaw held, to the nearest point

@@ -54,8 +54,8 @@ std::string num(double v, int digits = 3) {
   return buf;
 }
 
-/// Open path from node 0 always to the nearest unvisited node (ties: lowest index).
-/// The nearest-neighbour open path from node 0 over `costs`.
+/// The nearest-neighbour open path over `costs`: from node 0 always to the nearest unvisited node (ties: lowest
+/// index).
 std::vector<mission::tsp::Node> nearest_neighbour_order(const mission::tsp::RealCostMatrix& costs) {
   const std::size_t n = costs.size();
   std::vector<mission::tsp::Node> order;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -571,6 +572,30 @@ TEST(MissionSitl, PriorsOffByThreeTenthsOfAMetreAndTenPercentStillGiveTheWholeTa
   EXPECT_LE(f.events.count("manhole_not_confirmed"), 1U);
   EXPECT_EQ(f.events.count("traversal_aborted"), 0U);
   EXPECT_GT(f.true_coverage, 0.80);  // 0.854 with the tests' coarse map and LiDAR (94.8 % with the program's)
+}
+
+TEST(MissionSitl, ABadMissionConfigIsRefusedNamingTheField) {
+  auto h = sitl::Harness::create(load("two_rooms.yaml"), fast_options());
+  ASSERT_TRUE(h.ok()) << h.error().message;
+  Collect events;
+  auto refused = [&](const MissionConfig& config, const char* field) {
+    auto runner = MissionRunner::create(**h, config, &events);
+    ASSERT_FALSE(runner.ok()) << field;
+    EXPECT_NE(runner.error().message.find(field), std::string::npos) << runner.error().message;
+  };
+  MissionConfig c;
+  c.route_turn_at_rest_rad = std::numeric_limits<double>::quiet_NaN();
+  refused(c, "route_turn_at_rest_rad");
+  c = MissionConfig{};
+  c.route_turn_at_rest_rad = -0.1;
+  refused(c, "route_turn_at_rest_rad");
+  c = MissionConfig{};
+  c.window_slow_speed_mps = 0.0;
+  refused(c, "window_slow_speed_mps");
+  c = MissionConfig{};
+  c.global.bare_link_reach_m = -1.0;
+  refused(c, "bare_link_reach_m");
+  EXPECT_TRUE(MissionRunner::create(**h, MissionConfig{}, &events).ok());
 }
 
 TEST(MissionSitl, SameSeedSameTrajectory) {

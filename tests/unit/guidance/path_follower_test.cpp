@@ -308,7 +308,7 @@ TEST(PathFollower, AHeldHeadingFliesADiagonalRouteSquareOnWhereTheYawAlongThePat
   // A route of the global graph, checked with the axis-aligned robot box: diagonal, then along +y.
   Path route{at(2, 2), at(2, 4)};
   route.back().stop = true;
-  // Largest |yaw − axis heading| over the flight, and whether it finished.
+  // Largest |yaw − the nearest axis heading| over the flight (checked to finish).
   auto fly_route = [&route](const Path& path) {
     GuidanceConfig config;
     PathFollower f(config);
@@ -319,14 +319,15 @@ TEST(PathFollower, AHeldHeadingFliesADiagonalRouteSquareOnWhereTheYawAlongThePat
     constexpr TimeNs kStep = 20 * kNsPerMs;
     for (TimeNs t = 0; t < 30 * kNsPerS && !f.finished(); t += kStep) {
       v.step(f.update(t, v.pose), 0.02);
-      worst_rad = std::max(worst_rad, std::abs(wrap_angle_rad(v.pose.yaw_rad() - nearest_axis_heading(0.0))));
+      const double yaw = v.pose.yaw_rad();
+      worst_rad = std::max(worst_rad, std::abs(wrap_angle_rad(yaw - nearest_axis_heading(yaw))));
     }
     EXPECT_TRUE(f.finished());
     EXPECT_LT((v.pose.position - route.back().position_enu_m).norm(), config.arrival_tolerance_m);
     return worst_rad;
   };
   // With the yaw along the path the body turns 45° onto the diagonal: its corners swing out of the box.
-  EXPECT_GT(fly_route(route), 0.7);
+  EXPECT_NEAR(fly_route(route), 0.25 * std::numbers::pi, 0.02);
   Path held = route;
   hold_heading(held, nearest_axis_heading(0.1));
   for (const Waypoint& w : held) {
