@@ -183,7 +183,10 @@ std::size_t GlobalGraph::link(const map::VoxelMap& map, const Eigen::Vector3d& p
       if (bare_stage_ < 2 && config_.bare_link_reach_m > 0.0 && length_m > config_.bare_link_reach_m) {
         const Eigen::Vector3d beyond = p + (to - p) * (config_.bare_link_reach_m / length_m);
         const map::RobotBox& box = bare_stage_ == 0 ? robot_ : half_margin_robot_;
-        if (map::segment_collision(map, beyond, to, box) != map::CollisionStatus::kFree) continue;
+        if (map::segment_collision(map, beyond, to, box) != map::CollisionStatus::kFree) {
+          bare_link_held_back_ = true;  // the next stage may take it
+          continue;
+        }
       }
       links_.push_back({n.distance_m + config_.bare_link_penalty_m, n.vertex});
     }
@@ -270,11 +273,14 @@ bool GlobalGraph::fallback_may_help(RouteStatus status) {
 
 template <class Search>
 RouteStatus GlobalGraph::with_bare_fallbacks(Search&& search) {
+  bare_link_held_back_ = false;
   RouteStatus s = search();
   // Nothing leaves with the margin beyond bare_link_reach_m: with half of it beyond, then (the last resort) links
-  // free for the bare box all along.
-  for (int stage = 1; stage <= 2 && fallback_may_help(s) && config_.bare_link_reach_m > 0.0; ++stage) {
+  // free for the bare box all along — each only when the stage before held a bare link back (else the search
+  // would be the same one again).
+  for (int stage = 1; stage <= 2 && bare_link_held_back_ && fallback_may_help(s); ++stage) {
     bare_stage_ = stage;
+    bare_link_held_back_ = false;
     s = search();
     if (s == RouteStatus::kOk) ++(stage == 1 ? half_margin_routes_ : whole_bare_routes_);
   }

@@ -122,7 +122,8 @@ class GlobalGraph {
   /// The best vertex to finish at towards `target` (after search_from); kNoVertex if none links.
   VertexId best_exit(const map::VoxelMap& map, const Eigen::Vector3d& target, double* total_m);
   RouteStatus finish(const map::VoxelMap& map, const Eigen::Vector3d& from, const Eigen::Vector3d& target);
-  /// `search` (point_route or box_route), again at bare_stage_ 1 and 2 while it fails (fallback_may_help).
+  /// `search` (point_route or box_route), again at bare_stage_ 1 and 2 while it fails (fallback_may_help) and
+  /// link() held a bare link back.
   template <class Search>
   RouteStatus with_bare_fallbacks(Search&& search);
   /// plan_to_point's and plan_to_box's search at the current bare_stage_.
@@ -154,6 +155,7 @@ class GlobalGraph {
   std::size_t whole_bare_routes_ = 0;
   // link()'s bare links beyond bare_link_reach_m: 0 the margin, 1 half of it, 2 the bare box.
   int bare_stage_ = 0;
+  bool bare_link_held_back_ = false;  // link() refused a bare link for want of this stage's margin beyond the reach
 };
 
 /// The return-home decision of one planning cycle.

@@ -685,6 +685,14 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
 
 // ---- line 12 --------------------------------------------------------------------------------------------
 
+TourFlightModel order_flight_model(const GviConfig& config) {
+  TourFlightModel model;
+  model.guidance = config.order_guidance;
+  model.yaw_rate_radps = config.yaw_rate_radps;
+  model.min_fly_through_mps = kMinFlyThroughSpeedMps;
+  return model;
+}
+
 Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const Viewpoint> viewpoints,
                                   std::span<const VertexId> selected, std::span<const std::int32_t> node_viewpoints,
                                   const GviConfig& config, std::vector<ShortestPaths>& trees) {
@@ -749,10 +757,7 @@ Result<VisitOrder> order_vertices(const InspectionGraph& graph, std::span<const 
       positions[i] = graph.position(out.selected[i]);
       if (out.node_viewpoints[i] >= 0) yaws[i] = viewpoints[static_cast<std::size_t>(out.node_viewpoints[i])].yaw_rad;
     }
-    TourFlightModel model;
-    model.guidance = config.order_guidance;
-    model.yaw_rate_radps = config.yaw_rate_radps;
-    model.min_fly_through_mps = kMinFlyThroughSpeedMps;
+    const TourFlightModel model = order_flight_model(config);
     const TourNodes nodes{positions, yaws, &out.costs_m};
     const TourRefineStats refined =
         refine_tour(model, nodes, out.order, config.refine_order_passes, config.refine_order_neighbours);

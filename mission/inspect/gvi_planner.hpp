@@ -35,6 +35,7 @@
 #include "mission/guidance/path_follower.hpp"
 #include "mission/inspect/inspection_graph.hpp"
 #include "mission/inspect/set_cover.hpp"
+#include "mission/inspect/tour_flight.hpp"
 #include "mission/map/esdf.hpp"
 #include "mission/map/grid.hpp"
 #include "mission/map/queries.hpp"
@@ -302,6 +303,10 @@ void compute_visual_gains(const map::VoxelMap& map, const map::CameraRays& rays,
                           std::span<const std::uint8_t> active, const GviConfig& config, GainScratch& scratch,
                           CoverSets& out, std::vector<map::VoxelIndex>* element_voxels = nullptr,
                           map::TaskRunner* runner = nullptr);
+
+/// The tour model line 12's refinement orders by (refine_order_passes): `order_guidance`, the yaw rate, and the
+/// fly-through speed below which compute_gvi_path makes a leg end in a stop.
+[[nodiscard]] TourFlightModel order_flight_model(const GviConfig& config);
 
 struct VisitOrder {
   std::vector<VertexId> selected;             ///< the TSP's nodes: [0] the robot, then the chosen viewpoints' vertices

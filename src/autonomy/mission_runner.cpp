@@ -581,7 +581,7 @@ std::optional<double> MissionRunner::turn_to_axis_heading() {
   const Eigen::Vector3d here = h_.pose().position;
   // At rest where the turning box says any heading fits (step_clear leaves most flights there; unknown voxels so
   // close are the LiDAR's blind zone, as for step_clear), else on the route's first leg.
-  if (std::abs(std::remainder(yaw - held, 2.0 * std::numbers::pi)) > config_.route_turn_at_rest_rad &&
+  if (std::abs(wrap_angle_rad(yaw - held)) > config_.route_turn_at_rest_rad &&
       map::box_collision(h_.map(), here, map::turning_box(h_.robot_box())) != map::CollisionStatus::kOccupied) {
     const sitl::FlightResult r = h_.fly(single_stop(here, held, 0.3), seconds_to_ns(5.0));
     if (r.outcome == sitl::FlightOutcome::kCollision || h_.collisions() > 0) return std::nullopt;
@@ -731,12 +731,12 @@ bool MissionRunner::fly_to_point(const Eigen::Vector3d& target, double timeout_s
     };
     const auto fly_straight = [&](const Eigen::Vector3d& to) {
       mission::Path p = single_stop(to, h_.pose().yaw_rad(), 0.5);
-      p.front().yaw_mode = mission::YawMode::kAlongPath;
       if (config_.route_axis_heading) {  // checked with the axis-aligned box: flown square on to the axes
         const std::optional<double> held = turn_to_axis_heading();
         if (!held) return false;
-        p.front().yaw_mode = mission::YawMode::kFixed;
-        p.front().yaw_rad = *held;
+        p.front().yaw_rad = *held;  // single_stop's kFixed
+      } else {
+        p.front().yaw_mode = mission::YawMode::kAlongPath;
       }
       return h_.fly(p, seconds_to_ns(timeout_s)).outcome == sitl::FlightOutcome::kCompleted;
     };

@@ -96,11 +96,8 @@ double modelled_flight_s(const mission::GviPlan& plan, const mission::GviConfig&
     positions[node] = w.position_enu_m;
     yaws[node] = w.yaw_rad;
   }
-  mission::TourFlightModel model;
-  model.guidance = config.order_guidance;
-  model.yaw_rate_radps = config.yaw_rate_radps;
   const mission::TourNodes nodes{positions, yaws, &plan.order.costs_m};
-  return mission::tour_flight_time_s(model, nodes, order);
+  return mission::tour_flight_time_s(mission::order_flight_model(config), nodes, order);
 }
 
 struct Options {
