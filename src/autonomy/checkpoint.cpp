@@ -95,6 +95,58 @@ bool get(std::ifstream& in, T& v) {
   return true;
 }
 
+// "gvi_flights" and "gvi_remainders" (absent: none flown, none cut). Each remainder is a list of waypoints
+// [x, y, z, yaw, yaw_mode (0 along the path, 1 fixed), max_speed, stop (0/1), dwell, blend_tolerance].
+[[gnu::noinline]] std::string read_gvi_progress(const nlohmann::json& state, std::size_t compartments,
+                                                std::vector<std::uint32_t>& flights,
+                                                std::vector<mission::Path>& remainders) {
+  flights.assign(compartments, 0);
+  remainders.assign(compartments, {});
+  if (const auto it = state.find("gvi_flights"); it != state.end()) {
+    if (!it->is_array() || it->size() != compartments) return "gvi_flights: expected one count per compartment";
+    for (std::size_t c = 0; c < compartments; ++c) {
+      if (!(*it)[c].is_number_unsigned()) return "gvi_flights: each must be a count >= 0";
+      flights[c] = (*it)[c].get<std::uint32_t>();
+    }
+  }
+  if (const auto it = state.find("gvi_remainders"); it != state.end()) {
+    if (!it->is_array() || it->size() != compartments) return "gvi_remainders: expected one path per compartment";
+    for (std::size_t c = 0; c < compartments; ++c) {
+      const nlohmann::json& path = (*it)[c];
+      if (!path.is_array() || path.size() == 1)
+        return "gvi_remainders[" + std::to_string(c) + "]: expected [] or 2 waypoints or more";
+      for (const auto& w : path) {
+        const std::string where =
+            "gvi_remainders[" + std::to_string(c) + "][" + std::to_string(remainders[c].size()) + "]";
+        if (!w.is_array() || w.size() != 9) return where + ": expected 9 numbers";
+        for (const auto& v : w) {
+          if (!v.is_number()) return where + ": expected 9 numbers";
+        }
+        mission::Waypoint p;
+        p.position_enu_m = Eigen::Vector3d(w[0].get<double>(), w[1].get<double>(), w[2].get<double>());
+        p.yaw_rad = w[3].get<double>();
+        const double mode = w[4].get<double>();
+        p.max_speed_mps = w[5].get<double>();
+        const double stop = w[6].get<double>();
+        p.dwell_s = w[7].get<double>();
+        p.blend_tolerance_m = w[8].get<double>();
+        if (!p.position_enu_m.allFinite() || !std::isfinite(p.yaw_rad) || (mode != 0.0 && mode != 1.0) ||
+            (stop != 0.0 && stop != 1.0) || !(p.max_speed_mps >= 0.0) || !std::isfinite(p.max_speed_mps) ||
+            !(p.dwell_s >= 0.0) || !std::isfinite(p.dwell_s) || !(p.blend_tolerance_m >= 0.0) ||
+            !std::isfinite(p.blend_tolerance_m)) {
+          return where +
+                 ": needs a finite position and yaw, a yaw mode and stop flag of 0 or 1, and a speed, dwell "
+                 "and blend tolerance that are finite and >= 0";
+        }
+        p.yaw_mode = mode == 1.0 ? mission::YawMode::kFixed : mission::YawMode::kAlongPath;
+        p.stop = stop == 1.0;
+        remainders[c].push_back(p);
+      }
+    }
+  }
+  return {};
+}
+
 bool unit_vector(const Eigen::Vector3d& v) { return v.allFinite() && std::abs(v.norm() - 1.0) < 1e-3; }
 
 /// What is wrong with the checkpoint's numbers (empty: nothing). The mission would otherwise size its map from a
@@ -170,6 +222,20 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
   j["compartment_seconds"] = c.compartment_seconds;
   j["walls_without_manhole"] = nlohmann::json::array();
   for (const auto& w : c.walls_without_manhole) j["walls_without_manhole"].push_back({w[0], w[1]});
+  j["gvi_flights"] = nlohmann::json::array();
+  j["gvi_remainders"] = nlohmann::json::array();
+  for (std::size_t k = 0; k < c.states.size(); ++k) {
+    j["gvi_flights"].push_back(k < c.gvi_flights.size() ? c.gvi_flights[k] : 0U);
+    nlohmann::json path = nlohmann::json::array();
+    if (k < c.gvi_remainders.size()) {
+      for (const mission::Waypoint& w : c.gvi_remainders[k]) {
+        path.push_back({w.position_enu_m.x(), w.position_enu_m.y(), w.position_enu_m.z(), w.yaw_rad,
+                        w.yaw_mode == mission::YawMode::kFixed ? 1 : 0, w.max_speed_mps, w.stop ? 1 : 0, w.dwell_s,
+                        w.blend_tolerance_m});
+      }
+    }
+    j["gvi_remainders"].push_back(std::move(path));
+  }
   j["passages"] = nlohmann::json::array();
   for (const Passage& p : c.passages) {
     nlohmann::json q;
@@ -265,6 +331,9 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     }
     c.compartment_seconds = j.at("compartment_seconds").get<std::vector<double>>();
     if (std::string bad = implausible(c); !bad.empty()) return Error{state_file.string() + ": " + bad};
+    if (std::string bad = read_gvi_progress(j, c.states.size(), c.gvi_flights, c.gvi_remainders); !bad.empty()) {
+      return Error{state_file.string() + ": " + bad};
+    }
     if (!read_walls(j, c.states.size(), c.walls_without_manhole)) {
       return Error{state_file.string() + ": walls_without_manhole: expected [from, to] pairs of two different " +
                    "compartment indices below " + std::to_string(c.states.size())};

@@ -2,8 +2,8 @@
 // Mission checkpoints (docs/mission.md "Resume"): after every compartment and at the end of every sortie
 // the program writes DIR/checkpoint/ —
 //   state.json   scenario, seed, resolution, sortie, the compartments' states, the manholes traversed (with
-//                their through paths), the walls looked at without a manhole, time and path flown so far, the
-//                trajectory digest so far
+//                their through paths), the walls looked at without a manhole, each compartment's GVI flights and
+//                the rest of one the battery cut, time and path flown so far, the trajectory digest so far
 //   map.bin      the robot's map: every known voxel's log-odds, camera distance, return count and camera face
 //                marks (format 2; format 1, without the face marks, is still read)
 //   seen.bin     the simulator's ground truth of what the camera has seen (so true_coverage carries over)
@@ -44,6 +44,10 @@ struct Checkpoint {
   std::vector<double> compartment_seconds;
   /// [from, to] (compartment indices): walls looked at without a manhole confirmed (absent before 2026-12-22).
   std::vector<std::array<std::size_t, 2>> walls_without_manhole;
+  /// Per compartment: GVI flights flown, and the rest of a GVI flight the battery cut (empty: none), which the
+  /// next sortie resumes (absent before session 22: none).
+  std::vector<std::uint32_t> gvi_flights;
+  std::vector<mission::Path> gvi_remainders;
 };
 
 /// "unvisited", "explored", "inspected", "unreachable" (the checkpoint's and the report's spelling).

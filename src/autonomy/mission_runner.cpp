@@ -130,6 +130,8 @@ Result<std::unique_ptr<MissionRunner>> MissionRunner::create(sitl::Harness& harn
   }
   r->compartment_seconds_.assign(r->priors_.size(), 0.0);
   r->looked_inside_.assign(r->priors_.size(), 0);
+  r->gvi_flights_.assign(r->priors_.size(), 0);
+  r->gvi_remainders_.assign(r->priors_.size(), {});
   r->home_ = harness.pose().position;
   const auto start = r->compartment_containing(r->home_);
   if (!start) return Error{"mission: the start position is in no compartment of the blueprint"};
@@ -620,6 +622,8 @@ bool MissionRunner::fly_route(const mission::Path& given, double timeout_s, cons
   const sitl::FlightResult r = h_.fly(route, seconds_to_ns(timeout_s),
                                       guarded ? guarded_monitor : (preemptible ? monitor : sitl::FlightMonitor{}));
   guarded_route_ = nullptr;
+  // Guidance's path is the vehicle's start and then the route: its target k is the route's waypoint k − 1.
+  last_route_target_ = r.target_waypoint > 0 ? r.target_waypoint - 1 : 0;
   const bool guard_stop = guard_tripped_ && r.outcome == sitl::FlightOutcome::kAborted;
   guard_tripped_ = false;
   if (guard_stop) {
@@ -1136,9 +1140,34 @@ mission::Event MissionRunner::inspect() {
   // robot stopped, on the map its LiDAR saw there), and such a stop adds a pass, at most two.
   std::uint32_t passes = config_.gvi_passes;
   bool previous_whole = false;  // the last pass's flight completed with no guard stop
-  for (std::uint32_t pass = 0; pass < passes; ++pass) {
+  std::uint32_t first_pass = 0;
+  if (!gvi_remainders_[c].empty()) {
+    // A flight the battery cut in an earlier sortie: the rest of it first, as this compartment's first pass.
+    mission::Path rest = std::move(gvi_remainders_[c]);
+    gvi_remainders_[c].clear();
+    GviFlight f;
+    if (resume_gvi(c, std::move(rest), f)) {
+      if (!f.flown) {
+        if (battery_preempted_) return mission::Event::kBatteryReserve;
+        if (h_.collisions() > 0) return mission::Event::kInspectionFailed;
+      }
+      any = true;
+      previous_whole = f.whole();
+      first_pass = 1;
+      // A guard stop or a stretch not reached left part of the rest unflown: one more pass, at most two.
+      if ((f.guard_stop || f.skipped) && passes < config_.gvi_passes + 2) ++passes;
+    } else if (battery_preempted_) {
+      return mission::Event::kBatteryReserve;
+    } else if (h_.collisions() > 0) {
+      return mission::Event::kInspectionFailed;
+    }
+  }
+  for (std::uint32_t pass = first_pass; pass < passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
-    if (pass > 0) planner->set_gain_seen_rule(config_.gvi_residual_seen_rule);
+    // After a GVI flight here (an earlier pass, or one the battery cut in an earlier sortie) the plan is a
+    // residual: seen counts as λ_C does, and a plan below gvi_min_residual_voxels is not flown.
+    const bool residual = pass > 0 || gvi_flights_[c] > 0;
+    if (residual) planner->set_gain_seen_rule(config_.gvi_residual_seen_rule);
     auto plan = planner->plan(h_.map(), *gvi_rays_, vc, prior, h_.pose().position);
     if (!plan.ok() && !any) {
       // GVI's graph holds the robot box at any heading; where exploration stopped (by a wall, a web) that box
@@ -1192,22 +1221,16 @@ mission::Event MissionRunner::inspect() {
              "\"path_m\":%.2f,\"covered_voxels\":%u,\"coverable_voxels\":%u",
              ids_[c].c_str(), pass + 1, s.viewpoints, s.extension.viewpoints_unreachable, s.selected, s.path_m,
              s.covered_voxels, s.coverable_voxels));
-    if (plan->path.size() < 2 || (pass > 0 && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
+    if (plan->path.size() < 2 || (residual && s.covered_voxels < config_.gvi_min_residual_voxels)) break;
     if (pass == 0 && defer_inspection(c, plan.value())) return mission::Event::kBatteryReserve;
     // Only a residual after a plan flown whole is optional; one the path guard left (part of the plan unflown) is
     // flown as before, and a battery cut sends the compartment back to the next sortie.
     if (pass > 0 && previous_whole && skip_residual(c, pass, plan.value())) break;
     any = true;
-    // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
-    const mission::GuidanceConfig sharp = h_.guidance();
-    const mission::GuidanceConfig arcs = gvi_guidance(sharp, config_);
-    if (Status g = h_.set_guidance(arcs); !g.ok())
-      emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
-    const std::uint32_t guard_stops = path_guard_stops_;
-    const bool flown = fly_route(plan->path, config_.gvi_flight_timeout_s, "GVI path", Heading::kAsPlanned);
-    (void)h_.set_guidance(sharp);  // the config it had: valid
-    previous_whole = flown && path_guard_stops_ == guard_stops;
-    if (path_guard_stops_ != guard_stops && passes < config_.gvi_passes + 2) ++passes;
+    const GviFlight f = fly_gvi(c, pass, plan->path, plan->order.flight_model_s);
+    const bool flown = f.flown;
+    previous_whole = f.whole();
+    if (f.guard_stop && passes < config_.gvi_passes + 2) ++passes;
     if (!flown) {
       if (battery_preempted_) return mission::Event::kBatteryReserve;
       if (h_.collisions() > 0) break;
@@ -1218,6 +1241,134 @@ mission::Event MissionRunner::inspect() {
        fmt("\"compartment\":\"%s\",\"seconds\":%.2f", ids_[c].c_str(), ns_to_seconds(h_.now_ns() - start_ns)));
   ++inspected_this_sortie_;
   return mission::Event::kInspected;
+}
+
+MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pass, const mission::Path& path,
+                                                double model_s) {
+  // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
+  const mission::GuidanceConfig sharp = h_.guidance();
+  const mission::GuidanceConfig arcs = gvi_guidance(sharp, config_);
+  if (Status g = h_.set_guidance(arcs); !g.ok())
+    emit("guidance_config_refused", "GVI corner arcs: " + g.error().message);
+  const std::uint32_t guard_stops = path_guard_stops_;
+  const TimeNs start_ns = h_.now_ns();
+  ++gvi_flights_[c];
+  GviFlight f;
+  f.flown = fly_route(path, config_.gvi_flight_timeout_s, "GVI path", Heading::kAsPlanned);
+  (void)h_.set_guidance(sharp);  // the config it had: valid
+  f.guard_stop = path_guard_stops_ != guard_stops;
+  const double flown_s = ns_to_seconds(h_.now_ns() - start_ns);
+  // The battery cut it (no contact, no guard stop): the rest of the path, from the start of the leg it was on.
+  const bool cut = !f.flown && battery_preempted_ && !f.guard_stop && h_.collisions() == 0;
+  std::size_t rest_from = 0;
+  if (cut && config_.gvi_resume_cut_flights && last_route_target_ < path.size()) {
+    rest_from = last_route_target_ > 0 ? last_route_target_ - 1 : 0;
+    gvi_remainders_[c].assign(path.begin() + static_cast<std::ptrdiff_t>(rest_from), path.end());
+  }
+  const char* how = f.whole() ? "flown whole" : (cut ? "cut by the battery" : "not flown whole");
+  std::string detail = fmt("%s pass %u: %s in %.1f s", ids_[c].c_str(), pass + 1, how, flown_s);
+  if (std::isfinite(model_s)) detail += fmt(", modelled %.1f s", model_s);
+  if (!gvi_remainders_[c].empty()) {
+    detail += fmt("; the next sortie resumes it at waypoint %zu of %zu", rest_from, path.size());
+  }
+  std::string json =
+      fmt("\"compartment\":\"%s\",\"pass\":%u,\"whole\":%s,\"cut\":%s,\"flown_s\":%.2f,"
+          "\"waypoints\":%zu",
+          ids_[c].c_str(), pass + 1, f.whole() ? "true" : "false", cut ? "true" : "false", flown_s, path.size());
+  if (std::isfinite(model_s)) json += fmt(",\"model_s\":%.2f", model_s);
+  if (!gvi_remainders_[c].empty()) json += fmt(",\"resume_from\":%zu", rest_from);
+  emit("gvi_flown", detail, json);
+  return f;
+}
+
+// The longest hop from where fly_to_point ended to a resumed stretch's first waypoint that is checked for the bare
+// body (the planner's box may touch where the robot stopped within its tracking error).
+constexpr double kResumeHopM = 0.15;
+
+bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& flight) {
+  const map::RobotBox& box = config_.gvi.robot;  // the box the plan was checked with
+  const auto refuse = [&](const std::string& why) {
+    emit("gvi_resume_refused", ids_[c] + ": " + why + "; a residual plan instead",
+         fmt("\"compartment\":\"%s\",\"why\":\"%s\"", ids_[c].c_str(), why.c_str()));
+    return false;
+  };
+  if (rest.size() < 2) return refuse("nothing left of it");
+  // The map has grown since the plan (the rest of that flight, the way home, this sortie): a segment no longer
+  // free for the planner's box is flown round on the global graph (fly_to_point, at a held heading), the free
+  // stretches between as planned. Every viewpoint is a stretch's end or inside one, so none is lost to it.
+  // A waypoint between two blocked segments is a stretch of its own: reached on the graph, then its heading.
+  std::vector<std::array<std::size_t, 2>> stretches;  // [first, last] waypoint of each
+  std::size_t first = 0;
+  std::size_t blocked = 0;
+  for (std::size_t i = 0; i + 1 < rest.size(); ++i) {
+    if (map::segment_collision(h_.map(), rest[i].position_enu_m, rest[i + 1].position_enu_m, box) ==
+        map::CollisionStatus::kFree) {
+      continue;
+    }
+    ++blocked;
+    stretches.push_back({first, i});
+    first = i + 1;
+  }
+  stretches.push_back({first, rest.size() - 1});
+  if (blocked == rest.size() - 1) {
+    return refuse(fmt("none of its %zu segments is free on the map now", rest.size() - 1));
+  }
+  emit("gvi_resumed",
+       fmt("%s: the GVI flight the battery cut, resumed: %zu waypoints, %.1f m, in %zu stretch(es) (%zu segment(s) "
+           "no longer free, flown round)",
+           ids_[c].c_str(), rest.size(), mission::path_length_m(rest), stretches.size(), blocked),
+       fmt("\"compartment\":\"%s\",\"waypoints\":%zu,\"path_m\":%.2f,\"stretches\":%zu,\"blocked\":%zu",
+           ids_[c].c_str(), rest.size(), mission::path_length_m(rest), stretches.size(), blocked));
+  flight = GviFlight{};
+  flight.flown = true;
+  bool any = false;
+  for (std::size_t k = 0; k < stretches.size(); ++k) {
+    const auto [from, to] = stretches[k];
+    const Eigen::Vector3d start = rest[from].position_enu_m;
+    if (!fly_to_point(start, config_.transit_timeout_s, "to where the cut GVI flight resumes")) {
+      if (battery_preempted_) {
+        gvi_remainders_[c].assign(rest.begin() + static_cast<std::ptrdiff_t>(from), rest.end());  // the next sortie
+        flight.flown = false;
+        return any;
+      }
+      if (h_.collisions() > 0) {
+        flight.flown = false;
+        return any;
+      }
+      flight.skipped = true;  // its viewpoints are left to a residual pass
+      continue;
+    }
+    // fly_to_point may end beside the point (the nearest free one of a small box round it, or within its
+    // tracking error where the planner's box, at half the margin, is touching): guidance flies from there to the
+    // stretch's first waypoint straight. A hop of a few centimetres is checked for the bare body at any heading.
+    const Eigen::Vector3d here = h_.pose().position;
+    map::RobotBox bare = h_.robot_box();
+    bare.margin_m = 0.0;
+    const bool lead_free =
+        map::segment_collision(h_.map(), here, start, box) == map::CollisionStatus::kFree ||
+        ((here - start).norm() <= kResumeHopM &&
+         map::segment_collision(h_.map(), here, start, map::any_heading(bare)) == map::CollisionStatus::kFree);
+    if (!lead_free) {
+      flight.skipped = true;
+      continue;
+    }
+    const mission::Path stretch(rest.begin() + static_cast<std::ptrdiff_t>(from),
+                                rest.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+    const GviFlight f = fly_gvi(c, 0, stretch, std::numeric_limits<double>::quiet_NaN());
+    any = true;
+    flight.guard_stop = flight.guard_stop || f.guard_stop;
+    if (!f.flown) {
+      // Cut again: fly_gvi kept the stretch's rest; the later stretches follow it.
+      if (!gvi_remainders_[c].empty() && k + 1 < stretches.size()) {
+        gvi_remainders_[c].insert(gvi_remainders_[c].end(),
+                                  rest.begin() + static_cast<std::ptrdiff_t>(stretches[k + 1][0]), rest.end());
+      }
+      flight.flown = false;
+      return true;
+    }
+  }
+  if (!any) return refuse("no free stretch of it could be joined from where the robot got to");
+  return true;
 }
 
 mission::Event MissionRunner::transit() {
@@ -1622,6 +1773,13 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   sortie_ = sorties;
   flight_ns_ = mission_time_ns;
   restored_ = true;
+  return true;
+}
+
+bool MissionRunner::restore_gvi_progress(std::vector<std::uint32_t> flights, std::vector<mission::Path> remainders) {
+  if (flights.size() != priors_.size() || remainders.size() != priors_.size()) return false;
+  gvi_flights_ = std::move(flights);
+  gvi_remainders_ = std::move(remainders);
   return true;
 }
 

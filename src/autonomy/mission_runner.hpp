@@ -74,6 +74,14 @@ struct MissionConfig {
   /// point of coverage for 40–60 % more flight (docs/planning.md, GVI trade-off table).
   std::uint32_t gvi_passes = 1;
   std::uint32_t gvi_min_residual_voxels = 20;  ///< a later pass only when its plan covers at least this
+  /// true: a GVI flight the battery cut is resumed by the next sortie where it was cut — the rest of the same path,
+  /// from the start of the leg it was on (event gvi_resumed), in the stretches still free for the planner's box on
+  /// the map as it is then; a segment that is no longer free is flown round on the global graph. false, or where
+  /// none of it is free: the compartment's next plan counts seen as a later pass does (gvi_residual_seen_rule) and
+  /// is not flown below gvi_min_residual_voxels. Without either, the plan after a cut was a first pass again:
+  /// sim18 (a session-22 scratch run with deferral off) re-flew 48 s of K13 after a cut 4 s before the end of its
+  /// 135 s flight.
+  bool gvi_resume_cut_flights = true;
   /// What a later pass counts as seen (GviConfig::gain_seen_rule). kSurface, as λ_C: after a flight the residual
   /// is mostly the back layer of plates whose front voxel the LiDAR freed after the camera saw it; planned by their
   /// own marks, sim18 K1's second pass (bench, 0.05 m) took 42 viewpoints and 87.6 s for +1.12 points of true
@@ -358,6 +366,12 @@ class MissionRunner {
   [[nodiscard]] std::uint32_t path_guard_stops() const { return path_guard_stops_; }
   [[nodiscard]] const std::vector<Passage>& passages() const { return passages_; }
   [[nodiscard]] const std::vector<double>& compartment_seconds() const { return compartment_seconds_; }
+  /// Per compartment: GVI flights flown, and the rest of a GVI flight the battery cut (empty: none) — kept in the
+  /// checkpoint, so that a resumed mission resumes the cut flight (MissionConfig::gvi_resume_cut_flights).
+  [[nodiscard]] const std::vector<std::uint32_t>& gvi_flights() const { return gvi_flights_; }
+  [[nodiscard]] const std::vector<mission::Path>& gvi_remainders() const { return gvi_remainders_; }
+  /// Restores them (call before run()). False when they do not fit this scenario's compartments.
+  bool restore_gvi_progress(std::vector<std::uint32_t> flights, std::vector<mission::Path> remainders);
   /// [from, to]: the walls looked at from all their viewing points without a manhole confirmed (this run and any
   /// it resumed), in index order — kept in the checkpoint so that a resumed mission does not look again.
   [[nodiscard]] std::vector<std::array<std::size_t, 2>> walls_without_manhole() const;
@@ -379,6 +393,22 @@ class MissionRunner {
   // One function per mode: each flies, then returns the event for the mode machine.
   mission::Event explore();
   mission::Event inspect();
+  struct GviFlight {
+    bool flown = false;       ///< completed (fly_route's verdict)
+    bool guard_stop = false;  ///< the path guard stopped it on the way (part of the path unflown)
+    bool skipped = false;     ///< a resumed rest: a stretch of it not reached (its viewpoints unflown)
+    [[nodiscard]] bool whole() const { return flown && !guard_stop && !skipped; }
+  };
+  /// Flies one GVI path of compartment c with the GVI guidance (corner arcs), logs it (gvi_flown) and, when the
+  /// battery cut it, keeps the rest for the next sortie (gvi_resume_cut_flights). model_s: the plan's modelled
+  /// flight (NaN: none, a resumed rest).
+  GviFlight fly_gvi(std::size_t c, std::uint32_t pass, const mission::Path& path, double model_s);
+  /// The rest of compartment c's cut GVI flight, flown first when the next sortie inspects it, in the stretches
+  /// still free for the planner's box (a segment that is not is flown round on the global graph): true when some
+  /// of it was flown (`flight`: whole, cut again, or with stretches not reached); false when none could be (none
+  /// free, no way to any, or the battery or a contact before the first), and the compartment is planned as a
+  /// residual instead.
+  bool resume_gvi(std::size_t c, mission::Path rest, GviFlight& flight);
   mission::Event transit();
   /// The known passage joining compartments a and b (either direction), or passages_.end().
   std::vector<Passage>::iterator passage_between(std::size_t a, std::size_t b);
@@ -510,6 +540,12 @@ class MissionRunner {
   /// MissionConfig::ve_first_look_min_gain_m3). A resumed run takes every compartment with time spent in it as
   /// looked into.
   std::vector<std::uint8_t> looked_inside_;
+  /// GVI flights flown in each compartment (whole or cut): a compartment a battery cut sent back plans its residual.
+  std::vector<std::uint32_t> gvi_flights_;
+  /// The rest of the GVI path a battery cut stopped, per compartment (empty: none; gvi_resume_cut_flights).
+  std::vector<mission::Path> gvi_remainders_;
+  /// Of the last fly_route: the index in its path of the waypoint guidance was flying to when it ended.
+  std::size_t last_route_target_ = 0;
   /// The last through flight's largest |offset| from the manhole's axis, across and up (m), for its event.
   std::array<double, 2> through_offset_m_{};
   std::vector<double> graph_m_, straight_m_;  // next_query()'s answers

@@ -306,7 +306,8 @@ int main(int argc, char** argv) {
     if (!h.restore_seen(seen) ||
         !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->step_clears, c->path_guard_stops,
                             c->passages, c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s)) ||
-        !(*runner)->restore_walls_without_manhole(c->walls_without_manhole)) {
+        !(*runner)->restore_walls_without_manhole(c->walls_without_manhole) ||
+        !(*runner)->restore_gvi_progress(c->gvi_flights, c->gvi_remainders)) {
       options.error((out_dir / "checkpoint").string() + ": the checkpoint does not fit scenario " + scenario.name);
       return 2;
     }
@@ -332,6 +333,8 @@ int main(int argc, char** argv) {
     c.passages = (*runner)->passages();
     c.compartment_seconds = (*runner)->compartment_seconds();
     c.walls_without_manhole = (*runner)->walls_without_manhole();
+    c.gvi_flights = (*runner)->gvi_flights();
+    c.gvi_remainders = (*runner)->gvi_remainders();
     if (Status s = autonomy::write_checkpoint(out_dir, c, h.map(), h.simulator().seen_distance_m()); !s.ok()) {
       std::fprintf(stderr, "ballast-mission: checkpoint: %s\n", s.error().message.c_str());
     }

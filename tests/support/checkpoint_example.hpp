@@ -47,6 +47,20 @@ inline autonomy::Checkpoint checkpoint_example() {
   open.open = true;
   c.passages.push_back(open);
   c.walls_without_manhole = {{1, 3}, {3, 1}};
+  // Compartment 1's GVI flight was cut by the battery: the rest of its path, resumed by the next sortie.
+  c.gvi_flights = {1, 1, 1, 0};
+  c.gvi_remainders.assign(4, {});
+  mission::Waypoint a;
+  a.position_enu_m = {1.2, 0.8, 1.1};
+  a.yaw_rad = -0.75;
+  a.yaw_mode = mission::YawMode::kFixed;
+  a.max_speed_mps = 0.62;
+  mission::Waypoint b = a;
+  b.position_enu_m = {1.5, 0.9, 1.3};
+  b.stop = true;
+  b.dwell_s = 0.3;
+  b.blend_tolerance_m = 0.08;
+  c.gvi_remainders[1] = {a, b};
   return c;
 }
 

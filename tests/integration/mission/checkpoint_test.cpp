@@ -84,6 +84,21 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   EXPECT_TRUE(r->passages[1].open);
   EXPECT_DOUBLE_EQ(r->passages[1].flown_s, 0.0);
   EXPECT_EQ(r->walls_without_manhole, c.walls_without_manhole);
+  EXPECT_EQ(r->gvi_flights, c.gvi_flights);
+  ASSERT_EQ(r->gvi_remainders.size(), 4U);
+  EXPECT_TRUE(r->gvi_remainders[0].empty());
+  ASSERT_EQ(r->gvi_remainders[1].size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const mission::Waypoint& w = r->gvi_remainders[1][i];
+    const mission::Waypoint& e = c.gvi_remainders[1][i];
+    EXPECT_LT((w.position_enu_m - e.position_enu_m).norm(), 1e-12);
+    EXPECT_DOUBLE_EQ(w.yaw_rad, e.yaw_rad);
+    EXPECT_EQ(w.yaw_mode, e.yaw_mode);
+    EXPECT_DOUBLE_EQ(w.max_speed_mps, e.max_speed_mps);
+    EXPECT_EQ(w.stop, e.stop);
+    EXPECT_DOUBLE_EQ(w.dwell_s, e.dwell_s);
+    EXPECT_DOUBLE_EQ(w.blend_tolerance_m, e.blend_tolerance_m);
+  }
 }
 
 TEST(MissionCheckpoint, AMapWrittenBeforeTheFaceMarksIsReadWithoutThem) {
@@ -142,10 +157,15 @@ TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpoi
   j.erase("walls_without_manhole");  // written before 2026-12-22
   j.erase("gvi_passes");             // ... and these before session 19: the defaults they were flown with
   j.erase("map_hold_after_returns");
+  j.erase("gvi_flights");  // ... and these before session 22: no flight flown, none cut
+  j.erase("gvi_remainders");
   std::ofstream(state) << j.dump(1);
   auto old = read_checkpoint(dir.path(), nullptr, nullptr);
   ASSERT_TRUE(old.ok()) << old.error().message;
   EXPECT_TRUE(old->walls_without_manhole.empty());
+  EXPECT_EQ(old->gvi_flights, std::vector<std::uint32_t>(4, 0));
+  ASSERT_EQ(old->gvi_remainders.size(), 4U);
+  for (const mission::Path& rest : old->gvi_remainders) EXPECT_TRUE(rest.empty());
   EXPECT_EQ(old->gvi_passes, 1U);
   EXPECT_EQ(old->map_hold_after_returns, 0U);
 }
@@ -171,6 +191,13 @@ TEST(MissionCheckpoint, NumbersTheMissionCannotResumeWithAreRefusedNamingTheFiel
       {[](nlohmann::json& j) { j["passages"][0]["through"].erase(1); }, "passages[0]: through"},
       {[](nlohmann::json& j) { j["passages"][0]["through"][0][4] = -0.3; }, "passages[0]: through"},
       {[](nlohmann::json& j) { j["passages"][1]["to"] = 2; }, "passages[1]: from and to"},
+      {[](nlohmann::json& j) { j["gvi_flights"].erase(3); }, "gvi_flights"},
+      {[](nlohmann::json& j) { j["gvi_flights"][0] = -1; }, "gvi_flights"},
+      {[](nlohmann::json& j) { j["gvi_remainders"].erase(0); }, "gvi_remainders"},
+      {[](nlohmann::json& j) { j["gvi_remainders"][1].erase(1); }, "gvi_remainders[1]"},
+      {[](nlohmann::json& j) { j["gvi_remainders"][1][0][4] = 2; }, "gvi_remainders[1][0]"},
+      {[](nlohmann::json& j) { j["gvi_remainders"][1][1][5] = -0.5; }, "gvi_remainders[1][1]"},
+      {[](nlohmann::json& j) { j["gvi_remainders"][1][1].erase(8); }, "gvi_remainders[1][1]"},
   };
   for (const auto& [spoil, field] : cases) {
     const test::TempDir dir("ballast-checkpoint-numbers");

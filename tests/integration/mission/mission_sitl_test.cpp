@@ -3,6 +3,7 @@
 // (tests/integration/mission/scenarios), not the paper's, so nothing here is tuned to the built-in four.
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -33,10 +34,12 @@ class Collect final : public MissionObserver {
  public:
   void on_event(const MissionEvent& e) override {
     kinds.push_back(e.kind);
+    if (hook) hook(e);
     if (e.kind == "flight_failed") failed_flights.push_back(e.json);
     if (e.kind == "manhole_flown") flown.push_back(e.json);
     if (e.kind == "explored") explored.push_back(e.json);
     if (e.kind == "open_window") windows.push_back(e.json);
+    if (e.kind == "gvi_flown") gvi_flights.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode mode, std::int32_t) override {
@@ -60,10 +63,12 @@ class Collect final : public MissionObserver {
     return static_cast<std::size_t>(std::count(kinds.begin(), kinds.end(), kind));
   }
   std::vector<std::string> kinds;
-  std::vector<std::string> failed_flights;  ///< the JSON fields of each flight_failed event
-  std::vector<std::string> flown;           ///< ... and of each manhole_flown event
-  std::vector<std::string> explored;        ///< ... and of each explored event
-  std::vector<std::string> windows;         ///< ... and of each open_window event
+  std::vector<std::string> failed_flights;        ///< the JSON fields of each flight_failed event
+  std::vector<std::string> flown;                 ///< ... and of each manhole_flown event
+  std::vector<std::string> explored;              ///< ... and of each explored event
+  std::vector<std::string> windows;               ///< ... and of each open_window event
+  std::vector<std::string> gvi_flights;           ///< ... and of each gvi_flown event
+  std::function<void(const MissionEvent&)> hook;  ///< called on every event, before it is printed
   TrajectoryDigest digest;
   std::size_t route_ticks_in_flight = 0;  ///< ticks in transit or return home faster than 0.3 m/s
   double route_max_off_axis_rad = 0.0;    ///< the body's largest yaw off the nearest axis in those ticks
@@ -89,7 +94,7 @@ struct Flown {
 };
 
 Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOptions options = fast_options(),
-          const std::function<void(MissionRunner&)>& before_run = {}) {
+          const std::function<void(MissionRunner&, sitl::Harness&, Collect&)>& before_run = {}) {
   Flown f;
   auto h = sitl::Harness::create(scenario, options);
   EXPECT_TRUE(h.ok()) << (h.ok() ? "" : h.error().message);
@@ -97,7 +102,7 @@ Flown fly(sim::Scenario scenario, const MissionConfig& config, sitl::HarnessOpti
   auto runner = MissionRunner::create(**h, config, &f.events);
   EXPECT_TRUE(runner.ok()) << (runner.ok() ? "" : runner.error().message);
   if (!runner.ok()) return f;
-  if (before_run) before_run(**runner);
+  if (before_run) before_run(**runner, **h, f.events);
   f.outcome = (*runner)->run();
   f.collisions = (*h)->collisions();
   f.true_coverage = (*h)->simulator().coverage().true_coverage();
@@ -171,7 +176,7 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndH
   s.battery.capacity_mah = 2500;
   MissionConfig config;
   config.max_battery_swaps = 6;
-  config.gvi_defer_model_factor = 0.0;  // the battery cuts the flight it is in (the next test defers it instead)
+  config.gvi_defer_model_factor = 0.0;  // the battery cuts the flight it is in (a test below defers it instead)
   const Flown f = fly(s, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 2U);
@@ -197,6 +202,117 @@ TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndH
   EXPECT_GE(f.outcome.homing_flights_measured, 1U);
   EXPECT_GT(f.outcome.min_landing_battery_fraction, s.battery.reserve_fraction);
   EXPECT_LT(f.outcome.homing_max_overrun_s, config.homing_margin_s);
+}
+
+/// The number after `"name":` in a JSON fields string (NaN when absent).
+double json_number(const std::string& json, const char* name) {
+  const std::string key = std::string("\"") + name + "\":";
+  const std::size_t at = json.find(key);
+  return at == std::string::npos ? std::numeric_limits<double>::quiet_NaN() : std::atof(json.c_str() + at + key.size());
+}
+
+TEST(MissionSitl, AGviFlightTheBatteryCutIsResumedByTheNextSortieWhereItWasCut) {
+  // The small pack of the test above, no deferral: the battery cuts B's GVI flight. The next sortie flies the rest
+  // of that same path, from the start of the leg it was cut on (gvi_resumed), checked free on the map it has then.
+  // Without resumption the next sortie plans B again, as a residual of what the cut flight saw.
+  sim::Scenario s = load("two_rooms.yaml");
+  s.battery.capacity_mah = 2500;
+  MissionConfig config;
+  config.max_battery_swaps = 6;
+  config.gvi_defer_model_factor = 0.0;
+  const Flown resumed = fly(s, config);
+  config.gvi_resume_cut_flights = false;
+  const Flown replanned = fly(s, config);
+  for (const Flown* f : {&resumed, &replanned}) {
+    EXPECT_TRUE(f->outcome.completed) << f->outcome.reason;
+    EXPECT_EQ(f->collisions, 0U);
+    EXPECT_EQ(f->outcome.sorties, 2U);
+  }
+  // Resumed: the cut flight names where the next sortie takes it up; that sortie flies the rest whole and plans
+  // nothing more for B (one pass).
+  ASSERT_EQ(resumed.events.gvi_flights.size(), 3U);
+  const std::string& cut = resumed.events.gvi_flights[1];
+  EXPECT_NE(cut.find("\"compartment\":\"B\""), std::string::npos) << cut;
+  EXPECT_NE(cut.find("\"cut\":true"), std::string::npos) << cut;
+  const double waypoints = json_number(cut, "waypoints");
+  const double from = json_number(cut, "resume_from");
+  ASSERT_TRUE(std::isfinite(from)) << cut;
+  EXPECT_GT(from, 0.0) << cut;
+  EXPECT_LT(from, waypoints - 1.0) << cut;
+  EXPECT_EQ(resumed.events.count("gvi_resumed"), 1U);
+  EXPECT_EQ(resumed.events.count("gvi_resume_refused"), 0U);
+  const std::string& rest = resumed.events.gvi_flights[2];
+  EXPECT_NE(rest.find("\"whole\":true"), std::string::npos) << rest;
+  EXPECT_EQ(json_number(rest, "waypoints"), waypoints - from) << rest;
+  const auto& k = resumed.events.kinds;
+  const auto resume = std::find(k.begin(), k.end(), "gvi_resumed");
+  EXPECT_EQ(std::count(k.begin(), resume, "sortie"), 1) << "resumed by the second sortie";
+  EXPECT_EQ(std::count(resume, k.end(), "gvi_plan"), 0) << "no new plan of B";
+  // Replanned: the same cut, then a new plan of B, flown whole; it flies longer than the rest of the cut path.
+  ASSERT_EQ(replanned.events.gvi_flights.size(), 3U);
+  EXPECT_EQ(replanned.events.count("gvi_resumed"), 0U);
+  const std::string& replanned_cut = replanned.events.gvi_flights[1];
+  EXPECT_EQ(json_number(replanned_cut, "flown_s"), json_number(cut, "flown_s")) << "the same first sortie";
+  EXPECT_NE(replanned_cut.find("\"cut\":true"), std::string::npos) << replanned_cut;
+  EXPECT_EQ(replanned_cut.find("resume_from"), std::string::npos) << replanned_cut;
+  const double rest_s = json_number(rest, "flown_s");
+  const double residual_s = json_number(replanned.events.gvi_flights[2], "flown_s");
+  std::printf("[ resume ] B's rest %.1f s (%g waypoints), a residual plan instead %.1f s; missions %.1f and %.1f s\n",
+              rest_s, waypoints - from, residual_s, ns_to_seconds(resumed.outcome.mission_time_ns),
+              ns_to_seconds(replanned.outcome.mission_time_ns));
+  EXPECT_LT(rest_s, residual_s);
+  EXPECT_LT(resumed.outcome.mission_time_ns, replanned.outcome.mission_time_ns);
+}
+
+TEST(MissionSitl, ACutGviFlightsRestNoLongerFreeIsFlownInItsFreeStretchesAndRoundTheBlockedSegment) {
+  // The cut of the test above; when the second sortie has explored its way back into B, a new obstacle is put on
+  // the map across the middle of B's rest (a 0.3 m cube of occupied voxels at a segment's midpoint), as a
+  // structure the LiDAR had not mapped at plan time would be. The rest is flown in the stretches still free either
+  // side of it (a waypoint between two blocked segments a stretch of its own), the way between round the cube on
+  // the global graph: no waypoint of it is lost, and no residual plan follows.
+  sim::Scenario s = load("two_rooms.yaml");
+  s.battery.capacity_mah = 2500;
+  MissionConfig config;
+  config.max_battery_swaps = 6;
+  config.gvi_defer_model_factor = 0.0;
+  std::size_t rest_size = 0;
+  std::size_t blocked_segment = 0;
+  const auto obstacle = [&](MissionRunner& r, sitl::Harness& h, Collect& events) {
+    events.hook = [&r, &h, &events, &rest_size, &blocked_segment](const MissionEvent& e) {
+      const mission::Path& rest = r.gvi_remainders()[1];
+      if (rest_size > 0 || e.kind != "explored" || events.count("sortie") == 0 || rest.size() < 8) return;
+      rest_size = rest.size();
+      blocked_segment = rest.size() / 2;
+      const Eigen::Vector3d mid =
+          0.5 * (rest[blocked_segment].position_enu_m + rest[blocked_segment + 1].position_enu_m);
+      const double step = h.map().grid().resolution_m();
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            map::Index3 i;
+            if (h.map().grid().index_of(mid + step * Eigen::Vector3d(dx, dy, dz), &i)) {
+              h.map().set_log_odds(h.map().grid().linear(i), 3.47f);  // 0.97, the clamp
+            }
+          }
+    };
+  };
+  const Flown f = fly(s, config, fast_options(), obstacle);
+  EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
+  EXPECT_EQ(f.collisions, 0U);
+  ASSERT_GT(rest_size, 0U) << "no rest to block";
+  ASSERT_EQ(f.events.count("gvi_resumed"), 1U);
+  EXPECT_EQ(f.events.count("gvi_resume_refused"), 0U);
+  // The flights after the cut: the stretches, each whole, their waypoints adding up to the rest's.
+  ASSERT_GE(f.events.gvi_flights.size(), 4U) << "at least two stretches";
+  double waypoints = 0.0;
+  for (std::size_t i = 2; i < f.events.gvi_flights.size(); ++i) {
+    const std::string& g = f.events.gvi_flights[i];
+    EXPECT_NE(g.find("\"whole\":true"), std::string::npos) << g;
+    EXPECT_EQ(g.find("model_s"), std::string::npos) << "a stretch of the rest, not a new plan: " << g;
+    waypoints += json_number(g, "waypoints");
+  }
+  EXPECT_EQ(waypoints, static_cast<double>(rest_size));
+  EXPECT_EQ(f.events.count("gvi_plan"), 2U) << "A's plan and B's, none after the cut";
 }
 
 TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
@@ -522,7 +638,7 @@ TEST(MissionSitl, AWallRestoredFromACheckpointAsWithoutAManholeIsNotLookedAt) {
   // checkpoint's walls_without_manhole carries): the robot looks for K2's manhole from K1 at once.
   MissionConfig config;
   config.max_battery_swaps = 3;
-  const auto restore = [](MissionRunner& r) {
+  const auto restore = [](MissionRunner& r, sitl::Harness&, Collect&) {
     const std::array<std::size_t, 2> out_of_range[] = {{3, 4}};
     EXPECT_FALSE(r.restore_walls_without_manhole(out_of_range));
     EXPECT_TRUE(r.walls_without_manhole().empty()) << "a refused restore changes nothing";

@@ -237,6 +237,70 @@ TEST(MissionProgram, AMissionEndedByItsBatteryIsResumedFromItsCheckpointToTheEnd
   EXPECT_EQ(r3.at("mission_time_s"), r2.at("mission_time_s"));
 }
 
+TEST(MissionProgram, AGviFlightTheBatteryCutIsResumedFromTheCheckpointWhereItWasCut) {
+  // A pack so small (1100 mAh) that the battery cuts A's GVI flight, the sortie's first, which is not deferred.
+  // The checkpoint keeps the rest of its path; `--resume` flies that rest first (gvi_resumed), the same waypoints,
+  // not a new plan of A.
+  const test::TempDir dir("ballast-mission-resume-gvi");
+  const std::filesystem::path scenario = dir.path() / "two_rooms_tiny_pack.yaml";
+  {
+    std::ofstream f(scenario);
+    f << slurp(test::source_dir() / "tests" / "integration" / "mission" / "scenarios" / "two_rooms.yaml")
+      << "battery: {capacity_mah: 1100}\n";
+  }
+  const std::filesystem::path out = dir.path() / "run";
+  const ProgramRun first =
+      run_mission("--scenario " + scenario.string() + " --out " + out.string() + " --res 0.1 --battery-swaps 0 --quiet",
+                  dir.path());
+  std::printf("%s", first.out.c_str());
+  EXPECT_NE(first.exit_code, 0) << "one sortie does not finish it";
+  const nlohmann::json e1 = events_of(out);
+  const std::size_t first_events = e1.size();
+  std::size_t cut = first_events;
+  for (std::size_t i = 0; i < e1.size(); ++i) {
+    if (e1[i].at("kind") == "gvi_flown") cut = i;
+  }
+  ASSERT_LT(cut, first_events) << "no GVI flight flown";
+  const nlohmann::json& flight = e1[cut];
+  EXPECT_EQ(flight.at("compartment"), "A");
+  EXPECT_TRUE(flight.at("cut").get<bool>()) << flight.dump();
+  ASSERT_TRUE(flight.contains("resume_from")) << flight.dump();
+  const std::size_t rest = flight.at("waypoints").get<std::size_t>() - flight.at("resume_from").get<std::size_t>();
+  ASSERT_GE(rest, 2U) << flight.dump();
+  const nlohmann::json state = nlohmann::json::parse(slurp(out / "checkpoint" / "state.json"));
+  ASSERT_EQ(state.at("gvi_remainders").size(), 2U);
+  EXPECT_EQ(state.at("gvi_remainders").at(0).size(), rest) << "the rest of A's path is in the checkpoint";
+  EXPECT_TRUE(state.at("gvi_remainders").at(1).empty());
+  EXPECT_EQ(state.at("gvi_flights"), nlohmann::json::array({1, 0}));
+
+  const ProgramRun resumed = run_mission("--resume " + out.string() + " --battery-swaps 0 --quiet", dir.path());
+  std::printf("%s", resumed.out.c_str());
+  const nlohmann::json e2 = events_of(out);
+  ASSERT_GT(e2.size(), first_events);
+  std::size_t resumed_at = e2.size();
+  for (std::size_t i = first_events; i < e2.size(); ++i) {
+    if (e2[i].at("kind") == "gvi_resumed" && resumed_at == e2.size()) resumed_at = i;
+    EXPECT_NE(e2[i].at("kind"), "gvi_resume_refused") << e2[i].dump();
+  }
+  ASSERT_LT(resumed_at, e2.size()) << "the resumed run did not fly the rest";
+  EXPECT_EQ(e2[resumed_at].at("compartment"), "A");
+  EXPECT_EQ(e2[resumed_at].at("waypoints").get<std::size_t>(), rest);
+  // A's next flight is that rest, flown whole, and no plan of A comes before it.
+  std::size_t next = resumed_at + 1;
+  while (next < e2.size() && e2[next].at("kind") != "gvi_flown") {
+    EXPECT_NE(e2[next].at("kind"), "gvi_plan") << e2[next].dump();
+    ++next;
+  }
+  ASSERT_LT(next, e2.size());
+  EXPECT_EQ(e2[next].at("compartment"), "A");
+  EXPECT_EQ(e2[next].at("waypoints").get<std::size_t>(), rest);
+  EXPECT_TRUE(e2[next].at("whole").get<bool>()) << e2[next].dump();
+  for (std::size_t i = first_events; i < resumed_at; ++i) EXPECT_NE(e2[i].at("kind"), "gvi_plan") << e2[i].dump();
+  const nlohmann::json r = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_EQ(r.at("collisions"), 0);
+  EXPECT_GE(r.at("compartments_inspected").get<int>(), 1);
+}
+
 TEST(MissionProgram, AResumedSortieEntersFromAnotherHatchAndLandsThere) {
   // The paper's long tanks are split across sorties, "possibly entering from another hatch". The first run (half
   // a pack, no swaps) explores B through the manhole but must leave its inspection for later; the resumed sortie
