@@ -95,6 +95,9 @@ bool get(std::ifstream& in, T& v) {
   return true;
 }
 
+// Guidance's path capacity (GuidanceConfig::max_waypoints' default): a longer rest could not be flown.
+constexpr std::size_t kMaxRestWaypoints = 8192;
+
 // "gvi_flights" and "gvi_remainders" (absent: none flown, none cut). Each remainder is a list of waypoints
 // [x, y, z, yaw, yaw_mode (0 along the path, 1 fixed), max_speed, stop (0/1), dwell, blend_tolerance].
 [[gnu::noinline]] std::string read_gvi_progress(const nlohmann::json& state, std::size_t compartments,
@@ -105,16 +108,20 @@ bool get(std::ifstream& in, T& v) {
   if (const auto it = state.find("gvi_flights"); it != state.end()) {
     if (!it->is_array() || it->size() != compartments) return "gvi_flights: expected one count per compartment";
     for (std::size_t c = 0; c < compartments; ++c) {
-      if (!(*it)[c].is_number_unsigned()) return "gvi_flights: each must be a count >= 0";
-      flights[c] = (*it)[c].get<std::uint32_t>();
+      if (!(*it)[c].is_number_unsigned() || (*it)[c].get<std::uint64_t>() > 0xFFFFFFFFULL) {
+        return "gvi_flights: each must be a count in [0, 4294967295]";
+      }
+      flights[c] = static_cast<std::uint32_t>((*it)[c].get<std::uint64_t>());
     }
   }
   if (const auto it = state.find("gvi_remainders"); it != state.end()) {
     if (!it->is_array() || it->size() != compartments) return "gvi_remainders: expected one path per compartment";
     for (std::size_t c = 0; c < compartments; ++c) {
       const nlohmann::json& path = (*it)[c];
-      if (!path.is_array() || path.size() == 1)
-        return "gvi_remainders[" + std::to_string(c) + "]: expected [] or 2 waypoints or more";
+      if (!path.is_array() || path.size() == 1 || path.size() > kMaxRestWaypoints) {
+        return "gvi_remainders[" + std::to_string(c) + "]: expected [] or 2 to " + std::to_string(kMaxRestWaypoints) +
+               " waypoints";
+      }
       for (const auto& w : path) {
         const std::string where =
             "gvi_remainders[" + std::to_string(c) + "][" + std::to_string(remainders[c].size()) + "]";

@@ -1141,8 +1141,10 @@ mission::Event MissionRunner::inspect() {
   std::uint32_t passes = config_.gvi_passes;
   bool previous_whole = false;  // the last pass's flight completed with no guard stop
   std::uint32_t first_pass = 0;
+  if (!config_.gvi_resume_cut_flights) gvi_remainders_[c].clear();  // a checkpoint's, resumed with it off
   if (!gvi_remainders_[c].empty()) {
     // A flight the battery cut in an earlier sortie: the rest of it first, as this compartment's first pass.
+    if (battery_low()) return mission::Event::kBatteryReserve;
     mission::Path rest = std::move(gvi_remainders_[c]);
     gvi_remainders_[c].clear();
     GviFlight f;
@@ -1258,11 +1260,15 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
   (void)h_.set_guidance(sharp);  // the config it had: valid
   f.guard_stop = path_guard_stops_ != guard_stops;
   const double flown_s = ns_to_seconds(h_.now_ns() - start_ns);
-  // The battery cut it (no contact, no guard stop): the rest of the path, from the start of the leg it was on.
+  // The battery cut it (no contact, no guard stop): the rest of the path, from the start of the leg it was on (at
+  // least its last segment; resume_gvi makes its own rest of a one-waypoint stretch).
   const bool cut = !f.flown && battery_preempted_ && !f.guard_stop && h_.collisions() == 0;
+  f.cut = cut;
   std::size_t rest_from = 0;
   if (cut && config_.gvi_resume_cut_flights && last_route_target_ < path.size()) {
     rest_from = last_route_target_ > 0 ? last_route_target_ - 1 : 0;
+    if (path.size() >= 2) rest_from = std::min(rest_from, path.size() - 2);
+    f.rest_from = rest_from;
     gvi_remainders_[c].assign(path.begin() + static_cast<std::ptrdiff_t>(rest_from), path.end());
   }
   const char* how = f.whole() ? "flown whole" : (cut ? "cut by the battery" : "not flown whole");
@@ -1322,12 +1328,28 @@ bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& fli
   flight = GviFlight{};
   flight.flown = true;
   bool any = false;
+  std::vector<std::array<std::size_t, 2>> unflown;  // stretches not reached or not finished, in order
+  // What is left when the battery stops this sortie: the stretches not flown, then the rest from `from` (at least
+  // one segment). The joins between them are checked like any other segment when it is resumed.
+  const auto keep_from = [&](std::size_t from) {
+    mission::Path left;
+    for (const auto& u : unflown) {
+      left.insert(left.end(), rest.begin() + static_cast<std::ptrdiff_t>(u[0]),
+                  rest.begin() + static_cast<std::ptrdiff_t>(u[1]) + 1);
+    }
+    if (left.empty() && rest.size() - from < 2 && from > 0) --from;
+    left.insert(left.end(), rest.begin() + static_cast<std::ptrdiff_t>(from), rest.end());
+    // Nothing of it flown (cut before its first leg was done): planned afresh as a residual next time, not
+    // resumed the same way again.
+    if (left.size() < 2 || left.size() >= rest.size()) left.clear();
+    gvi_remainders_[c] = std::move(left);
+  };
   for (std::size_t k = 0; k < stretches.size(); ++k) {
     const auto [from, to] = stretches[k];
     const Eigen::Vector3d start = rest[from].position_enu_m;
     if (!fly_to_point(start, config_.transit_timeout_s, "to where the cut GVI flight resumes")) {
       if (battery_preempted_) {
-        gvi_remainders_[c].assign(rest.begin() + static_cast<std::ptrdiff_t>(from), rest.end());  // the next sortie
+        keep_from(from);  // the next sortie
         flight.flown = false;
         return any;
       }
@@ -1335,7 +1357,8 @@ bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& fli
         flight.flown = false;
         return any;
       }
-      flight.skipped = true;  // its viewpoints are left to a residual pass
+      flight.skipped = true;  // its viewpoints are left to one more pass
+      unflown.push_back(stretches[k]);
       continue;
     }
     // fly_to_point may end beside the point (the nearest free one of a small box round it, or within its
@@ -1350,21 +1373,32 @@ bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& fli
          map::segment_collision(h_.map(), here, start, map::any_heading(bare)) == map::CollisionStatus::kFree);
     if (!lead_free) {
       flight.skipped = true;
+      unflown.push_back(stretches[k]);
       continue;
     }
-    const mission::Path stretch(rest.begin() + static_cast<std::ptrdiff_t>(from),
-                                rest.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+    mission::Path stretch(rest.begin() + static_cast<std::ptrdiff_t>(from),
+                          rest.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+    // The robot got here on the graph at a held axis heading, not the heading the plan has at this waypoint (the
+    // viewpoint before's): it stops here and turns to it, so the next leg turns the camera as planned.
+    stretch.front().stop = true;
     const GviFlight f = fly_gvi(c, 0, stretch, std::numeric_limits<double>::quiet_NaN());
     any = true;
     flight.guard_stop = flight.guard_stop || f.guard_stop;
-    if (!f.flown) {
-      // Cut again: fly_gvi kept the stretch's rest; the later stretches follow it.
-      if (!gvi_remainders_[c].empty() && k + 1 < stretches.size()) {
-        gvi_remainders_[c].insert(gvi_remainders_[c].end(),
-                                  rest.begin() + static_cast<std::ptrdiff_t>(stretches[k + 1][0]), rest.end());
-      }
+    if (f.cut) {
+      keep_from(from + f.rest_from);  // the stretch's rest and the later stretches
       flight.flown = false;
+      flight.cut = true;
       return true;
+    }
+    if (!f.flown) {
+      if (h_.collisions() > 0) {
+        flight.flown = false;
+        return true;
+      }
+      // A timeout or a guard stop on the way: the stretch's viewpoints are left to one more pass; the later
+      // stretches are still flown.
+      flight.skipped = true;
+      unflown.push_back(stretches[k]);
     }
   }
   if (!any) return refuse("no free stretch of it could be joined from where the robot got to");

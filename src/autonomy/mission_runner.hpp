@@ -394,9 +394,11 @@ class MissionRunner {
   mission::Event explore();
   mission::Event inspect();
   struct GviFlight {
-    bool flown = false;       ///< completed (fly_route's verdict)
-    bool guard_stop = false;  ///< the path guard stopped it on the way (part of the path unflown)
-    bool skipped = false;     ///< a resumed rest: a stretch of it not reached (its viewpoints unflown)
+    bool flown = false;         ///< completed (fly_route's verdict)
+    bool guard_stop = false;    ///< the path guard stopped it on the way (part of the path unflown)
+    bool skipped = false;       ///< a resumed rest: a stretch of it not reached (its viewpoints unflown)
+    bool cut = false;           ///< the battery stopped it (no contact, no guard stop)
+    std::size_t rest_from = 0;  ///< with cut: the path's waypoint the rest starts at (the leg it was on)
     [[nodiscard]] bool whole() const { return flown && !guard_stop && !skipped; }
   };
   /// Flies one GVI path of compartment c with the GVI guidance (corner arcs), logs it (gvi_flown) and, when the

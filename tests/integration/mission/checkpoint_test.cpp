@@ -193,6 +193,7 @@ TEST(MissionCheckpoint, NumbersTheMissionCannotResumeWithAreRefusedNamingTheFiel
       {[](nlohmann::json& j) { j["passages"][1]["to"] = 2; }, "passages[1]: from and to"},
       {[](nlohmann::json& j) { j["gvi_flights"].erase(3); }, "gvi_flights"},
       {[](nlohmann::json& j) { j["gvi_flights"][0] = -1; }, "gvi_flights"},
+      {[](nlohmann::json& j) { j["gvi_flights"][0] = 4294967296ULL; }, "gvi_flights"},
       {[](nlohmann::json& j) { j["gvi_remainders"].erase(0); }, "gvi_remainders"},
       {[](nlohmann::json& j) { j["gvi_remainders"][1].erase(1); }, "gvi_remainders[1]"},
       {[](nlohmann::json& j) { j["gvi_remainders"][1][0][4] = 2; }, "gvi_remainders[1][0]"},
