@@ -169,14 +169,21 @@ TEST(MissionSitl, TheFirstLookInsideACompartmentFliesVeEvenWhereItLooksExplored)
   EXPECT_NE(first_explored(not_looked).find("\"iterations\":0,"), std::string::npos) << first_explored(not_looked);
 }
 
+/// Six battery swaps allowed, a GVI flight the battery cannot finish deferred by `defer_factor` (0: the battery
+/// cuts it), for two_rooms on a small pack.
+MissionConfig small_pack_config(double defer_factor) {
+  MissionConfig config;
+  config.max_battery_swaps = 6;
+  config.gvi_defer_model_factor = defer_factor;
+  return config;
+}
+
 TEST(MissionSitl, TwoCompartmentsThroughADetectedManholeAcrossBatterySortiesAndHome) {
   sim::Scenario s = load("two_rooms.yaml");
   // A pack of half the RMF-Owl's: about 4 minutes of flight above its 20 % reserve, less than the mission
   // needs, so a sortie ends at home on the battery, the pack is swapped and the next one finishes the job.
   s.battery.capacity_mah = 2500;
-  MissionConfig config;
-  config.max_battery_swaps = 6;
-  config.gvi_defer_model_factor = 0.0;  // the battery cuts the flight it is in (a test below defers it instead)
+  const MissionConfig config = small_pack_config(0.0);  // the battery cuts the flight it is in (a test below defers)
   const Flown f = fly(s, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 2U);
@@ -217,9 +224,7 @@ TEST(MissionSitl, AGviFlightTheBatteryCutIsResumedByTheNextSortieWhereItWasCut) 
   // Without resumption the next sortie plans B again, as a residual of what the cut flight saw.
   sim::Scenario s = load("two_rooms.yaml");
   s.battery.capacity_mah = 2500;
-  MissionConfig config;
-  config.max_battery_swaps = 6;
-  config.gvi_defer_model_factor = 0.0;
+  MissionConfig config = small_pack_config(0.0);
   const Flown resumed = fly(s, config);
   config.gvi_resume_cut_flights = false;
   const Flown replanned = fly(s, config);
@@ -272,9 +277,7 @@ TEST(MissionSitl, ACutGviFlightsRestNoLongerFreeIsFlownInItsFreeStretchesAndRoun
   // the global graph: no waypoint of it is lost, and no residual plan follows.
   sim::Scenario s = load("two_rooms.yaml");
   s.battery.capacity_mah = 2500;
-  MissionConfig config;
-  config.max_battery_swaps = 6;
-  config.gvi_defer_model_factor = 0.0;
+  const MissionConfig config = small_pack_config(0.0);
   std::size_t rest_size = 0;
   std::size_t blocked_segment = 0;
   const auto obstacle = [&](MissionRunner& r, sitl::Harness& h, Collect& events) {
@@ -321,9 +324,7 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
   // home (gvi_deferred, no battery_reserve cut), and the second sortie inspects B in one flight.
   sim::Scenario s = load("two_rooms.yaml");
   s.battery.capacity_mah = 2500;
-  MissionConfig config;
-  config.max_battery_swaps = 6;
-  config.gvi_defer_model_factor = 1.3;
+  const MissionConfig config = small_pack_config(1.3);
   const Flown f = fly(s, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 2U);
