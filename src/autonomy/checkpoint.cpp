@@ -1,5 +1,6 @@
 #include "autonomy/checkpoint.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -123,11 +124,12 @@ constexpr std::size_t kMaxRestWaypoints = 8192;
                " waypoints";
       }
       for (const auto& w : path) {
-        const std::string where =
-            "gvi_remainders[" + std::to_string(c) + "][" + std::to_string(remainders[c].size()) + "]";
-        if (!w.is_array() || w.size() != 9) return where + ": expected 9 numbers";
-        for (const auto& v : w) {
-          if (!v.is_number()) return where + ": expected 9 numbers";
+        const auto where = [&] {
+          return "gvi_remainders[" + std::to_string(c) + "][" + std::to_string(remainders[c].size()) + "]";
+        };
+        if (!w.is_array() || w.size() != 9 ||
+            !std::all_of(w.begin(), w.end(), [](const auto& v) { return v.is_number(); })) {
+          return where() + ": expected 9 numbers";
         }
         mission::Waypoint p;
         p.position_enu_m = Eigen::Vector3d(w[0].get<double>(), w[1].get<double>(), w[2].get<double>());
@@ -137,11 +139,11 @@ constexpr std::size_t kMaxRestWaypoints = 8192;
         const double stop = w[6].get<double>();
         p.dwell_s = w[7].get<double>();
         p.blend_tolerance_m = w[8].get<double>();
+        const auto finite_non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
         if (!p.position_enu_m.allFinite() || !std::isfinite(p.yaw_rad) || (mode != 0.0 && mode != 1.0) ||
-            (stop != 0.0 && stop != 1.0) || !(p.max_speed_mps >= 0.0) || !std::isfinite(p.max_speed_mps) ||
-            !(p.dwell_s >= 0.0) || !std::isfinite(p.dwell_s) || !(p.blend_tolerance_m >= 0.0) ||
-            !std::isfinite(p.blend_tolerance_m)) {
-          return where +
+            (stop != 0.0 && stop != 1.0) || !finite_non_negative(p.max_speed_mps) || !finite_non_negative(p.dwell_s) ||
+            !finite_non_negative(p.blend_tolerance_m)) {
+          return where() +
                  ": needs a finite position and yaw, a yaw mode and stop flag of 0 or 1, and a speed, dwell "
                  "and blend tolerance that are finite and >= 0";
         }

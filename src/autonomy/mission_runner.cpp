@@ -1262,27 +1262,24 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
   const double flown_s = ns_to_seconds(h_.now_ns() - start_ns);
   // The battery cut it (no contact, no guard stop): the rest of the path, from the start of the leg it was on (at
   // least its last segment; resume_gvi makes its own rest of a one-waypoint stretch).
-  const bool cut = !f.flown && battery_preempted_ && !f.guard_stop && h_.collisions() == 0;
-  f.cut = cut;
-  std::size_t rest_from = 0;
-  if (cut && config_.gvi_resume_cut_flights && last_route_target_ < path.size()) {
-    rest_from = last_route_target_ > 0 ? last_route_target_ - 1 : 0;
-    if (path.size() >= 2) rest_from = std::min(rest_from, path.size() - 2);
-    f.rest_from = rest_from;
-    gvi_remainders_[c].assign(path.begin() + static_cast<std::ptrdiff_t>(rest_from), path.end());
+  f.cut = !f.flown && battery_preempted_ && !f.guard_stop && h_.collisions() == 0;
+  if (f.cut && config_.gvi_resume_cut_flights && last_route_target_ < path.size()) {
+    f.rest_from = last_route_target_ > 0 ? last_route_target_ - 1 : 0;
+    if (path.size() >= 2) f.rest_from = std::min(f.rest_from, path.size() - 2);
+    gvi_remainders_[c].assign(path.begin() + static_cast<std::ptrdiff_t>(f.rest_from), path.end());
   }
-  const char* how = f.whole() ? "flown whole" : (cut ? "cut by the battery" : "not flown whole");
+  const char* how = f.whole() ? "flown whole" : (f.cut ? "cut by the battery" : "not flown whole");
   std::string detail = fmt("%s pass %u: %s in %.1f s", ids_[c].c_str(), pass + 1, how, flown_s);
   if (std::isfinite(model_s)) detail += fmt(", modelled %.1f s", model_s);
   if (!gvi_remainders_[c].empty()) {
-    detail += fmt("; the next sortie resumes it at waypoint %zu of %zu", rest_from, path.size());
+    detail += fmt("; the next sortie resumes it at waypoint %zu of %zu", f.rest_from, path.size());
   }
   std::string json =
       fmt("\"compartment\":\"%s\",\"pass\":%u,\"whole\":%s,\"cut\":%s,\"flown_s\":%.2f,"
           "\"waypoints\":%zu",
-          ids_[c].c_str(), pass + 1, f.whole() ? "true" : "false", cut ? "true" : "false", flown_s, path.size());
+          ids_[c].c_str(), pass + 1, f.whole() ? "true" : "false", f.cut ? "true" : "false", flown_s, path.size());
   if (std::isfinite(model_s)) json += fmt(",\"model_s\":%.2f", model_s);
-  if (!gvi_remainders_[c].empty()) json += fmt(",\"resume_from\":%zu", rest_from);
+  if (!gvi_remainders_[c].empty()) json += fmt(",\"resume_from\":%zu", f.rest_from);
   emit("gvi_flown", detail, json);
   return f;
 }

@@ -396,7 +396,7 @@ class MissionRunner {
   struct GviFlight {
     bool flown = false;         ///< completed (fly_route's verdict)
     bool guard_stop = false;    ///< the path guard stopped it on the way (part of the path unflown)
-    bool skipped = false;       ///< a resumed rest: a stretch of it not reached (its viewpoints unflown)
+    bool skipped = false;       ///< a resumed rest: a stretch of it not reached or not finished (left to a pass)
     bool cut = false;           ///< the battery stopped it (no contact, no guard stop)
     std::size_t rest_from = 0;  ///< with cut: the path's waypoint the rest starts at (the leg it was on)
     [[nodiscard]] bool whole() const { return flown && !guard_stop && !skipped; }
