@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -243,6 +244,23 @@ void PathFollower::hold(const Eigen::Vector3d& position_enu_m, double yaw_rad) {
   v_mps_ = 0.0;
   yaw_rad_ = yaw_rad;
   finished_ = true;
+}
+
+double PathFollower::reference_time_s(std::span<const Waypoint> path, TimeNs tick_ns, TimeNs limit_ns) {
+  if (path.empty()) return 0.0;
+  if (!(tick_ns > 0)) return std::numeric_limits<double>::quiet_NaN();
+  Pose at = Pose::from_position_yaw(path.front().position_enu_m, path.front().yaw_rad);
+  if (!set_path(path, at).ok()) return std::numeric_limits<double>::quiet_NaN();
+  last_ns_ = -1;
+  TimeNs t_ns = 0;
+  while (!finished_ && t_ns < limit_ns) {
+    const GuidanceSetpoint sp = update(t_ns, at);
+    at = Pose::from_position_yaw(sp.position_enu_m, sp.yaw_rad);
+    t_ns += tick_ns;
+  }
+  hold(at.position, at.yaw_rad());
+  last_ns_ = -1;
+  return ns_to_seconds(std::min(t_ns, limit_ns));
 }
 
 Eigen::Vector3d PathFollower::point_at(double s_m) const {

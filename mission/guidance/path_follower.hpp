@@ -125,6 +125,13 @@ class PathFollower {
   /// One control step. `now_ns` must not go backwards.
   GuidanceSetpoint update(TimeNs now_ns, const Pose& vehicle_pose_enu);
 
+  /// Guidance's own time to fly `path` (s), for a prediction: the reference run from rest at the path's first
+  /// waypoint, stepped every `tick_ns`, with an ideal vehicle that is always at the reference and its yaw
+  /// setpoint — the speed profile, the corners' arcs, the stops and their turns, without the vehicle's lag.
+  /// At most `limit_ns` (then that); NaN when set_path refuses the path. Uses this follower's storage (no
+  /// allocation) and leaves it holding the path's end: a follower kept for predictions, not the one flying.
+  [[nodiscard]] double reference_time_s(std::span<const Waypoint> path, TimeNs tick_ns, TimeNs limit_ns);
+
   /// True once the last waypoint is reached (position, yaw if fixed, dwell done).
   [[nodiscard]] bool finished() const { return finished_; }
   /// Index of the waypoint the reference is heading to.

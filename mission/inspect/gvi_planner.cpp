@@ -121,6 +121,7 @@ Status validate(const GviConfig& c) {
     return bad("max_extension_samples", ">= 0", static_cast<double>(c.max_extension_samples));
   }
   if (c.relocate_passes < 0) return bad("relocate_passes", ">= 0", c.relocate_passes);
+  if (c.cover_merge_passes < 0) return bad("cover_merge_passes", ">= 0", c.cover_merge_passes);
   if (c.relocate_passes > 0 && c.prune_seen_from_path) {
     // The pruning counted on what the legs see; relocated visits fly other legs.
     return Status(Error{"gvi.relocate_passes must be 0 with prune_seen_from_path"});
@@ -1200,6 +1201,7 @@ Result<GviPlanner> GviPlanner::create(const map::GridGeometry& grid, const Eigen
   const std::size_t per_voxel = config.gains_by_face ? map::VoxelMap::kFaces : 1;
   planner.gain_scratch_ = GainScratch(grid.voxel_count() * per_voxel, camera_rays,
                                       box_voxel_capacity(box_size, grid.resolution_m()) * per_voxel);
+  planner.reference_.emplace(config.order_guidance);
   return planner;
 }
 
@@ -1372,7 +1374,10 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   compute_visual_gains(map, rays, vc, gain_box(prior, config_), viewpoints_, reachable_, config_, gain_scratch_, gains_,
                        &element_voxels_, runner_);
   lap(GviStage::kGains);
-  const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
+  CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
+  if (config_.cover_merge_passes > 0 && cover.selected.size() > 1) {
+    stats.cover_merge = improve_cover(gains_, config_.cover_merge_max_loss, config_.cover_merge_passes, cover);
+  }
   lap(GviStage::kCover);
   stats.coverable_voxels = cover.coverable;
   stats.covered_voxels = cover.covered;
@@ -1477,6 +1482,12 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
     plan.visit_viewpoints.push_back(plan.order.node_viewpoints[static_cast<std::size_t>(plan.order.order[t])]);
   }
   stats.path_m = path_length_m(plan.path);
+  if (!plan.path.empty()) {
+    // Guidance's 50 Hz tick; a flight longer than the limit is not one a battery carries.
+    constexpr TimeNs kTickNs = kNsPerS / 50;
+    constexpr TimeNs kLimitNs = 3600 * kNsPerS;
+    stats.reference_flight_s = reference_->reference_time_s(plan.path, kTickNs, kLimitNs);
+  }
   return plan;
 }
 

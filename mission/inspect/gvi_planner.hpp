@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -120,6 +121,10 @@ struct GviConfig {
   map::SeenRule gain_seen_rule = map::SeenRule::kOwnMark;
   // ── lines 5–10: greedy cover ──
   std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
+  /// ≥ 0: sweeps of improve_cover after the greedy (0 = off): a viewpoint the others see all of is dropped, and two
+  /// whose own shares one other viewpoint holds (but for cover_merge_max_loss of them) are replaced by it.
+  std::int32_t cover_merge_passes = 0;
+  std::uint32_t cover_merge_max_loss = 0;  ///< elements a merge may leave unseen (0: the cover's exactly)
   // ── line 12: ordering ──
   /// ≥ 0: yaw rate the plan counts on (rad/s). > 0: the TSP orders by flight time, the cost of a pair being
   /// max(d / nominal_speed, |Δyaw| / yaw_rate) (the vehicle turns while it flies), and each leg's speed is
@@ -420,7 +425,13 @@ struct GviStats {
   std::uint32_t path_samples = 0;      ///< camera poses sampled along the legs for it
   std::uint32_t arcs_widened = 0;      ///< corners given corner_arc_tolerance_m (or half of it)
   RelocationStats relocation;          ///< relocate_passes' swaps and drops
+  CoverImproveStats cover_merge;       ///< cover_merge_passes' drops and merges
   double path_m = 0.0;                 ///< length of the returned path
+  /// Guidance's own time to fly the returned path (s; PathFollower::reference_time_s with order_guidance): the
+  /// flight's prediction. The tour model (VisitOrder::flight_model_s) takes each viewpoint as a point its corner
+  /// speed is passed at; guidance holds that speed over the corner's whole arc and turns at the path's other
+  /// vertices too (sim18 K1: model 110.8 s, this 133.5 s, flown 130.9 s). 0 for an empty path.
+  double reference_flight_s = 0.0;
   /// Time per stage by the clock given to GviPlanner::set_clock (all 0 without one).
   std::array<TimeNs, static_cast<std::size_t>(GviStage::kCount)> stage_ns{};
 };
@@ -483,6 +494,7 @@ class GviPlanner {
   CoverSets gains_;
   std::vector<map::VoxelIndex> element_voxels_;
   std::vector<ShortestPaths> trees_;
+  std::optional<PathFollower> reference_;  // order_guidance, for GviStats::reference_flight_s
   std::function<TimeNs()> now_ns_;
   map::TaskRunner* runner_ = nullptr;
 };

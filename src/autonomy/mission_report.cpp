@@ -124,6 +124,11 @@ Status write_report_json(const std::filesystem::path& file, const MissionReport&
   out << "  \"landing_battery_min\": " << number_or_null(r.min_landing_battery_fraction, "%.4f") << ",\n";
   out << fmt("  \"homing_flights_measured\": %u,\n", r.homing_flights_measured);
   out << "  \"homing_max_overrun_s\": " << number_or_null(r.homing_max_overrun_s, "%.1f") << ",\n";
+  out << fmt(
+      "  \"gvi_flights\": {\"flown\": %u, \"whole\": %u, \"cut\": %u, \"resumed\": %u, \"deferred\": %u, "
+      "\"residuals_skipped\": %u, \"predicted\": %u, \"max_over_prediction_s\": ",
+      r.gvi.flown, r.gvi.whole, r.gvi.cut, r.gvi.resumed, r.gvi.deferred, r.gvi.residuals_skipped, r.gvi.predicted);
+  out << number_or_null(r.gvi.max_over_prediction_s, "%.2f") << "},\n";
   out << fmt("  \"collisions\": %zu,\n  \"min_clearance_m\": %.3f,\n", r.collisions, r.min_clearance_m);
   {
     const sim::ClosestApproach& c = r.closest;
@@ -271,6 +276,25 @@ Status write_report_md(const std::filesystem::path& file, const MissionReport& r
       out << (r.homing_max_overrun_s >= 0.0
                   ? fmt("the longest %.1f s over its estimate", r.homing_max_overrun_s)
                   : fmt("every one shorter than its estimate, by %.1f s at the least", -r.homing_max_overrun_s));
+    }
+    out << " |\n";
+  }
+  if (r.gvi.flown > 0 || r.gvi.deferred > 0) {
+    const GviFlightTally& g = r.gvi;
+    out << fmt(
+        "| GVI flights | %u flown (%u whole, %u cut by the battery, %u rests resumed), %u deferred to the next "
+        "sortie, %u residual passes skipped",
+        g.flown, g.whole, g.cut, g.resumed, g.deferred, g.residuals_skipped);
+    if (g.predicted > 0 && std::isfinite(g.max_over_prediction_s)) {
+      const double over_s = g.max_over_prediction_s;
+      out << fmt("; of %u predicted, ", g.predicted);
+      if (over_s >= 0.05) {
+        out << fmt("the longest %.1f s over its prediction", over_s);
+      } else if (over_s <= -0.05) {
+        out << fmt("every one shorter than its prediction, by %.1f s at the least", -over_s);
+      } else {
+        out << "the longest within 0.05 s of its prediction";
+      }
     }
     out << " |\n";
   }

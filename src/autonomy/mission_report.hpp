@@ -44,6 +44,7 @@ struct MissionReport {
   double min_landing_battery_fraction = 0.0;  ///< NaN: no landing at home in this run
   std::uint32_t homing_flights_measured = 0;  ///< flights home the battery started (this run)
   double homing_max_overrun_s = 0.0;          ///< the longest over its estimate (s, < 0 = all shorter; NaN: none)
+  GviFlightTally gvi;                         ///< the GVI flights: cut, resumed, deferred, against their prediction
   std::size_t collisions = 0;
   double min_clearance_m = 0.0;
   /// Where and when min_clearance_m happened (this run's simulator) and the mode the robot was in then.

@@ -1009,16 +1009,18 @@ void MissionRunner::note_homing_estimate(double time_home_s) {
 }
 
 bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan) {
-  if (!(config_.gvi_defer_model_factor > 0.0) || inspected_this_sortie_ == 0 || !(plan.order.flight_model_s > 0.0)) {
+  const double predicted_s = plan.stats.reference_flight_s;
+  if (!(config_.gvi_defer_factor > 0.0) || inspected_this_sortie_ == 0 || !(predicted_s > 0.0)) {
     return false;  // off, or this sortie has nothing else to show for itself: fly what it can
   }
-  const double flight_s = config_.gvi_defer_model_factor * plan.order.flight_model_s;
+  const double flight_s = config_.gvi_defer_factor * predicted_s;
   const Homing e = homing_estimate();
   // After the whole flight the robot is still in this compartment: the way home from here.
   const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
   if (!d.return_now) return false;
   battery_preempted_ = true;
   note_homing_estimate(d.time_home_s);
+  ++gvi_tally_.deferred;
   emit("gvi_deferred",
        fmt("%s: its GVI flight (≈ %.0f s) and the way home (%.0f s) do not fit the %.0f s usable: inspected whole "
            "on the next sortie",
@@ -1029,13 +1031,15 @@ bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan
 }
 
 bool MissionRunner::skip_residual(std::size_t c, std::uint32_t pass, const mission::GviPlan& plan) {
-  if (!(config_.gvi_defer_model_factor > 0.0) || !(plan.order.flight_model_s > 0.0)) return false;
-  const double flight_s = config_.gvi_defer_model_factor * plan.order.flight_model_s;
+  const double predicted_s = plan.stats.reference_flight_s;
+  if (!(config_.gvi_defer_factor > 0.0) || !(predicted_s > 0.0)) return false;
+  const double flight_s = config_.gvi_defer_factor * predicted_s;
   const Homing e = homing_estimate();
   const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
   if (!d.return_now) return false;
   // The compartment has had its whole plan flown: a residual the battery would cut would send it back to
   // unvisited and the next sortie would plan it again. It stays inspected; the battery check goes on as before.
+  ++gvi_tally_.residuals_skipped;
   emit("gvi_residual_skipped",
        fmt("%s pass %u: its flight (≈ %.0f s) and the way home (%.0f s) do not fit the %.0f s usable: not flown",
            ids_[c].c_str(), pass + 1, flight_s, d.time_home_s, e.usable_s),
@@ -1229,7 +1233,7 @@ mission::Event MissionRunner::inspect() {
     // flown as before, and a battery cut sends the compartment back to the next sortie.
     if (pass > 0 && previous_whole && skip_residual(c, pass, plan.value())) break;
     any = true;
-    const GviFlight f = fly_gvi(c, pass, plan->path, plan->order.flight_model_s);
+    const GviFlight f = fly_gvi(c, pass, plan->path, plan->order.flight_model_s, s.reference_flight_s);
     const bool flown = f.flown;
     previous_whole = f.whole();
     if (f.guard_stop && passes < config_.gvi_passes + 2) ++passes;
@@ -1246,7 +1250,7 @@ mission::Event MissionRunner::inspect() {
 }
 
 MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pass, const mission::Path& path,
-                                                double model_s) {
+                                                double model_s, double reference_s) {
   // Corner arcs for this flight only; every other flight keeps the sharp corners its planner checked.
   const mission::GuidanceConfig sharp = h_.guidance();
   const mission::GuidanceConfig arcs = gvi_guidance(sharp, config_);
@@ -1268,9 +1272,19 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
     if (path.size() >= 2) f.rest_from = std::min(f.rest_from, path.size() - 2);
     gvi_remainders_[c].assign(path.begin() + static_cast<std::ptrdiff_t>(f.rest_from), path.end());
   }
+  ++gvi_tally_.flown;
+  if (f.whole()) ++gvi_tally_.whole;
+  if (f.cut) ++gvi_tally_.cut;
+  if (f.whole() && std::isfinite(reference_s) && reference_s > 0.0) {
+    ++gvi_tally_.predicted;
+    const double over_s = flown_s - reference_s;
+    gvi_tally_.max_over_prediction_s =
+        std::isnan(gvi_tally_.max_over_prediction_s) ? over_s : std::max(gvi_tally_.max_over_prediction_s, over_s);
+  }
   const char* how = f.whole() ? "flown whole" : (f.cut ? "cut by the battery" : "not flown whole");
   std::string detail = fmt("%s pass %u: %s in %.1f s", ids_[c].c_str(), pass + 1, how, flown_s);
   if (std::isfinite(model_s)) detail += fmt(", modelled %.1f s", model_s);
+  if (std::isfinite(reference_s) && reference_s > 0.0) detail += fmt(", guidance's own %.1f s", reference_s);
   if (!gvi_remainders_[c].empty()) {
     detail += fmt("; the next sortie resumes it at waypoint %zu of %zu", f.rest_from, path.size());
   }
@@ -1279,6 +1293,7 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
           "\"waypoints\":%zu",
           ids_[c].c_str(), pass + 1, f.whole() ? "true" : "false", f.cut ? "true" : "false", flown_s, path.size());
   if (std::isfinite(model_s)) json += fmt(",\"model_s\":%.2f", model_s);
+  if (std::isfinite(reference_s) && reference_s > 0.0) json += fmt(",\"reference_s\":%.2f", reference_s);
   if (!gvi_remainders_[c].empty()) json += fmt(",\"resume_from\":%zu", f.rest_from);
   emit("gvi_flown", detail, json);
   return f;
@@ -1316,6 +1331,7 @@ bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& fli
   if (blocked == rest.size() - 1) {
     return refuse(fmt("none of its %zu segments is free on the map now", rest.size() - 1));
   }
+  ++gvi_tally_.resumed;
   emit("gvi_resumed",
        fmt("%s: the GVI flight the battery cut, resumed: %zu waypoints, %.1f m, in %zu stretch(es) (%zu segment(s) "
            "no longer free, flown round)",
@@ -1378,7 +1394,8 @@ bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& fli
     // The robot got here on the graph at a held axis heading, not the heading the plan has at this waypoint (the
     // viewpoint before's): it stops here and turns to it, so the next leg turns the camera as planned.
     stretch.front().stop = true;
-    const GviFlight f = fly_gvi(c, 0, stretch, std::numeric_limits<double>::quiet_NaN());
+    const GviFlight f =
+        fly_gvi(c, 0, stretch, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN());
     any = true;
     flight.guard_stop = flight.guard_stop || f.guard_stop;
     if (f.cut) {
@@ -1990,6 +2007,7 @@ MissionOutcome MissionRunner::run() {
   out.min_landing_battery_fraction = min_landing_fraction_;
   out.homing_flights_measured = homing_flights_measured_;
   out.homing_max_overrun_s = homing_max_overrun_s_;
+  out.gvi = gvi_tally_;
   out.mission_time_ns = mission_time_ns();
   out.passages = passages_;
   out.compartment_seconds = compartment_seconds_;

@@ -145,13 +145,16 @@ struct MissionConfig {
   /// by k where an arc begins), which the vehicle overshoots. With true the GVI flights run half as far beside
   /// their paths (docs/planning.md, "Arc speed in space"); adopted in session 10 with arcs on VE's corners too.
   bool gvi_arc_speed_in_space = true;
-  /// > 0: a compartment's GVI flight is not started when its modelled flight (GviPlan's order.flight_model_s;
-  /// the simulated flight is ≈ 1.28× it, sim18 K1) × this and then the way home do not fit the battery, and this
-  /// sortie has inspected a compartment already: the robot flies home (event gvi_deferred) and the next sortie
-  /// inspects the compartment whole, instead of a partial flight now and a residual plan later that together
-  /// fly longer than one whole plan. 0 = off (the battery cuts the flight when it must). Measured (session 8):
-  /// sim18 3925.1 → 3679.8 s at 0.05 m, 3888.5 → 3707.5 s at 0.1 m (7 flights deferred), coverage ±0.1 point.
-  double gvi_defer_model_factor = 1.3;
+  /// > 0: a compartment's GVI flight is not started when its predicted flight (GviStats::reference_flight_s,
+  /// guidance's own time for the path: sim18's flights took 0.98–1.00× it) × this and then the way home do not fit
+  /// the battery, and this sortie has inspected a compartment already: the robot flies home (event gvi_deferred)
+  /// and the next sortie inspects the compartment whole, instead of a partial flight now and a residual plan later
+  /// that together fly longer than one whole plan. 0 = off (the battery cuts the flight when it must). Measured
+  /// (session 8, on the tour model × 1.3 then): sim18 3925.1 → 3679.8 s at 0.05 m, 3888.5 → 3707.5 s at 0.1 m
+  /// (7 flights deferred), coverage ±0.1 point. Until session 23 the tour model (VisitOrder::flight_model_s) × 1.3:
+  /// the flights took 1.16–1.23× that model, more where a path turns more (docs/planning.md, "What a GVI flight's
+  /// time is").
+  double gvi_defer_factor = 1.1;
 
   mission::GlobalGraphConfig global;
   /// true: the global graph's routes (transit, the way home, back into a compartment, through a large opening, to
@@ -310,6 +313,21 @@ struct Passage {
   double flown_s = 0.0;
 };
 
+/// What a run's GVI flights came to (events gvi_flown, gvi_resumed, gvi_deferred, gvi_residual_skipped).
+struct GviFlightTally {
+  std::uint32_t flown = 0;              ///< GVI flights started (each stretch of a resumed rest counts)
+  std::uint32_t whole = 0;              ///< ... that flew their whole path
+  std::uint32_t cut = 0;                ///< ... that the battery cut
+  std::uint32_t resumed = 0;            ///< rests of cut flights taken up by a later sortie
+  std::uint32_t deferred = 0;           ///< first flights not started for the battery (the next sortie flew them)
+  std::uint32_t residuals_skipped = 0;  ///< residual passes not flown for the battery
+  /// Of the whole flights with a prediction (GviStats::reference_flight_s): how many, and the largest amount by
+  /// which one took longer than predicted (s; < 0: every one was shorter; NaN: none). The deferral's margin
+  /// (gvi_defer_factor) is there for this.
+  std::uint32_t predicted = 0;
+  double max_over_prediction_s = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct MissionOutcome {
   bool completed = false;  ///< every compartment inspected (or given up as unreachable) and landed at home
   std::string reason;      ///< why it ended
@@ -333,6 +351,7 @@ struct MissionOutcome {
   /// homing margin is there for: above it the robot would have landed under its reserve.
   std::uint32_t homing_flights_measured = 0;
   double homing_max_overrun_s = std::numeric_limits<double>::quiet_NaN();
+  GviFlightTally gvi;  ///< this run's GVI flights: cut, resumed, deferred, and against their prediction
   std::vector<std::string> compartment_ids;
   std::vector<mission::CompartmentState> compartment_states;
   std::vector<Passage> passages;
@@ -403,8 +422,9 @@ class MissionRunner {
   };
   /// Flies one GVI path of compartment c with the GVI guidance (corner arcs), logs it (gvi_flown) and, when the
   /// battery cut it, keeps the rest for the next sortie (gvi_resume_cut_flights). model_s: the plan's modelled
-  /// flight (NaN: none, a resumed rest).
-  GviFlight fly_gvi(std::size_t c, std::uint32_t pass, const mission::Path& path, double model_s);
+  /// flight and reference_s guidance's own time for the path (GviStats::reference_flight_s; NaN: none, a resumed
+  /// rest).
+  GviFlight fly_gvi(std::size_t c, std::uint32_t pass, const mission::Path& path, double model_s, double reference_s);
   /// The rest of compartment c's cut GVI flight, flown first when the next sortie inspects it, in the stretches
   /// still free for the planner's box (a segment that is not is flown round on the global graph): true when some
   /// of it was flown (`flight`: whole, cut again, or with stretches not reached); false when none could be (none
@@ -489,7 +509,7 @@ class MissionRunner {
   [[nodiscard]] Homing homing_estimate();  // not const: passage_between hands out a mutable iterator
   bool battery_low();
   /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
-  /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_model_factor).
+  /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_factor).
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
   /// Before a later GVI pass (`pass` ≥ 1) after a flight that completed its plan: true (event gvi_residual_skipped)
   /// when its flight, modelled as for defer_inspection, would not leave the way home; the compartment then counts
@@ -577,6 +597,7 @@ class MissionRunner {
   TimeNs homing_estimate_ns_ = 0;
   double min_landing_fraction_ = std::numeric_limits<double>::quiet_NaN();
   std::uint32_t homing_flights_measured_ = 0;
+  GviFlightTally gvi_tally_;
   double homing_max_overrun_s_ = std::numeric_limits<double>::quiet_NaN();
   std::optional<mission::OpeningCandidate> chosen_opening_;
   Eigen::Vector3d last_window_ = Eigen::Vector3d::Zero();  ///< centre of route_through_window's window

@@ -364,6 +364,7 @@ int main(int argc, char** argv) {
   report.min_landing_battery_fraction = outcome.min_landing_battery_fraction;
   report.homing_flights_measured = outcome.homing_flights_measured;
   report.homing_max_overrun_s = outcome.homing_max_overrun_s;
+  report.gvi = outcome.gvi;
   report.collisions = h.collisions();
   report.min_clearance_m = h.simulator().min_clearance_m();
   report.closest = h.simulator().closest_approach();

@@ -174,7 +174,7 @@ TEST(MissionSitl, TheFirstLookInsideACompartmentFliesVeEvenWhereItLooksExplored)
 MissionConfig small_pack_config(double defer_factor) {
   MissionConfig config;
   config.max_battery_swaps = 6;
-  config.gvi_defer_model_factor = defer_factor;
+  config.gvi_defer_factor = defer_factor;
   return config;
 }
 
@@ -246,6 +246,11 @@ TEST(MissionSitl, AGviFlightTheBatteryCutIsResumedByTheNextSortieWhereItWasCut) 
   EXPECT_LT(from, waypoints - 1.0) << cut;
   EXPECT_EQ(resumed.events.count("gvi_resumed"), 1U);
   EXPECT_EQ(resumed.events.count("gvi_resume_refused"), 0U);
+  // The outcome's tally (report.json's gvi_flights) counts the same: A whole, B cut, B's rest resumed whole.
+  EXPECT_EQ(resumed.outcome.gvi.flown, 3U);
+  EXPECT_EQ(resumed.outcome.gvi.cut, 1U);
+  EXPECT_EQ(resumed.outcome.gvi.resumed, 1U);
+  EXPECT_EQ(resumed.outcome.gvi.whole, 2U);
   const std::string& rest = resumed.events.gvi_flights[2];
   EXPECT_NE(rest.find("\"whole\":true"), std::string::npos) << rest;
   EXPECT_EQ(json_number(rest, "waypoints"), waypoints - from) << rest;
@@ -320,11 +325,11 @@ TEST(MissionSitl, ACutGviFlightsRestNoLongerFreeIsFlownInItsFreeStretchesAndRoun
 
 TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
   // The small pack of the test above: the first sortie inspects A, goes through the manhole and explores B, and
-  // B's GVI flight would not leave the way home. With gvi_defer_model_factor the robot does not start it: it flies
+  // B's GVI flight would not leave the way home. With gvi_defer_factor the robot does not start it: it flies
   // home (gvi_deferred, no battery_reserve cut), and the second sortie inspects B in one flight.
   sim::Scenario s = load("two_rooms.yaml");
   s.battery.capacity_mah = 2500;
-  const MissionConfig config = small_pack_config(1.3);
+  const MissionConfig config = small_pack_config(MissionConfig{}.gvi_defer_factor);
   const Flown f = fly(s, config);
   EXPECT_TRUE(f.outcome.completed) << f.outcome.reason;
   EXPECT_EQ(f.outcome.compartments_inspected, 2U);
@@ -332,6 +337,8 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
   EXPECT_EQ(f.collisions, 0U);
   EXPECT_GE(f.outcome.sorties, 2U);
   ASSERT_EQ(f.events.count("gvi_deferred"), 1U);
+  EXPECT_EQ(f.outcome.gvi.deferred, 1U);
+  EXPECT_EQ(f.outcome.gvi.cut, 0U);
   const auto& k = f.events.kinds;
   const auto deferred = std::find(k.begin(), k.end(), "gvi_deferred");
   // The deferring sortie ends at home; the next inspects the compartment without the battery cutting it.
@@ -353,7 +360,7 @@ TEST(MissionSitl, AnInspectionTheBatteryCannotFinishWaitsForTheNextSortie) {
 TEST(MissionSitl, AResidualPassTheBatteryCannotFinishIsSkippedAndTheCompartmentStaysInspected) {
   // Two passes per compartment and a 3300 mAh pack: A is flown in two passes; B's whole plan fits the battery, its
   // residual pass does not (gvi_residual_skipped). B counts as inspected, and the robot flies home with the
-  // reserve intact: 1 sortie, 267.1 s. Without the rule (gvi_defer_model_factor 0, measured) the battery cut the
+  // reserve intact: 1 sortie, 267.1 s. Without the rule (gvi_defer_factor 0, measured) the battery cut the
   // residual, B went back to unvisited and a second sortie planned it again: 2 sorties, 401.0 s.
   sim::Scenario s = load("two_rooms.yaml");
   s.battery.capacity_mah = 3300;
@@ -368,6 +375,8 @@ TEST(MissionSitl, AResidualPassTheBatteryCannotFinishIsSkippedAndTheCompartmentS
   EXPECT_EQ(f.outcome.sorties, 1U);
   const auto& k = f.events.kinds;
   ASSERT_EQ(std::count(k.begin(), k.end(), "gvi_residual_skipped"), 1);
+  EXPECT_EQ(f.outcome.gvi.residuals_skipped, 1U);
+  EXPECT_EQ(f.outcome.gvi.deferred, 0U);
   const auto skipped = std::find(k.begin(), k.end(), "gvi_residual_skipped");
   // B's two plans (the whole one, flown, and the residual, not), then at once its inspection.
   EXPECT_EQ(std::count(k.begin(), skipped, "gvi_plan"), 4);

@@ -94,6 +94,14 @@ TEST(MissionProgram, Exp3IsInspectedEndToEndThroughBothManholesAndHome) {
   } else {
     EXPECT_TRUE(r.at("homing_max_overrun_s").is_null());
   }
+  // Every compartment's GVI flight flown whole, each within 10 % of its prediction (guidance's own time for the
+  // path, what the battery's deferral counts on) of a ≈ 150 s flight.
+  const nlohmann::json& gvi = r.at("gvi_flights");
+  EXPECT_GE(gvi.at("whole").get<int>(), 3) << gvi.dump();
+  EXPECT_GE(gvi.at("predicted").get<int>(), 3) << gvi.dump();
+  EXPECT_EQ(gvi.at("cut"), 0) << gvi.dump();
+  ASSERT_TRUE(gvi.at("max_over_prediction_s").is_number()) << gvi.dump();
+  EXPECT_LT(gvi.at("max_over_prediction_s").get<double>(), 15.0) << gvi.dump();
   // Issue 8 asks for λ_C ≥ the paper's 92.48 % here and true coverage ≥ 97 %: not met yet (docs/mission.md,
   // "Where it stands"); these bounds guard what is achieved (session 16: λ_C 87.60 %, 80.47 % counting only the
   // voxels seen themselves, true coverage 89.96 %).
@@ -272,6 +280,11 @@ TEST(MissionProgram, AGviFlightTheBatteryCutIsResumedFromTheCheckpointWhereItWas
   EXPECT_EQ(state.at("gvi_remainders").at(0).size(), rest) << "the rest of A's path is in the checkpoint";
   EXPECT_TRUE(state.at("gvi_remainders").at(1).empty());
   EXPECT_EQ(state.at("gvi_flights"), nlohmann::json::array({1, 0}));
+  const nlohmann::json r1 = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_EQ(r1.at("gvi_flights").at("flown"), 1) << r1.at("gvi_flights").dump();
+  EXPECT_EQ(r1.at("gvi_flights").at("cut"), 1);
+  EXPECT_EQ(r1.at("gvi_flights").at("whole"), 0);
+  EXPECT_TRUE(r1.at("gvi_flights").at("max_over_prediction_s").is_null()) << "no whole flight to compare";
 
   const ProgramRun resumed = run_mission("--resume " + out.string() + " --battery-swaps 0 --quiet", dir.path());
   std::printf("%s", resumed.out.c_str());
@@ -299,6 +312,8 @@ TEST(MissionProgram, AGviFlightTheBatteryCutIsResumedFromTheCheckpointWhereItWas
   const nlohmann::json r = nlohmann::json::parse(slurp(out / "report.json"));
   EXPECT_EQ(r.at("collisions"), 0);
   EXPECT_GE(r.at("compartments_inspected").get<int>(), 1);
+  EXPECT_GE(r.at("gvi_flights").at("resumed").get<int>(), 1) << r.at("gvi_flights").dump();
+  EXPECT_GE(r.at("gvi_flights").at("whole").get<int>(), 1);
 }
 
 TEST(MissionProgram, AResumedSortieEntersFromAnotherHatchAndLandsThere) {

@@ -696,5 +696,77 @@ TEST(GuidanceConfig, ValidationNamesTheBadField) {
   EXPECT_TRUE(validate(GuidanceConfig{}).ok());
 }
 
+GuidanceConfig gvi_like() {
+  GuidanceConfig g;
+  g.corner_blend_m = 0.3;
+  g.corner_blend_tolerance_m = 0.04;
+  g.max_lateral_accel_mps2 = 2.0;
+  g.max_accel_mps2 = 2.0;
+  g.stop_accel_mps2 = 1.0;
+  g.cross_track_gain_per_s = 2.0;
+  return g;
+}
+
+TEST(PathFollower, ReferenceTimeOfAStraightLineIsItsSpeedProfile) {
+  PathFollower f(GuidanceConfig{});  // 1 m/s, 1 m/s²: 1 s and 0.5 m up, 9 m at 1 m/s, 1 s and 0.5 m down
+  const Path path{at(0, 0), at(10, 0)};
+  const double t = f.reference_time_s(path, 20 * kNsPerMs, 600 * kNsPerS);
+  EXPECT_NEAR(t, 11.0, 0.1);
+  EXPECT_TRUE(f.finished());
+  // Capped: a flight longer than the limit is the limit.
+  EXPECT_DOUBLE_EQ(f.reference_time_s(path, 20 * kNsPerMs, 5 * kNsPerS), 5.0);
+}
+
+TEST(PathFollower, ReferenceTimeIsTheFlightOfAVehicleAlwaysAtItsSetpoint) {
+  // Corners with arcs, a stop that turns the heading, a corner at a capped speed: what the time covers beside
+  // the straight profile.
+  Path path{at(0, 0), at(3, 0), at(3, 3), at(1, 4), at(1, 6)};
+  path[2].stop = true;
+  path[2].yaw_mode = YawMode::kFixed;
+  path[2].yaw_rad = std::numbers::pi;
+  path[3].max_speed_mps = 0.5;
+  PathFollower predict(gvi_like());
+  const double predicted = predict.reference_time_s(path, 20 * kNsPerMs, 600 * kNsPerS);
+  // The same path flown by a vehicle that is where its setpoint puts it, from the path's start.
+  PathFollower fly_it(gvi_like());
+  Pose pose = Pose::from_position_yaw(path.front().position_enu_m, 0.0);
+  ASSERT_TRUE(fly_it.set_path(path, pose).ok());
+  TimeNs t = 0;
+  for (; !fly_it.finished() && t < 600 * kNsPerS; t += 20 * kNsPerMs) {
+    const GuidanceSetpoint sp = fly_it.update(t, pose);
+    pose = Pose::from_position_yaw(sp.position_enu_m, sp.yaw_rad);
+  }
+  ASSERT_TRUE(fly_it.finished());
+  EXPECT_DOUBLE_EQ(predicted, 1e-9 * static_cast<double>(t));
+  // Longer than the chords at cruise speed plus the stop's half turn at the yaw rate; no allocation; and the
+  // follower flies the next path from its own clock as a fresh one does.
+  double length = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) length += (path[i].position_enu_m - path[i - 1].position_enu_m).norm();
+  EXPECT_GT(predicted, length / 1.0 + 0.5 * std::numbers::pi / gvi_like().max_yaw_rate_radps);
+  test::AllocationWindow window;
+  EXPECT_DOUBLE_EQ(predict.reference_time_s(path, 20 * kNsPerMs, 600 * kNsPerS), predicted);
+  EXPECT_EQ(window.allocations(), 0U);
+  Vehicle v;
+  PathFollower fresh(GuidanceConfig{});
+  const Path next{at(0, 0), at(4, 0)};
+  ASSERT_TRUE(predict.set_config(GuidanceConfig{}).ok());
+  ASSERT_TRUE(predict.set_path(next, v.pose).ok());
+  ASSERT_TRUE(fresh.set_path(next, v.pose).ok());
+  Vehicle w;
+  const Flight a = fly(predict, v, 30 * kNsPerS);
+  const Flight b = fly(fresh, w, 30 * kNsPerS);
+  EXPECT_TRUE(a.finished);
+  EXPECT_EQ(a.duration_ns, b.duration_ns);
+}
+
+TEST(PathFollower, ReferenceTimeOfARefusedPathIsNotANumber) {
+  PathFollower f(GuidanceConfig{});
+  Path path{at(0, 0), at(1, 0)};
+  path[1].position_enu_m.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(std::isnan(f.reference_time_s(path, 20 * kNsPerMs, 60 * kNsPerS)));
+  EXPECT_TRUE(std::isnan(f.reference_time_s(Path{at(0, 0), at(1, 0)}, 0, 60 * kNsPerS)));
+  EXPECT_EQ(f.reference_time_s(Path{}, 20 * kNsPerMs, 60 * kNsPerS), 0.0);
+}
+
 }  // namespace
 }  // namespace ballast::mission

@@ -97,5 +97,99 @@ TEST(SetCover, EmptyInputSelectsNothing) {
   EXPECT_TRUE(greedy_cover(CoverSets{}, 1).selected.empty());
 }
 
+std::vector<std::uint8_t> covered_by(const CoverSets& sets, const std::vector<std::int32_t>& selected) {
+  std::vector<std::uint8_t> covered(sets.element_count, 0);
+  for (const std::int32_t s : selected) {
+    for (const std::uint32_t e : sets.set(static_cast<std::size_t>(s))) covered[e] = 1;
+  }
+  return covered;
+}
+
+/// Greedy takes A (8 elements), then D (3 new) and E (1 new); F holds what only A and E see.
+CoverSets merge_sets(bool f_has_nine) {
+  CoverSets sets;
+  sets.element_count = 12;
+  sets.add_set(std::vector<std::uint32_t>{0, 1, 2, 3, 4, 5, 6, 7});  // 0: A
+  sets.add_set(std::vector<std::uint32_t>{0, 1, 2, 3, 8, 10, 11});   // 1: D
+  sets.add_set(std::vector<std::uint32_t>{4, 5, 6, 9});              // 2: E (before F on the tie for 9)
+  if (f_has_nine) {
+    sets.add_set(std::vector<std::uint32_t>{4, 5, 6, 7, 9});  // 3: F
+  } else {
+    sets.add_set(std::vector<std::uint32_t>{4, 5, 6, 7});  // 3: F without 9
+  }
+  return sets;
+}
+
+TEST(SetCover, ImproveCoverDropsASetTheOthersSeeAllOf) {
+  CoverSets sets;
+  sets.element_count = 6;
+  sets.add_set(std::vector<std::uint32_t>{0, 1, 2, 3});
+  sets.add_set(std::vector<std::uint32_t>{0, 1, 4});
+  sets.add_set(std::vector<std::uint32_t>{2, 3, 5});
+  CoverResult cover = greedy_cover(sets, 1);
+  ASSERT_EQ(cover.selected, (std::vector<std::int32_t>{0, 1, 2}));
+  const CoverImproveStats st = improve_cover(sets, 0, 5, cover);
+  EXPECT_EQ(cover.selected, (std::vector<std::int32_t>{1, 2}));
+  EXPECT_EQ(st.dropped, 1);
+  EXPECT_EQ(st.merged, 0);
+  EXPECT_EQ(cover.covered, 6U);
+  EXPECT_EQ(cover.gains, (std::vector<std::uint32_t>{3, 3}));  // each one's own elements now
+}
+
+TEST(SetCover, ImproveCoverReplacesTwoSetsByOneThatHoldsWhatOnlyTheySee) {
+  const CoverSets sets = merge_sets(true);
+  CoverResult cover = greedy_cover(sets, 1);
+  ASSERT_EQ(cover.selected, (std::vector<std::int32_t>{0, 1, 2}));
+  const CoverImproveStats st = improve_cover(sets, 0, 5, cover);
+  EXPECT_EQ(st.merged, 1);
+  EXPECT_EQ(st.lost, 0U);
+  EXPECT_EQ(cover.selected, (std::vector<std::int32_t>{3, 1}));  // F in A's place, E gone
+  EXPECT_EQ(st.covered_before, 12U);
+  EXPECT_EQ(cover.covered, 12U);
+}
+
+TEST(SetCover, ImproveCoverLeavesUnseenOnlyWhatItIsAllowedTo) {
+  const CoverSets sets = merge_sets(false);  // F lacks 9, which only E sees
+  CoverResult exact = greedy_cover(sets, 1);
+  const CoverImproveStats none = improve_cover(sets, 0, 5, exact);
+  EXPECT_EQ(none.merged, 0);
+  EXPECT_EQ(exact.selected, (std::vector<std::int32_t>{0, 1, 2}));
+  CoverResult lossy = greedy_cover(sets, 1);
+  const CoverImproveStats one = improve_cover(sets, 1, 5, lossy);
+  EXPECT_EQ(one.merged, 1);
+  EXPECT_EQ(one.lost, 1U);
+  EXPECT_EQ(lossy.selected, (std::vector<std::int32_t>{3, 1}));
+  EXPECT_EQ(lossy.covered, 11U);  // and not F, D → A too: that would leave 3 more unseen
+  EXPECT_EQ(covered_by(sets, lossy.selected)[9], 0);
+}
+
+TEST(SetCover, ImproveCoverNeverLosesAnElementWhenExactAndIsDeterministic) {
+  std::size_t removed = 0;
+  for (std::uint32_t seed = 1; seed <= 20; ++seed) {
+    const CoverSets sets = random_sets(seed, 300, 3000, 60);
+    const CoverResult greedy = greedy_cover(sets, 3);
+    CoverResult a = greedy;
+    CoverResult b = greedy;
+    const CoverImproveStats sa = improve_cover(sets, 0, 10, a);
+    improve_cover(sets, 0, 10, b);
+    EXPECT_EQ(a.selected, b.selected) << "seed " << seed;
+    EXPECT_LE(a.selected.size(), greedy.selected.size());
+    EXPECT_EQ(greedy.selected.size() - a.selected.size(), static_cast<std::size_t>(sa.dropped + sa.merged));
+    const std::vector<std::uint8_t> before = covered_by(sets, greedy.selected);
+    const std::vector<std::uint8_t> after = covered_by(sets, a.selected);
+    std::uint32_t n = 0;
+    for (std::uint32_t e = 0; e < sets.element_count; ++e) {
+      if (before[e] != 0) {
+        EXPECT_NE(after[e], 0) << "seed " << seed << " element " << e;
+      }
+      n += after[e];
+    }
+    EXPECT_EQ(n, a.covered);
+    EXPECT_GE(a.covered, greedy.covered);
+    removed += greedy.selected.size() - a.selected.size();
+  }
+  EXPECT_GT(removed, 0U);  // the search does find something on these instances
+}
+
 }  // namespace
 }  // namespace ballast::mission

@@ -110,7 +110,11 @@ TEST(TourFlight, PredictsGuidanceOnAPlannedTour) {
     EXPECT_GT(plan->visit_viewpoints.size(), 20U);
     if (model_s != nullptr) *model_s = plan->order.flight_model_s;
     // The robot's start heading: the first viewpoint's (the model does not price the first turn).
-    return guided_seconds(config.order_guidance, plan->path, start, plan->path[plan->visit_waypoints[0]].yaw_rad);
+    const double guided_s =
+        guided_seconds(config.order_guidance, plan->path, start, plan->path[plan->visit_waypoints[0]].yaw_rad);
+    // The plan's own prediction is this replay (at 50 Hz, from the path's first waypoint's heading).
+    EXPECT_NEAR(plan->stats.reference_flight_s, guided_s, 0.03 * guided_s);
+    return guided_s;
   };
   double model_s = 0.0;
   const double refined_s = fly(c, &model_s);
