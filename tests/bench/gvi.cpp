@@ -29,6 +29,7 @@
 #include <utility>
 #include <vector>
 
+#include "autonomy/mission_runner.hpp"
 #include "bench/bench_registry.hpp"
 #include "mission/inspect/gvi_planner.hpp"
 #include "mission/inspect/tour_flight.hpp"
@@ -224,6 +225,11 @@ int run_gvi_bench(const std::vector<std::string>& args) {
   mission::GviConfig mission_config = config;
   mission_config.nominal_speed_mps = scenario->mission.nominal_speed_mps;
   mission_config = mission::with_mission_settings(mission_config, o.resolution_m);
+  {  // what the mission's GVI flights fly with (MissionRunner::create): the order's refinement models it
+    mission::GuidanceConfig base;
+    base.nominal_speed_mps = scenario->mission.nominal_speed_mps;
+    mission_config.order_guidance = autonomy::gvi_guidance(base, autonomy::MissionConfig{});
+  }
   map::CameraModel coarse = camera;
   coarse.pixel_step_px = 12;  // the mission's gain rays (with_mission_settings)
   auto coarse_rays = map::CameraRays::create(coarse);
