@@ -121,7 +121,6 @@ Status validate(const GviConfig& c) {
     return bad("max_extension_samples", ">= 0", static_cast<double>(c.max_extension_samples));
   }
   if (c.relocate_passes < 0) return bad("relocate_passes", ">= 0", c.relocate_passes);
-  if (c.cover_merge_passes < 0) return bad("cover_merge_passes", ">= 0", c.cover_merge_passes);
   if (c.relocate_passes > 0 && c.prune_seen_from_path) {
     // The pruning counted on what the legs see; relocated visits fly other legs.
     return Status(Error{"gvi.relocate_passes must be 0 with prune_seen_from_path"});
@@ -1374,10 +1373,7 @@ Result<GviPlan> GviPlanner::plan(const map::VoxelMap& map, const map::CameraRays
   compute_visual_gains(map, rays, vc, gain_box(prior, config_), viewpoints_, reachable_, config_, gain_scratch_, gains_,
                        &element_voxels_, runner_);
   lap(GviStage::kGains);
-  CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
-  if (config_.cover_merge_passes > 0 && cover.selected.size() > 1) {
-    stats.cover_merge = improve_cover(gains_, config_.cover_merge_max_loss, config_.cover_merge_passes, cover);
-  }
+  const CoverResult cover = greedy_cover(gains_, config_.min_gain_voxels);
   lap(GviStage::kCover);
   stats.coverable_voxels = cover.coverable;
   stats.covered_voxels = cover.covered;

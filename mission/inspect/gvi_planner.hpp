@@ -121,10 +121,6 @@ struct GviConfig {
   map::SeenRule gain_seen_rule = map::SeenRule::kOwnMark;
   // ── lines 5–10: greedy cover ──
   std::uint32_t min_gain_voxels = 4;  ///< Γ_v,min: stop when every remaining viewpoint adds fewer voxels
-  /// ≥ 0: sweeps of improve_cover after the greedy (0 = off): a viewpoint the others see all of is dropped, and two
-  /// whose own shares one other viewpoint holds (but for cover_merge_max_loss of them) are replaced by it.
-  std::int32_t cover_merge_passes = 0;
-  std::uint32_t cover_merge_max_loss = 0;  ///< elements a merge may leave unseen (0: the cover's exactly)
   // ── line 12: ordering ──
   /// ≥ 0: yaw rate the plan counts on (rad/s). > 0: the TSP orders by flight time, the cost of a pair being
   /// max(d / nominal_speed, |Δyaw| / yaw_rate) (the vehicle turns while it flies), and each leg's speed is
@@ -425,7 +421,6 @@ struct GviStats {
   std::uint32_t path_samples = 0;      ///< camera poses sampled along the legs for it
   std::uint32_t arcs_widened = 0;      ///< corners given corner_arc_tolerance_m (or half of it)
   RelocationStats relocation;          ///< relocate_passes' swaps and drops
-  CoverImproveStats cover_merge;       ///< cover_merge_passes' drops and merges
   double path_m = 0.0;                 ///< length of the returned path
   /// Guidance's own time to fly the returned path (s; PathFollower::reference_time_s with order_guidance): the
   /// flight's prediction. The tour model (VisitOrder::flight_model_s) takes each viewpoint as a point its corner

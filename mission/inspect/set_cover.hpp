@@ -54,25 +54,4 @@ CoverResult greedy_cover(const CoverSets& sets, std::uint32_t min_gain);
 /// Plain greedy, the same selection (reference for tests).
 CoverResult greedy_cover_plain(const CoverSets& sets, std::uint32_t min_gain);
 
-struct CoverImproveStats {
-  std::int32_t passes = 0;   ///< sweeps over the selection
-  std::int32_t dropped = 0;  ///< sets removed that held no element only they covered
-  std::int32_t merged = 0;   ///< pairs of sets replaced by one
-  std::uint32_t lost = 0;    ///< elements the merges left uncovered (at most max_loss each)
-  std::uint32_t covered_before = 0;
-  std::uint32_t covered_after = 0;
-};
-
-/// A local search that makes a cover smaller (after greedy_cover, whose picks are by gain alone: an early pick
-/// can end up seeing only what later ones see too, and two late picks' shares can both lie in one other set).
-/// Per sweep: every selected set whose elements the others all cover is dropped; then every pair (a, b) of
-/// selected sets is tried for one set c (any set, selected or not) that holds every element only a and b
-/// cover, or all but at most `max_loss` of them. A pair that has one is replaced by the c that loses the fewest
-/// and then adds the most (c takes a's place and its pairs are tried next). Sweeps until one changes nothing or
-/// `max_passes`. `cover.selected`, `gains` (each set's elements only it covers, at the end) and `covered` are
-/// updated; `coverable` stays. Each merge loses at most max_loss, so a run loses at most max_loss × merged.
-/// Deterministic (ties: the lower index).
-CoverImproveStats improve_cover(const CoverSets& sets, std::uint32_t max_loss, std::int32_t max_passes,
-                                CoverResult& cover);
-
 }  // namespace ballast::mission

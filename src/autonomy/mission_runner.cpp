@@ -1008,16 +1008,27 @@ void MissionRunner::note_homing_estimate(double time_home_s) {
   homing_estimate_ns_ = h_.now_ns();
 }
 
-bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan) {
+std::optional<MissionRunner::NoFit> MissionRunner::gvi_flight_does_not_fit(const mission::GviPlan& plan) {
   const double predicted_s = plan.stats.reference_flight_s;
-  if (!(config_.gvi_defer_factor > 0.0) || inspected_this_sortie_ == 0 || !(predicted_s > 0.0)) {
-    return false;  // off, or this sortie has nothing else to show for itself: fly what it can
-  }
-  const double flight_s = config_.gvi_defer_factor * predicted_s;
-  const Homing e = homing_estimate();
+  if (!(config_.gvi_defer_factor > 0.0) || !(predicted_s > 0.0)) return std::nullopt;
+  NoFit n;
+  n.flight_s = config_.gvi_defer_factor * predicted_s;
+  n.estimate = homing_estimate();
   // After the whole flight the robot is still in this compartment: the way home from here.
-  const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
-  if (!d.return_now) return false;
+  n.decision = mission::homing_check(n.estimate.route_m, n.estimate.speed_mps, n.estimate.usable_s - n.flight_s,
+                                     n.estimate.margin_s);
+  if (!n.decision.return_now) return std::nullopt;
+  return n;
+}
+
+bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan) {
+  // This sortie has nothing else to show for itself: fly what it can.
+  if (inspected_this_sortie_ == 0) return false;
+  const std::optional<NoFit> n = gvi_flight_does_not_fit(plan);
+  if (!n) return false;
+  const double flight_s = n->flight_s;
+  const Homing& e = n->estimate;
+  const mission::HomingDecision& d = n->decision;
   battery_preempted_ = true;
   note_homing_estimate(d.time_home_s);
   ++gvi_tally_.deferred;
@@ -1031,12 +1042,11 @@ bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan
 }
 
 bool MissionRunner::skip_residual(std::size_t c, std::uint32_t pass, const mission::GviPlan& plan) {
-  const double predicted_s = plan.stats.reference_flight_s;
-  if (!(config_.gvi_defer_factor > 0.0) || !(predicted_s > 0.0)) return false;
-  const double flight_s = config_.gvi_defer_factor * predicted_s;
-  const Homing e = homing_estimate();
-  const mission::HomingDecision d = mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s, e.margin_s);
-  if (!d.return_now) return false;
+  const std::optional<NoFit> n = gvi_flight_does_not_fit(plan);
+  if (!n) return false;
+  const double flight_s = n->flight_s;
+  const Homing& e = n->estimate;
+  const mission::HomingDecision& d = n->decision;
   // The compartment has had its whole plan flown: a residual the battery would cut would send it back to
   // unvisited and the next sortie would plan it again. It stays inspected; the battery check goes on as before.
   ++gvi_tally_.residuals_skipped;
@@ -1272,10 +1282,11 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
     if (path.size() >= 2) f.rest_from = std::min(f.rest_from, path.size() - 2);
     gvi_remainders_[c].assign(path.begin() + static_cast<std::ptrdiff_t>(f.rest_from), path.end());
   }
+  const bool predicted = reference_s > 0.0;  // false for NaN: no prediction
   ++gvi_tally_.flown;
   if (f.whole()) ++gvi_tally_.whole;
   if (f.cut) ++gvi_tally_.cut;
-  if (f.whole() && std::isfinite(reference_s) && reference_s > 0.0) {
+  if (f.whole() && predicted) {
     ++gvi_tally_.predicted;
     const double over_s = flown_s - reference_s;
     gvi_tally_.max_over_prediction_s =
@@ -1284,7 +1295,7 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
   const char* how = f.whole() ? "flown whole" : (f.cut ? "cut by the battery" : "not flown whole");
   std::string detail = fmt("%s pass %u: %s in %.1f s", ids_[c].c_str(), pass + 1, how, flown_s);
   if (std::isfinite(model_s)) detail += fmt(", modelled %.1f s", model_s);
-  if (std::isfinite(reference_s) && reference_s > 0.0) detail += fmt(", guidance's own %.1f s", reference_s);
+  if (predicted) detail += fmt(", guidance's own %.1f s", reference_s);
   if (!gvi_remainders_[c].empty()) {
     detail += fmt("; the next sortie resumes it at waypoint %zu of %zu", f.rest_from, path.size());
   }
@@ -1293,7 +1304,7 @@ MissionRunner::GviFlight MissionRunner::fly_gvi(std::size_t c, std::uint32_t pas
           "\"waypoints\":%zu",
           ids_[c].c_str(), pass + 1, f.whole() ? "true" : "false", f.cut ? "true" : "false", flown_s, path.size());
   if (std::isfinite(model_s)) json += fmt(",\"model_s\":%.2f", model_s);
-  if (std::isfinite(reference_s) && reference_s > 0.0) json += fmt(",\"reference_s\":%.2f", reference_s);
+  if (predicted) json += fmt(",\"reference_s\":%.2f", reference_s);
   if (!gvi_remainders_[c].empty()) json += fmt(",\"resume_from\":%zu", f.rest_from);
   emit("gvi_flown", detail, json);
   return f;

@@ -146,7 +146,7 @@ struct MissionConfig {
   /// their paths (docs/planning.md, "Arc speed in space"); adopted in session 10 with arcs on VE's corners too.
   bool gvi_arc_speed_in_space = true;
   /// > 0: a compartment's GVI flight is not started when its predicted flight (GviStats::reference_flight_s,
-  /// guidance's own time for the path: sim18's flights took 0.98–1.00× it) × this and then the way home do not fit
+  /// guidance's own time for the path: sim18's flights took 0.98–1.02× it) × this and then the way home do not fit
   /// the battery, and this sortie has inspected a compartment already: the robot flies home (event gvi_deferred)
   /// and the next sortie inspects the compartment whole, instead of a partial flight now and a residual plan later
   /// that together fly longer than one whole plan. 0 = off (the battery cuts the flight when it must). Measured
@@ -508,11 +508,19 @@ class MissionRunner {
   };
   [[nodiscard]] Homing homing_estimate();  // not const: passage_between hands out a mutable iterator
   bool battery_low();
+  /// The plan's predicted flight × gvi_defer_factor, and the homing check with it taken off the usable endurance:
+  /// set when the way home would then not fit (none: it fits, the rule is off, or the plan has no prediction).
+  struct NoFit {
+    double flight_s = 0.0;
+    Homing estimate;
+    mission::HomingDecision decision;
+  };
+  [[nodiscard]] std::optional<NoFit> gvi_flight_does_not_fit(const mission::GviPlan& plan);
   /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
-  /// compartment already and the flight, as modelled, would not leave the way home (gvi_defer_factor).
+  /// compartment already and the flight, as predicted, would not leave the way home (gvi_flight_does_not_fit).
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
   /// Before a later GVI pass (`pass` ≥ 1) after a flight that completed its plan: true (event gvi_residual_skipped)
-  /// when its flight, modelled as for defer_inspection, would not leave the way home; the compartment then counts
+  /// when its flight, predicted as for defer_inspection, would not leave the way home; the compartment then counts
   /// as inspected by its earlier passes.
   bool skip_residual(std::size_t compartment, std::uint32_t pass, const mission::GviPlan& plan);
   /// Keeps the sortie's first estimate of the time home made when the battery turned the robot home.

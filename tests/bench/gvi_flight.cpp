@@ -117,13 +117,6 @@ const Variant kVariants[] = {
      [](mission::GviConfig& c) { c.boundary_layer_staggered = true; }},
     {"min_gain_quarter", "mission with Γ_v,min / 4 (at least 1 voxel)",
      [](mission::GviConfig& c) { c.min_gain_voxels = std::max<std::uint32_t>(1, c.min_gain_voxels / 4); }},
-    {"cover_merge", "mission with the greedy's cover made smaller by drops and pair merges (improve_cover, exact)",
-     [](mission::GviConfig& c) { c.cover_merge_passes = 10; }},
-    {"cover_merge_loss", "cover_merge letting a merge leave Γ_v,min / 2 unseen",
-     [](mission::GviConfig& c) {
-       c.cover_merge_passes = 10;
-       c.cover_merge_max_loss = c.min_gain_voxels / 2;
-     }},
     {"distance_term", "mission with order_distance_weight 1 (time + distance)",
      [](mission::GviConfig& c) { c.order_distance_weight = 1.0; }},
     {"yaw_0.8", "mission planning with guidance's full 0.8 rad/s",
@@ -519,8 +512,8 @@ int run_gvi_flight_bench(const std::vector<std::string>& args) {
           "lag\":%.2f,\"cross_track_gain\":%.2f,\"stop_accel\":%.2f,\"max_yaw_rate\":%.2f,\"arc_speed\":\"%s\"}",
           scenario_name.c_str(), compartment.c_str(), resolution_m, v.name, p + 1, selected, stops, path_m, flight_s,
           pass.after.ratio(), r.collisions, pass.planning_ms, pass.tsp_cost, pass.turn_total_rad, pass.flight_model_s,
-          pass.reference_s, pass.tsp_flight_model_s, max_track_m, max_cross_m, pass.flight.mean_cross_track_m,
-          harness.simulator().min_clearance_m(), pass.stats.arcs_widened,
+          pass.stats.reference_flight_s, pass.tsp_flight_model_s, max_track_m, max_cross_m,
+          pass.flight.mean_cross_track_m, harness.simulator().min_clearance_m(), pass.stats.arcs_widened,
           pass.stats.relocation.swapped + pass.stats.relocation.dropped, corner_sharpness, max_accel, lateral_accel,
           corner_blend, blend_tolerance, max_lag, cross_track_gain, stop_accel, guidance.max_yaw_rate_radps,
           arc_in_space ? "space" : "parameter");

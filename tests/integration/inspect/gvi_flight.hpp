@@ -246,10 +246,7 @@ struct Pass {
   double tsp_cost = 0.0;            ///< the ordering's objective (s with a yaw rate, m without)
   double tsp_flight_model_s = 0.0;  ///< with refine_order_passes: the TSP order's modelled flight (s)
   double flight_model_s = 0.0;      ///< ... and the flown order's
-  /// Guidance's own time for the path (GviStats::reference_flight_s: an ideal vehicle always at the reference):
-  /// flight − this is the vehicle's part, this − the tour model what the model leaves out.
-  double reference_s = 0.0;
-  double turn_total_rad = 0.0;  ///< Σ |Δyaw| between consecutive viewpoint visits
+  double turn_total_rad = 0.0;      ///< Σ |Δyaw| between consecutive viewpoint visits
   double max_waypoint_z_m = -std::numeric_limits<double>::infinity();
   /// Every segment of the path passed the swept-box check on the map when planned. The first may pass with
   /// the bare box (no margin) when the robot starts within its margin of a surface: build_graph's rule.
@@ -385,7 +382,6 @@ inline Inspection inspect(sitl::Harness& h, std::size_t index, const mission::Gv
       coverable.erase(std::unique(coverable.begin(), coverable.end()), coverable.end());
       p.coverable_voxels = std::move(coverable);
     }
-    p.reference_s = plan->stats.reference_flight_s;
     p.flight = h.fly(plan->path, 600 * kNsPerS);
     p.after = compartment_coverage(h.simulator(), index, &h.map());
     const double seen_within = config.delta_max_m - config.gain_distance_margin_m;
@@ -475,12 +471,6 @@ inline void print(const sitl::Harness& h, const std::string& compartment, const 
         p.stats.graph_vertices, p.stats.graph_edges, p.stats.selected, p.stats.path_m, p.stops, p.planning_ms,
         1e-9 * static_cast<double>(p.flight.duration_ns), sitl::to_string(p.flight.outcome), 100.0 * p.after.ratio(),
         missed_by_label(p.after).c_str(), p.after.missed_above_cap_m2);
-    if (p.stats.cover_merge.passes > 0) {
-      const mission::CoverImproveStats& m = p.stats.cover_merge;
-      std::printf(
-          "[ gvi ]     cover merge: %d sweeps, %d dropped, %d pairs merged, %u elements lost, covered %u -> %u\n",
-          m.passes, m.dropped, m.merged, m.lost, m.covered_before, m.covered_after);
-    }
     std::printf(
         "[ gvi ]     the plan realised: of %zu elements its visits see, after the flight seen %zu, seen only within "
         "the "

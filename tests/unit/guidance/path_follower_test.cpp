@@ -464,16 +464,25 @@ TEST(PathFollower, EmptyPathHoldsTheCurrentPose) {
   EXPECT_NEAR(sp.yaw_rad, 0.5, 1e-12);
 }
 
+// A GVI flight's guidance (autonomy::gvi_guidance with the mission's defaults): arcs 0.04 m inside the corners,
+// 2 m/s² along and across, braking into stops at 1 m/s², the cross-track gain.
+GuidanceConfig gvi_like() {
+  GuidanceConfig g;
+  g.corner_blend_m = 0.3;
+  g.corner_blend_tolerance_m = 0.04;
+  g.max_lateral_accel_mps2 = 2.0;
+  g.max_accel_mps2 = 2.0;
+  g.stop_accel_mps2 = 1.0;
+  g.cross_track_gain_per_s = 2.0;
+  return g;
+}
+
 TEST(PathFollower, UpdatesWithoutAllocating) {
   GuidanceConfig blended;
   blended.corner_blend_m = 0.3;
   GuidanceConfig stiff;  // a manhole's through flight
   stiff.cross_track_gain_per_s = 2.0;
-  GuidanceConfig gvi = blended;  // a GVI flight: braking into stops gentler than elsewhere
-  gvi.max_accel_mps2 = 2.0;
-  gvi.stop_accel_mps2 = 1.0;
-  gvi.cross_track_gain_per_s = 2.0;
-  for (const GuidanceConfig& config : {GuidanceConfig{}, blended, stiff, gvi}) {
+  for (const GuidanceConfig& config : {GuidanceConfig{}, blended, stiff, gvi_like()}) {
     PathFollower f(config);
     Vehicle v;
     const Path path{at(3, 0), at(3, 3), at(0, 3)};
@@ -694,17 +703,6 @@ TEST(GuidanceConfig, ValidationNamesTheBadField) {
   ASSERT_FALSE(l.ok());
   EXPECT_NE(l.error().message.find("max_lag_m"), std::string::npos);
   EXPECT_TRUE(validate(GuidanceConfig{}).ok());
-}
-
-GuidanceConfig gvi_like() {
-  GuidanceConfig g;
-  g.corner_blend_m = 0.3;
-  g.corner_blend_tolerance_m = 0.04;
-  g.max_lateral_accel_mps2 = 2.0;
-  g.max_accel_mps2 = 2.0;
-  g.stop_accel_mps2 = 1.0;
-  g.cross_track_gain_per_s = 2.0;
-  return g;
 }
 
 TEST(PathFollower, ReferenceTimeOfAStraightLineIsItsSpeedProfile) {
