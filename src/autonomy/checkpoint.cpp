@@ -245,6 +245,7 @@ Status write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c, c
     }
     j["gvi_remainders"].push_back(std::move(path));
   }
+  if (std::isfinite(c.gvi_predicted_s_per_m2)) j["gvi_predicted_s_per_m2"] = c.gvi_predicted_s_per_m2;
   j["passages"] = nlohmann::json::array();
   for (const Passage& p : c.passages) {
     nlohmann::json q;
@@ -342,6 +343,12 @@ Result<Checkpoint> read_checkpoint(const std::filesystem::path& dir, map::VoxelM
     if (std::string bad = implausible(c); !bad.empty()) return Error{state_file.string() + ": " + bad};
     if (std::string bad = read_gvi_progress(j, c.states.size(), c.gvi_flights, c.gvi_remainders); !bad.empty()) {
       return Error{state_file.string() + ": " + bad};
+    }
+    if (const auto it = j.find("gvi_predicted_s_per_m2"); it != j.end()) {  // absent before session 24: none
+      if (!it->is_number() || !(it->get<double>() > 0.0) || !std::isfinite(it->get<double>())) {
+        return Error{state_file.string() + ": gvi_predicted_s_per_m2: expected a positive number of seconds per m²"};
+      }
+      c.gvi_predicted_s_per_m2 = it->get<double>();
     }
     if (!read_walls(j, c.states.size(), c.walls_without_manhole)) {
       return Error{state_file.string() + ": walls_without_manhole: expected [from, to] pairs of two different " +

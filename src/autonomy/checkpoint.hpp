@@ -3,7 +3,8 @@
 // the program writes DIR/checkpoint/ —
 //   state.json   scenario, seed, resolution, sortie, the compartments' states, the manholes traversed (with
 //                their through paths), the walls looked at without a manhole, each compartment's GVI flights and
-//                the rest of one the battery cut, time and path flown so far, the trajectory digest so far
+//                the rest of one the battery cut, the fewest predicted GVI seconds per m² so far, time and path
+//                flown so far, the trajectory digest so far
 //   map.bin      the robot's map: every known voxel's log-odds, camera distance, return count and camera face
 //                marks (format 2; format 1, without the face marks, is still read)
 //   seen.bin     the simulator's ground truth of what the camera has seen (so true_coverage carries over)
@@ -12,6 +13,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -48,6 +50,8 @@ struct Checkpoint {
   /// next sortie resumes (absent before session 22: none).
   std::vector<std::uint32_t> gvi_flights;
   std::vector<mission::Path> gvi_remainders;
+  /// MissionRunner::gvi_predicted_s_per_m2 (NaN: none yet; absent before session 24: none).
+  double gvi_predicted_s_per_m2 = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// "unvisited", "explored", "inspected", "unreachable" (the checkpoint's and the report's spelling).

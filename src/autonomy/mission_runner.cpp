@@ -1041,6 +1041,56 @@ bool MissionRunner::defer_inspection(std::size_t c, const mission::GviPlan& plan
   return true;
 }
 
+namespace {
+double box_surface_m2(const map::Aabb& b) {
+  const Eigen::Vector3d d = b.size_m();
+  return 2.0 * (d.x() * d.y() + d.x() * d.z() + d.y() * d.z());
+}
+}  // namespace
+
+bool MissionRunner::defer_before_leaving(std::size_t target, bool through_manhole) {
+  if (!config_.gvi_defer_before_leaving || !(config_.gvi_defer_factor > 0.0) || inspected_this_sortie_ == 0 ||
+      !std::isfinite(min_predicted_s_per_m2_)) {
+    return false;
+  }
+  if (modes_.state(target) == mission::CompartmentState::kInspected || gvi_flights_[target] > 0 ||
+      !gvi_remainders_[target].empty()) {
+    return false;  // inspected, or with a flight of its own (a rest, a residual): its own plan decides
+  }
+  // The way home from here stands for the way home from there only where there is no nearer home.
+  const Eigen::Vector3d centre = 0.5 * (priors_[target].min_m + priors_[target].max_m);
+  if ((centre - home_).head<2>().norm() < distance_from_home_m()) return false;
+  const double predicted_s = min_predicted_s_per_m2_ * box_surface_m2(priors_[target]);
+  const double flight_s = config_.gvi_defer_factor * predicted_s;
+  // Through a manhole the way there and the way back each take at least the quickest manhole flown in this run, and
+  // the way home from there has that hop's margin more; through open space, nothing is counted for them.
+  double hop_s = 0.0;
+  double hop_margin_s = 0.0;
+  if (through_manhole) {
+    for (const Passage& p : passages_) {
+      if (!p.open && p.flown_s > 0.0 && (hop_s == 0.0 || p.flown_s < hop_s)) hop_s = p.flown_s;
+    }
+    if (hop_s > 0.0) hop_margin_s = config_.homing_measured_hop_margin_s;
+  }
+  const Homing e = homing_estimate();
+  const mission::HomingDecision d =
+      mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s - 2.0 * hop_s, e.margin_s + hop_margin_s);
+  if (!d.return_now) return false;
+  battery_preempted_ = true;
+  note_homing_estimate(d.time_home_s);
+  ++gvi_tally_.deferred;
+  const double margin_s = e.margin_s + hop_margin_s;
+  emit("gvi_deferred",
+       fmt("%s, before going there: its GVI flight (≈ %.0f s, from the flights so far), %.0f s of manholes there and "
+           "back, the way home (%.0f s) and its %.0f s margin do not fit the %.0f s usable: inspected whole on the "
+           "next sortie",
+           ids_[target].c_str(), flight_s, 2.0 * hop_s, d.time_home_s, margin_s, e.usable_s),
+       fmt("\"compartment\":\"%s\",\"before_leaving\":true,\"flight_s\":%.1f,\"hops_s\":%.1f,\"time_home_s\":%.1f,"
+           "\"margin_s\":%.1f,\"usable_s\":%.1f",
+           ids_[target].c_str(), flight_s, 2.0 * hop_s, d.time_home_s, margin_s, e.usable_s));
+  return true;
+}
+
 bool MissionRunner::skip_residual(std::size_t c, std::uint32_t pass, const mission::GviPlan& plan) {
   const std::optional<NoFit> n = gvi_flight_does_not_fit(plan);
   if (!n) return false;
@@ -1244,6 +1294,10 @@ mission::Event MissionRunner::inspect() {
     if (pass > 0 && previous_whole && skip_residual(c, pass, plan.value())) break;
     any = true;
     const GviFlight f = fly_gvi(c, pass, plan->path, plan->order.flight_model_s, s.reference_flight_s);
+    if (pass == 0 && f.whole() && s.reference_flight_s > 0.0) {
+      const double per_m2 = s.reference_flight_s / box_surface_m2(prior);
+      if (!(per_m2 >= min_predicted_s_per_m2_)) min_predicted_s_per_m2_ = per_m2;  // also the first (NaN)
+    }
     const bool flown = f.flown;
     previous_whole = f.whole();
     if (f.guard_stop && passes < config_.gvi_passes + 2) ++passes;
@@ -1433,6 +1487,7 @@ bool MissionRunner::resume_gvi(std::size_t c, mission::Path rest, GviFlight& fli
 mission::Event MissionRunner::transit() {
   const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
   if (battery_low()) return mission::Event::kBatteryReserve;
+  if (defer_before_leaving(target, false)) return mission::Event::kBatteryReserve;
   if (target == physical_) return mission::Event::kArrived;  // a new sortie resuming where it is
   if (passage_route(physical_, target).size() >= 2) {        // known passages all the way (an earlier sortie)
     if (fly_to_compartment(target)) return mission::Event::kArrived;
@@ -1469,6 +1524,7 @@ mission::Event MissionRunner::approach_manhole() {
   const std::size_t target = static_cast<std::size_t>(modes_.target_compartment());
   chosen_opening_.reset();
   if (battery_low()) return mission::Event::kBatteryReserve;
+  if (defer_before_leaving(target, true)) return mission::Event::kBatteryReserve;
   // A passage into the target may be known from an earlier sortie (the cheapest, if several).
   // (An index: passages_ may grow while the robot looks for a new one.)
   std::optional<std::size_t> known;
@@ -1835,10 +1891,15 @@ bool MissionRunner::restore(std::span<const mission::CompartmentState> states, s
   return true;
 }
 
-bool MissionRunner::restore_gvi_progress(std::vector<std::uint32_t> flights, std::vector<mission::Path> remainders) {
+bool MissionRunner::restore_gvi_progress(std::vector<std::uint32_t> flights, std::vector<mission::Path> remainders,
+                                         double predicted_s_per_m2) {
   if (flights.size() != priors_.size() || remainders.size() != priors_.size()) return false;
+  if (!std::isnan(predicted_s_per_m2) && !(predicted_s_per_m2 > 0.0 && std::isfinite(predicted_s_per_m2))) {
+    return false;
+  }
   gvi_flights_ = std::move(flights);
   gvi_remainders_ = std::move(remainders);
+  min_predicted_s_per_m2_ = predicted_s_per_m2;
   return true;
 }
 

@@ -155,6 +155,15 @@ struct MissionConfig {
   /// the flights took 1.16–1.23× that model, more where a path turns more (docs/planning.md, "What a GVI flight's
   /// time is").
   double gvi_defer_factor = 1.1;
+  /// With gvi_defer_factor > 0: before leaving for a compartment (a transit, a manhole approach) with no GVI flight
+  /// of its own yet, whose prior's centre is no closer to home than the robot is, in a sortie that has inspected
+  /// one: the robot flies home from where it is (event gvi_deferred, `before_leaving`) when the compartment's
+  /// flight — this run's fewest predicted seconds per m² of prior surface of a first pass flown whole × its prior's
+  /// surface × gvi_defer_factor — and, through a manhole, the quickest manhole flown in this run each way (with
+  /// homing_measured_hop_margin_s), then the way home from here, would not fit the battery; where the robot would
+  /// otherwise fly in, explore, plan and defer it there (session 23's sim18: 16–22 s in, 24–69 s home from there;
+  /// session 24: sim18 3335.1 s against 3482.1 s).
+  bool gvi_defer_before_leaving = true;
 
   mission::GlobalGraphConfig global;
   /// true: the global graph's routes (transit, the way home, back into a compartment, through a large opening, to
@@ -389,8 +398,13 @@ class MissionRunner {
   /// checkpoint, so that a resumed mission resumes the cut flight (MissionConfig::gvi_resume_cut_flights).
   [[nodiscard]] const std::vector<std::uint32_t>& gvi_flights() const { return gvi_flights_; }
   [[nodiscard]] const std::vector<mission::Path>& gvi_remainders() const { return gvi_remainders_; }
-  /// Restores them (call before run()). False when they do not fit this scenario's compartments.
-  bool restore_gvi_progress(std::vector<std::uint32_t> flights, std::vector<mission::Path> remainders);
+  /// The fewest predicted seconds per m² of prior surface of a first GVI pass flown whole so far (NaN: none), which
+  /// gvi_defer_before_leaving scales to a compartment not yet planned.
+  [[nodiscard]] double gvi_predicted_s_per_m2() const { return min_predicted_s_per_m2_; }
+  /// Restores them (call before run()). False when they do not fit this scenario's compartments, or when
+  /// `predicted_s_per_m2` is neither NaN nor a positive finite number.
+  bool restore_gvi_progress(std::vector<std::uint32_t> flights, std::vector<mission::Path> remainders,
+                            double predicted_s_per_m2 = std::numeric_limits<double>::quiet_NaN());
   /// [from, to]: the walls looked at from all their viewing points without a manhole confirmed (this run and any
   /// it resumed), in index order — kept in the checkpoint so that a resumed mission does not look again.
   [[nodiscard]] std::vector<std::array<std::size_t, 2>> walls_without_manhole() const;
@@ -519,6 +533,10 @@ class MissionRunner {
   /// Before a compartment's first GVI flight: true (and the battery preempts) when this sortie has inspected a
   /// compartment already and the flight, as predicted, would not leave the way home (gvi_flight_does_not_fit).
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
+  /// Before leaving for `target` (transit, manhole approach): true (and the battery preempts) when
+  /// gvi_defer_before_leaving's prediction says its inspection would not leave the way home. `through_manhole`:
+  /// the way there and back is a manhole (each at least the quickest flown in this run).
+  bool defer_before_leaving(std::size_t target, bool through_manhole);
   /// Before a later GVI pass (`pass` ≥ 1) after a flight that completed its plan: true (event gvi_residual_skipped)
   /// when its flight, predicted as for defer_inspection, would not leave the way home; the compartment then counts
   /// as inspected by its earlier passes.
@@ -574,6 +592,8 @@ class MissionRunner {
   std::vector<std::uint32_t> gvi_flights_;
   /// The rest of the GVI path a battery cut stopped, per compartment (empty: none; gvi_resume_cut_flights).
   std::vector<mission::Path> gvi_remainders_;
+  /// The fewest predicted seconds of a first GVI pass flown whole per m² of its compartment's prior (NaN: none yet).
+  double min_predicted_s_per_m2_ = std::numeric_limits<double>::quiet_NaN();
   /// Of the last fly_route: the index in its path of the waypoint guidance was flying to when it ended.
   std::size_t last_route_target_ = 0;
   /// The last through flight's largest |offset| from the manhole's axis, across and up (m), for its event.

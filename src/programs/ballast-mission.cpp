@@ -307,7 +307,7 @@ int main(int argc, char** argv) {
         !(*runner)->restore(c->states, c->manholes_traversed, c->traversal_aborts, c->step_clears, c->path_guard_stops,
                             c->passages, c->compartment_seconds, c->sortie, seconds_to_ns(c->mission_time_s)) ||
         !(*runner)->restore_walls_without_manhole(c->walls_without_manhole) ||
-        !(*runner)->restore_gvi_progress(c->gvi_flights, c->gvi_remainders)) {
+        !(*runner)->restore_gvi_progress(c->gvi_flights, c->gvi_remainders, c->gvi_predicted_s_per_m2)) {
       options.error((out_dir / "checkpoint").string() + ": the checkpoint does not fit scenario " + scenario.name);
       return 2;
     }
@@ -335,6 +335,7 @@ int main(int argc, char** argv) {
     c.walls_without_manhole = (*runner)->walls_without_manhole();
     c.gvi_flights = (*runner)->gvi_flights();
     c.gvi_remainders = (*runner)->gvi_remainders();
+    c.gvi_predicted_s_per_m2 = (*runner)->gvi_predicted_s_per_m2();
     if (Status s = autonomy::write_checkpoint(out_dir, c, h.map(), h.simulator().seen_distance_m()); !s.ok()) {
       std::fprintf(stderr, "ballast-mission: checkpoint: %s\n", s.error().message.c_str());
     }

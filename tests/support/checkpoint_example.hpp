@@ -61,6 +61,7 @@ inline autonomy::Checkpoint checkpoint_example() {
   b.dwell_s = 0.3;
   b.blend_tolerance_m = 0.08;
   c.gvi_remainders[1] = {a, b};
+  c.gvi_predicted_s_per_m2 = 1.87;
   return c;
 }
 

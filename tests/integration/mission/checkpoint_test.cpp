@@ -3,6 +3,7 @@
 // and a damaged state file is refused with the file and the field named.
 #include "autonomy/checkpoint.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <functional>
@@ -85,6 +86,7 @@ TEST(MissionCheckpoint, WhatIsReadBackIsWhatWasWritten) {
   EXPECT_DOUBLE_EQ(r->passages[1].flown_s, 0.0);
   EXPECT_EQ(r->walls_without_manhole, c.walls_without_manhole);
   EXPECT_EQ(r->gvi_flights, c.gvi_flights);
+  EXPECT_DOUBLE_EQ(r->gvi_predicted_s_per_m2, 1.87);
   ASSERT_EQ(r->gvi_remainders.size(), 4U);
   EXPECT_TRUE(r->gvi_remainders[0].empty());
   ASSERT_EQ(r->gvi_remainders[1].size(), 2U);
@@ -159,6 +161,7 @@ TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpoi
   j.erase("map_hold_after_returns");
   j.erase("gvi_flights");  // ... and these before session 22: no flight flown, none cut
   j.erase("gvi_remainders");
+  j.erase("gvi_predicted_s_per_m2");  // ... and this before session 24: no flight flown whole yet
   std::ofstream(state) << j.dump(1);
   auto old = read_checkpoint(dir.path(), nullptr, nullptr);
   ASSERT_TRUE(old.ok()) << old.error().message;
@@ -166,6 +169,7 @@ TEST(MissionCheckpoint, AWallOfACompartmentNotInTheTankIsRefusedAndAnOldCheckpoi
   EXPECT_EQ(old->gvi_flights, std::vector<std::uint32_t>(4, 0));
   ASSERT_EQ(old->gvi_remainders.size(), 4U);
   for (const mission::Path& rest : old->gvi_remainders) EXPECT_TRUE(rest.empty());
+  EXPECT_TRUE(std::isnan(old->gvi_predicted_s_per_m2));
   EXPECT_EQ(old->gvi_passes, 1U);
   EXPECT_EQ(old->map_hold_after_returns, 0U);
 }
@@ -199,6 +203,9 @@ TEST(MissionCheckpoint, NumbersTheMissionCannotResumeWithAreRefusedNamingTheFiel
       {[](nlohmann::json& j) { j["gvi_remainders"][1][0][4] = 2; }, "gvi_remainders[1][0]"},
       {[](nlohmann::json& j) { j["gvi_remainders"][1][1][5] = -0.5; }, "gvi_remainders[1][1]"},
       {[](nlohmann::json& j) { j["gvi_remainders"][1][1].erase(8); }, "gvi_remainders[1][1]"},
+      {[](nlohmann::json& j) { j["gvi_predicted_s_per_m2"] = 0.0; }, "gvi_predicted_s_per_m2"},
+      {[](nlohmann::json& j) { j["gvi_predicted_s_per_m2"] = -1.5; }, "gvi_predicted_s_per_m2"},
+      {[](nlohmann::json& j) { j["gvi_predicted_s_per_m2"] = "fast"; }, "gvi_predicted_s_per_m2"},
   };
   for (const auto& [spoil, field] : cases) {
     const test::TempDir dir("ballast-checkpoint-numbers");

@@ -40,6 +40,7 @@ class Collect final : public MissionObserver {
     if (e.kind == "explored") explored.push_back(e.json);
     if (e.kind == "open_window") windows.push_back(e.json);
     if (e.kind == "gvi_flown") gvi_flights.push_back(e.json);
+    if (e.kind == "gvi_deferred") deferrals.push_back(e.json);
     std::printf("[ event %7.1f s ] %s: %s\n", ns_to_seconds(e.stamp_ns), e.kind.c_str(), e.detail.c_str());
   }
   void on_tick(TimeNs now, const Pose& pose, mission::Mode mode, std::int32_t) override {
@@ -68,6 +69,7 @@ class Collect final : public MissionObserver {
   std::vector<std::string> explored;              ///< ... and of each explored event
   std::vector<std::string> windows;               ///< ... and of each open_window event
   std::vector<std::string> gvi_flights;           ///< ... and of each gvi_flown event
+  std::vector<std::string> deferrals;             ///< ... and of each gvi_deferred event
   std::function<void(const MissionEvent&)> hook;  ///< called on every event, before it is printed
   TrajectoryDigest digest;
   std::size_t route_ticks_in_flight = 0;  ///< ticks in transit or return home faster than 0.3 m/s
@@ -685,6 +687,62 @@ TEST(MissionSitl, ACompartmentReopenedOnceIsReopenedAgainWhenItsNewNeighbourIsRe
   expect_whole_tank(f, 4, 3);
   EXPECT_GE(f.events.count("gvi_deferred"), 1U);
   EXPECT_EQ(f.events.count("compartment_reopened"), 2U) << "K3, on reaching K4 each time";
+}
+
+TEST(MissionSitl, AnInspectionThatWouldNotFitIsLeftForTheNextSortieBeforeTheRobotFliesThere) {
+  // four_rooms on a 3000 mAh pack: the first sortie inspects K1 and K3. K4's GVI flight, predicted before the
+  // robot goes there from the flights so far (their fewest predicted seconds per m² of prior × K4's prior surface ×
+  // gvi_defer_factor), and the way home do not fit the battery, so the robot flies home from K3 (gvi_deferred,
+  // before_leaving) rather than through the manhole into K4 to explore it, plan it and defer it there. Without
+  // the rule it does just that (measured: the first sortie lands at 256.0 s against 226.0 s, and the mission takes
+  // 475.5 s against 465.1 s).
+  sim::Scenario s = load("four_rooms.yaml");
+  s.battery.capacity_mah = 3000;
+  MissionConfig config;
+  config.max_battery_swaps = 3;
+  const Flown f = fly(s, config);
+  expect_whole_tank(f, 4, 3);
+  EXPECT_EQ(f.outcome.sorties, 2U);
+  EXPECT_EQ(f.outcome.gvi.cut, 0U);
+  ASSERT_EQ(f.events.deferrals.size(), 1U);
+  EXPECT_EQ(f.outcome.gvi.deferred, 1U);
+  const std::string& d = f.events.deferrals.front();
+  EXPECT_NE(d.find("\"before_leaving\":true"), std::string::npos) << d;
+  const double flight_s = json_number(d, "flight_s");
+  EXPECT_GT(flight_s + json_number(d, "hops_s") + json_number(d, "time_home_s") + json_number(d, "margin_s"),
+            json_number(d, "usable_s"))
+      << d;
+  const std::string target = d.substr(d.find("\"compartment\":\"") + 15, 2);
+  // Home at once: nothing explored or inspected between the deferral and the landing.
+  const auto& k = f.events.kinds;
+  const auto deferred = std::find(k.begin(), k.end(), "gvi_deferred");
+  const auto landed = std::find(deferred, k.end(), "landed");
+  ASSERT_NE(landed, k.end());
+  EXPECT_EQ(std::count(deferred, landed, "explored"), 0);
+  EXPECT_EQ(std::count(deferred, landed, "inspected"), 0);
+  EXPECT_EQ(std::count(k.begin(), deferred, "inspected"), 2);
+  EXPECT_EQ(std::count(k.begin(), deferred, "explored"), 2) << "K4 not flown into";
+  // The next sortie inspects it in one flight, which the prediction covered.
+  std::size_t flights = 0;
+  for (const std::string& g : f.events.gvi_flights) {
+    if (g.find("\"compartment\":\"" + target + "\"") == std::string::npos) continue;
+    ++flights;
+    EXPECT_NE(g.find("\"whole\":true"), std::string::npos) << g;
+    EXPECT_LE(json_number(g, "flown_s"), flight_s) << g;
+  }
+  EXPECT_EQ(flights, 1U) << target;
+
+  config.gvi_defer_before_leaving = false;
+  const Flown g = fly(s, config);
+  EXPECT_TRUE(g.outcome.completed) << g.outcome.reason;
+  EXPECT_EQ(g.outcome.compartments_inspected, 4U);
+  EXPECT_TRUE(g.outcome.returned_home);
+  EXPECT_EQ(g.collisions, 0U);
+  ASSERT_EQ(g.events.deferrals.size(), 1U);
+  EXPECT_EQ(g.events.deferrals.front().find("before_leaving"), std::string::npos) << g.events.deferrals.front();
+  const auto& gk = g.events.kinds;
+  EXPECT_EQ(std::count(gk.begin(), std::find(gk.begin(), gk.end(), "gvi_deferred"), "explored"), 3);
+  EXPECT_LT(f.outcome.mission_time_ns, g.outcome.mission_time_ns);
 }
 
 TEST(MissionSitl, PriorsOffByThreeTenthsOfAMetreAndTenPercentStillGiveTheWholeTankInspected) {
