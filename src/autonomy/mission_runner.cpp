@@ -1062,16 +1062,24 @@ bool MissionRunner::defer_before_leaving(std::size_t target, bool through_manhol
   if ((centre - home_).head<2>().norm() < distance_from_home_m()) return false;
   const double predicted_s = min_predicted_s_per_m2_ * box_surface_m2(priors_[target]);
   const double flight_s = config_.gvi_defer_factor * predicted_s;
-  // Through a manhole the way there and the way back each take at least the quickest manhole flown in this run, and
-  // the way home from there has that hop's margin more; through open space, nothing is counted for them.
-  double hop_s = 0.0;
-  double hop_margin_s = 0.0;
-  if (through_manhole) {
-    for (const Passage& p : passages_) {
-      if (!p.open && p.flown_s > 0.0 && (hop_s == 0.0 || p.flown_s < hop_s)) hop_s = p.flown_s;
+  // Each manhole on the way there — the new one looked for, or the known ones of a transit's route — is flown there
+  // and back, each at least the quickest manhole flown again in this run (none counted before one is), and the way
+  // home from there has each hop's margin more; through open space nothing is counted for them.
+  std::size_t manholes = through_manhole ? 1 : 0;
+  if (!through_manhole) {
+    const std::vector<std::size_t> route = passage_route(physical_, target);
+    for (std::size_t i = 1; i < route.size(); ++i) {
+      const auto it = passage_between(route[i - 1], route[i]);
+      if (it != passages_.end() && !it->open) ++manholes;
     }
-    if (hop_s > 0.0) hop_margin_s = config_.homing_measured_hop_margin_s;
   }
+  double quickest_s = 0.0;
+  for (const Passage& p : passages_) {
+    if (!p.open && p.flown_s > 0.0 && (quickest_s == 0.0 || p.flown_s < quickest_s)) quickest_s = p.flown_s;
+  }
+  const double hop_s = quickest_s * static_cast<double>(manholes);
+  const double hop_margin_s =
+      quickest_s > 0.0 ? config_.homing_measured_hop_margin_s * static_cast<double>(manholes) : 0.0;
   const Homing e = homing_estimate();
   const mission::HomingDecision d =
       mission::homing_check(e.route_m, e.speed_mps, e.usable_s - flight_s - 2.0 * hop_s, e.margin_s + hop_margin_s);
@@ -1228,6 +1236,7 @@ mission::Event MissionRunner::inspect() {
       return mission::Event::kInspectionFailed;
     }
   }
+  bool partial = false;  // the first plan left most viewpoints unreachable (gvi_plan_partial)
   for (std::uint32_t pass = first_pass; pass < passes; ++pass) {
     if (battery_low()) return mission::Event::kBatteryReserve;
     // After a GVI flight here (an earlier pass, or one the battery cut in an earlier sortie) the plan is a
@@ -1252,6 +1261,7 @@ mission::Event MissionRunner::inspect() {
       // just through a manhole) the graph could not reach the rest of the compartment (exp3 K3: 836 of 856 once,
       // 100–120 usually). Try from the middle, and keep the plan that covers more.
       const Eigen::Vector3d here = h_.pose().position;
+      partial = true;
       emit("gvi_plan_partial",
            fmt("%s: %d of %u viewpoints unreachable from here; again from the compartment's centre", ids_[c].c_str(),
                plan->stats.extension.viewpoints_unreachable, plan->stats.viewpoints));
@@ -1294,7 +1304,9 @@ mission::Event MissionRunner::inspect() {
     if (pass > 0 && previous_whole && skip_residual(c, pass, plan.value())) break;
     any = true;
     const GviFlight f = fly_gvi(c, pass, plan->path, plan->order.flight_model_s, s.reference_flight_s);
-    if (pass == 0 && f.whole() && s.reference_flight_s > 0.0) {
+    // A compartment's whole plan, flown whole, is what gvi_defer_before_leaving scales (not a residual, which
+    // covers part of the surface, nor a plan that could reach only part of it).
+    if (!residual && !partial && f.whole() && s.reference_flight_s > 0.0) {
       const double per_m2 = s.reference_flight_s / box_surface_m2(prior);
       if (!(per_m2 >= min_predicted_s_per_m2_)) min_predicted_s_per_m2_ = per_m2;  // also the first (NaN)
     }

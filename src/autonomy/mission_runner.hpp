@@ -159,8 +159,9 @@ struct MissionConfig {
   /// of its own yet, whose prior's centre is no closer to home than the robot is, in a sortie that has inspected
   /// one: the robot flies home from where it is (event gvi_deferred, `before_leaving`) when the compartment's
   /// flight — this run's fewest predicted seconds per m² of prior surface of a first pass flown whole × its prior's
-  /// surface × gvi_defer_factor — and, through a manhole, the quickest manhole flown in this run each way (with
-  /// homing_measured_hop_margin_s), then the way home from here, would not fit the battery; where the robot would
+  /// surface × gvi_defer_factor — and, for each manhole on the way there (the new one looked for, a known route's),
+  /// the quickest manhole flown again in this run each way (with homing_measured_hop_margin_s; none before one is
+  /// measured), then the way home from here, would not fit the battery; where the robot would
   /// otherwise fly in, explore, plan and defer it there (session 23's sim18: 16–22 s in, 24–69 s home from there;
   /// session 24: sim18 3335.1 s against 3482.1 s).
   bool gvi_defer_before_leaving = true;
@@ -535,7 +536,7 @@ class MissionRunner {
   bool defer_inspection(std::size_t compartment, const mission::GviPlan& plan);
   /// Before leaving for `target` (transit, manhole approach): true (and the battery preempts) when
   /// gvi_defer_before_leaving's prediction says its inspection would not leave the way home. `through_manhole`:
-  /// the way there and back is a manhole (each at least the quickest flown in this run).
+  /// the way there is a new manhole (else the known passages' route, whose manholes count the same way).
   bool defer_before_leaving(std::size_t target, bool through_manhole);
   /// Before a later GVI pass (`pass` ≥ 1) after a flight that completed its plan: true (event gvi_residual_skipped)
   /// when its flight, predicted as for defer_inspection, would not leave the way home; the compartment then counts
@@ -592,7 +593,8 @@ class MissionRunner {
   std::vector<std::uint32_t> gvi_flights_;
   /// The rest of the GVI path a battery cut stopped, per compartment (empty: none; gvi_resume_cut_flights).
   std::vector<mission::Path> gvi_remainders_;
-  /// The fewest predicted seconds of a first GVI pass flown whole per m² of its compartment's prior (NaN: none yet).
+  /// The fewest predicted seconds per m² of its compartment's prior of a whole plan flown whole (not a residual, not
+  /// a plan most of whose viewpoints were unreachable; NaN: none yet).
   double min_predicted_s_per_m2_ = std::numeric_limits<double>::quiet_NaN();
   /// Of the last fly_route: the index in its path of the waypoint guidance was flying to when it ended.
   std::size_t last_route_target_ = 0;

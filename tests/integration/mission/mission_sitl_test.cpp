@@ -713,12 +713,14 @@ TEST(MissionSitl, AnInspectionThatWouldNotFitIsLeftForTheNextSortieBeforeTheRobo
             json_number(d, "usable_s"))
       << d;
   const std::string target = d.substr(d.find("\"compartment\":\"") + 15, 2);
+  EXPECT_EQ(target, "K4");
   // Home at once: nothing explored or inspected between the deferral and the landing.
   const auto& k = f.events.kinds;
   const auto deferred = std::find(k.begin(), k.end(), "gvi_deferred");
   const auto landed = std::find(deferred, k.end(), "landed");
   ASSERT_NE(landed, k.end());
   EXPECT_EQ(std::count(deferred, landed, "explored"), 0);
+  EXPECT_EQ(std::count(deferred, landed, "manhole_traversed"), 0) << "no new manhole flown, into K4 or any other";
   EXPECT_EQ(std::count(deferred, landed, "inspected"), 0);
   EXPECT_EQ(std::count(k.begin(), deferred, "inspected"), 2);
   EXPECT_EQ(std::count(k.begin(), deferred, "explored"), 2) << "K4 not flown into";
@@ -740,6 +742,7 @@ TEST(MissionSitl, AnInspectionThatWouldNotFitIsLeftForTheNextSortieBeforeTheRobo
   EXPECT_EQ(g.collisions, 0U);
   ASSERT_EQ(g.events.deferrals.size(), 1U);
   EXPECT_EQ(g.events.deferrals.front().find("before_leaving"), std::string::npos) << g.events.deferrals.front();
+  EXPECT_NE(g.events.deferrals.front().find("\"compartment\":\"K4\""), std::string::npos) << g.events.deferrals.front();
   const auto& gk = g.events.kinds;
   EXPECT_EQ(std::count(gk.begin(), std::find(gk.begin(), gk.end(), "gvi_deferred"), "explored"), 3);
   EXPECT_LT(f.outcome.mission_time_ns, g.outcome.mission_time_ns);
