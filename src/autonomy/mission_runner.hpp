@@ -158,12 +158,12 @@ struct MissionConfig {
   /// With gvi_defer_factor > 0: before leaving for a compartment (a transit, a manhole approach) with no GVI flight
   /// of its own yet, whose prior's centre is no closer to home than the robot is, in a sortie that has inspected
   /// one: the robot flies home from where it is (event gvi_deferred, `before_leaving`) when the compartment's
-  /// flight — this run's fewest predicted seconds per m² of prior surface of a first pass flown whole × its prior's
-  /// surface × gvi_defer_factor — and, for each manhole on the way there (the new one looked for, a known route's),
-  /// the quickest manhole flown again in this run each way (with homing_measured_hop_margin_s; none before one is
-  /// measured), then the way home from here, would not fit the battery; where the robot would
-  /// otherwise fly in, explore, plan and defer it there (session 23's sim18: 16–22 s in, 24–69 s home from there;
-  /// session 24: sim18 3335.1 s against 3482.1 s).
+  /// flight — this run's fewest predicted seconds per m² of prior surface of a whole plan flown whole (not a
+  /// residual, not a partial plan) × its prior's surface × gvi_defer_factor — and, for each manhole on the way there
+  /// (the new one looked for, a known route's), the quickest manhole flown again in this run each way (with
+  /// homing_measured_hop_margin_s; none before one is measured), then the way home from here, would not fit the
+  /// battery; where the robot would otherwise fly in, explore, plan and defer it there (session 23's sim18: 16–22 s in,
+  /// 24–69 s home from there; session 24: sim18 3335.1 s against 3482.1 s).
   bool gvi_defer_before_leaving = true;
 
   mission::GlobalGraphConfig global;
@@ -399,8 +399,8 @@ class MissionRunner {
   /// checkpoint, so that a resumed mission resumes the cut flight (MissionConfig::gvi_resume_cut_flights).
   [[nodiscard]] const std::vector<std::uint32_t>& gvi_flights() const { return gvi_flights_; }
   [[nodiscard]] const std::vector<mission::Path>& gvi_remainders() const { return gvi_remainders_; }
-  /// The fewest predicted seconds per m² of prior surface of a first GVI pass flown whole so far (NaN: none), which
-  /// gvi_defer_before_leaving scales to a compartment not yet planned.
+  /// min_predicted_s_per_m2_ (NaN: none yet), which gvi_defer_before_leaving scales to a compartment not yet
+  /// planned; kept in the checkpoint.
   [[nodiscard]] double gvi_predicted_s_per_m2() const { return min_predicted_s_per_m2_; }
   /// Restores them (call before run()). False when they do not fit this scenario's compartments, or when
   /// `predicted_s_per_m2` is neither NaN nor a positive finite number.

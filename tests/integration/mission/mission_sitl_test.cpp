@@ -712,8 +712,7 @@ TEST(MissionSitl, AnInspectionThatWouldNotFitIsLeftForTheNextSortieBeforeTheRobo
   EXPECT_GT(flight_s + json_number(d, "hops_s") + json_number(d, "time_home_s") + json_number(d, "margin_s"),
             json_number(d, "usable_s"))
       << d;
-  const std::string target = d.substr(d.find("\"compartment\":\"") + 15, 2);
-  EXPECT_EQ(target, "K4");
+  EXPECT_NE(d.find("\"compartment\":\"K4\""), std::string::npos) << d;
   // Home at once: nothing explored or inspected between the deferral and the landing.
   const auto& k = f.events.kinds;
   const auto deferred = std::find(k.begin(), k.end(), "gvi_deferred");
@@ -727,12 +726,12 @@ TEST(MissionSitl, AnInspectionThatWouldNotFitIsLeftForTheNextSortieBeforeTheRobo
   // The next sortie inspects it in one flight, which the prediction covered.
   std::size_t flights = 0;
   for (const std::string& g : f.events.gvi_flights) {
-    if (g.find("\"compartment\":\"" + target + "\"") == std::string::npos) continue;
+    if (g.find("\"compartment\":\"K4\"") == std::string::npos) continue;
     ++flights;
     EXPECT_NE(g.find("\"whole\":true"), std::string::npos) << g;
     EXPECT_LE(json_number(g, "flown_s"), flight_s) << g;
   }
-  EXPECT_EQ(flights, 1U) << target;
+  EXPECT_EQ(flights, 1U) << "K4's GVI flights";
 
   config.gvi_defer_before_leaving = false;
   const Flown g = fly(s, config);
